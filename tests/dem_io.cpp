@@ -3,6 +3,7 @@
 #include <dem/simulation.hpp>
 
 #include <doctest/doctest.h>
+#include <fmt/format.h>
 
 #include <cmath>
 #include <filesystem>
@@ -100,6 +101,12 @@ std::filesystem::path temp_dir(const std::string& name) {
 }
 }  // namespace
 
+TEST_CASE("quasi_static.check_travel_factor below 1 (before the peak) is refused, naming the key") {
+  CHECK_THROWS_WITH_AS(dem::parse_scenario(kStraw, "test.toml", {"quasi_static.check_travel_factor=0.5"}),
+                       doctest::Contains("quasi_static.check_travel_factor"), dem::InputError);
+  CHECK_NOTHROW(dem::parse_scenario(kStraw, "test.toml", {"quasi_static.check_travel_factor=0"}));
+}
+
 TEST_CASE("--check-quasi-static: the rerun runs at the reduced speed and the verdict follows its definition") {
   const dem::Scenario s = dem::parse_scenario(kStraw, "test.toml");
   dem::RunOptions ro;
@@ -112,9 +119,14 @@ TEST_CASE("--check-quasi-static: the rerun runs at the reduced speed and the ver
   CHECK(q.threshold == 0.1);
   REQUIRE(q.rerun_peak_force_N > 0);
   // the rerun is an independent run of the same scenario at half the speed: same as running it directly
-  const dem::Scenario slow = dem::parse_scenario(kStraw, "test.toml", {"simulation.speed_scale=500"});
+  // stopped at check_travel_factor (default 1.25) x the main run's travel at peak, when that is short of the travel
+  const double past_peak_mm = 1.25 * r.summary.displacement_at_peak_mm;
+  CHECK(q.rerun_travel_mm == doctest::Approx(std::min(2.0, past_peak_mm)).epsilon(1e-12));
+  const dem::Scenario slow = dem::parse_scenario(kStraw, "test.toml",
+                                                 {"simulation.speed_scale=500", fmt::format("stop.travel_mm={:.17g}", q.rerun_travel_mm)});
   const dem::Result rs = dem::run(slow);
   CHECK(q.rerun_peak_force_N == rs.summary.peak_force_N);  // bit-identical (same input, same thread count)
+  CHECK(rs.summary.displacement_at_peak_mm < q.rerun_travel_mm);  // the rerun passed its peak
   // relative difference and verdict by their definitions
   const double rel = std::abs(r.summary.peak_force_N - q.rerun_peak_force_N) / q.rerun_peak_force_N;
   CHECK(q.relative_difference == doctest::Approx(rel).epsilon(1e-12));

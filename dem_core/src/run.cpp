@@ -281,6 +281,12 @@ Result run(const Scenario& s, const RunOptions& ro) {
   if (ro.check_quasi_static) {
     Scenario slow = s;
     slow.sim.speed_scale = s.sim.speed_scale * s.quasi_static.check_speed_factor;
+    // The rerun compares peaks only, so it stops a margin past the main run's peak: the slow run
+    // costs 1/check_speed_factor x the steps per mm, and the post-peak tail is often half the travel.
+    // A peak that moved beyond the margin shows as a rerun peak at its last sample and a difference.
+    const double past_peak = s.quasi_static.check_travel_factor * r.summary.displacement_at_peak_mm * 1e-3;
+    if (s.quasi_static.check_travel_factor > 0 && past_peak > 0 && (slow.stop.travel <= 0 || past_peak < slow.stop.travel))
+      slow.stop.travel = past_peak;
     RunOptions quiet;
     quiet.progress = ro.progress;
     const Result rs = run_once(slow, quiet);
@@ -288,6 +294,7 @@ Result run(const Scenario& s, const RunOptions& ro) {
     q.rerun = true;
     q.rerun_speed_scale = slow.sim.speed_scale;
     q.rerun_peak_force_N = rs.summary.peak_force_N;
+    q.rerun_travel_mm = slow.stop.travel * 1e3;
     q.relative_difference = rs.summary.peak_force_N > 0
                                 ? std::abs(r.summary.peak_force_N - rs.summary.peak_force_N) / rs.summary.peak_force_N
                                 : std::numeric_limits<double>::infinity();
@@ -327,6 +334,7 @@ std::string Summary::to_json() const {
   if (quasi_static.rerun) {
     q["rerun_speed_scale"] = quasi_static.rerun_speed_scale;
     q["rerun_peak_force_N"] = quasi_static.rerun_peak_force_N;
+    q["rerun_travel_mm"] = quasi_static.rerun_travel_mm;
     q["relative_difference"] = quasi_static.relative_difference;
     q["tolerance"] = quasi_static.tolerance;
   }

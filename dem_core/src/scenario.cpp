@@ -334,6 +334,9 @@ Scenario parse_scenario(const std::string& text, const std::string& src, const s
     s.quasi_static.max_kinetic_to_elastic = r.positive("max_kinetic_to_elastic", s.quasi_static.max_kinetic_to_elastic);
     s.quasi_static.check_speed_factor = r.positive("check_speed_factor", s.quasi_static.check_speed_factor);
     if (s.quasi_static.check_speed_factor >= 1) r.fail("check_speed_factor", "must be < 1 (a lower speed)");
+    s.quasi_static.check_travel_factor = r.positive("check_travel_factor", s.quasi_static.check_travel_factor, true);
+    if (s.quasi_static.check_travel_factor > 0 && s.quasi_static.check_travel_factor < 1)
+      r.fail("check_travel_factor", "must be >= 1 (past the main run's peak) or 0 (the full travel)");
     s.quasi_static.tolerance = r.positive("tolerance", s.quasi_static.tolerance);
     r.finish();
   }

@@ -64,6 +64,8 @@ struct OutputSpec {
 struct QuasiStaticSpec {
   double max_kinetic_to_elastic = 0.1;  // kinetic / stored elastic energy around the peak
   double check_speed_factor = 0.5;      // --check-quasi-static reruns at this fraction of the speed
+  double check_travel_factor = 1.25;    // ... only up to this x the main run's travel at peak (the peak is all it
+                                        // compares); 0: the full travel
   double tolerance = 0.05;              // relative difference of the peak forces allowed
 };
 

@@ -120,6 +120,7 @@ struct QuasiStaticResult {
   bool rerun = false;             // --check-quasi-static: rerun at a lower speed
   double rerun_speed_scale = 0;
   double rerun_peak_force_N = 0;
+  double rerun_travel_mm = 0;        // the rerun stops here (check_travel_factor x the main run's travel at peak)
   double relative_difference = 0; // |peak - rerun peak| / rerun peak
   double tolerance = 0;
 };
