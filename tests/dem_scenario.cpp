@@ -86,7 +86,7 @@ std::string error_of(const std::string& text, const std::vector<std::string>& se
 bool contains(const std::string& s, const std::string& part) { return s.find(part) != std::string::npos; }
 }  // namespace
 
-TEST_CASE("straw shear: the force rises, peaks and falls after the cut; identical twice") {
+TEST_CASE("straw shear: the force rises, peaks and falls after the cut, identical twice") {
   const dem::Scenario s = dem::parse_scenario(kBase, "test.toml");
   const dem::Result a = dem::run(s);
   const dem::Result b = dem::run(s);
@@ -164,7 +164,7 @@ TEST_CASE("particles that do not fit are an error") {
   CHECK(contains(e, "particles do not fit"));
 }
 
-TEST_CASE("STL input: empty or open surfaces are refused; a closed cube is filled") {
+TEST_CASE("STL input: empty or open surfaces are refused, a closed cube is filled") {
   const std::filesystem::path dir = DEMCAL_TEST_DATA;
   CHECK_THROWS_WITH_AS(dem::read_stl(dir / "dem_empty.stl", 1e-3, true), doctest::Contains("no triangles"), dem::InputError);
   CHECK_THROWS_WITH_AS(dem::read_stl(dir / "dem_open.stl", 1e-3, true), doctest::Contains("not closed"), dem::InputError);
@@ -234,4 +234,64 @@ TEST_CASE("particles.jitter_fraction: a seeded perturbation of the lattice, 0 = 
   CHECK(std::abs(ra.summary.peak_force_N - rl.summary.peak_force_N) < 0.3 * rl.summary.peak_force_N);
   CHECK(contains(error_of(kBase, {"particles.jitter_fraction=0.6"}), "jitter_fraction"));
   CHECK(contains(error_of(kBase, {"particles.packing=\"random\"", "particles.jitter_fraction=0.1"}), "not a random packing"));
+}
+
+TEST_CASE("bond extensions: bad values name the key and the line") {
+  for (const std::string& set : {std::string("bonds.strength_weibull_modulus=-1"), std::string("bonds.strength_seed=-3"),
+                                 std::string("bonds.softening_ratio=-1"), std::string("bonds.rate_sensitivity=-0.5"),
+                                 std::string("bonds.reference_rate_per_s=0"), std::string("bonds.rate_filter_time_s=-1")}) {
+    CAPTURE(set);
+    const std::string e = error_of(kBase, {set});
+    CHECK(contains(e, "key '" + set.substr(0, set.find('=')) + "'"));
+    CHECK(contains(e, "must be"));
+  }
+  CHECK(contains(error_of(kBase, {"bonds.softening_ratio=-1"}), "must be >= 0 (got -1)"));
+  CHECK(contains(error_of(kBase, {"bonds.reference_rate_per_s=0"}), "must be > 0 (got 0)"));
+  CHECK(contains(error_of(kBase, {"bonds.softening_ratio=\"soft\""}), "expected a number"));
+  // in the file: the line of the key
+  std::string t = kBase;
+  t.replace(t.find("\nradius_mm = 0.4\n"), 17, "\nradius_mm = 0.4\nsoftening_ratio = -1\n");  // in [bonds]
+  const std::string e = error_of(t);
+  const long line = 1 + std::count(t.begin(), t.begin() + static_cast<long>(t.find("softening_ratio")), '\n');
+  CHECK(contains(e, "test.toml:" + std::to_string(line) + ": key 'bonds.softening_ratio': must be >= 0 (got -1)"));
+  CHECK(contains(error_of(kBase, {"bonds.softening_ratio_x=1"}), "unknown key 'bonds.softening_ratio_x'"));
+}
+
+TEST_CASE("bond extensions through the scenario: read with their units, each changes the straw run, off by default") {
+  const dem::Scenario s = dem::parse_scenario(kBase, "test.toml",
+                                              {"bonds.strength_weibull_modulus=3", "bonds.strength_seed=5", "bonds.softening_ratio=1",
+                                               "bonds.rate_sensitivity=0.1", "bonds.reference_rate_per_s=0.01",
+                                               "bonds.rate_filter_time_s=0.002"});
+  CHECK(s.bonds.params.strength_weibull_modulus == 3);
+  CHECK(s.bonds.params.strength_seed == 5);
+  CHECK(s.bonds.params.softening_ratio == 1);
+  CHECK(s.bonds.params.rate_sensitivity == 0.1);
+  CHECK(s.bonds.params.reference_rate == 0.01);
+  CHECK(s.bonds.params.rate_filter_time == 0.002);
+  const dem::BondParameters d = dem::parse_scenario(kBase, "test.toml").bonds.params;
+  CHECK_FALSE(d.extended());
+  CHECK(d.strength_seed == 1);
+  CHECK(d.reference_rate == 1e-3);
+  CHECK(d.rate_filter_time == 0.005);
+  // each option on its own changes the (short) cut; the Weibull run is the same on 1 and 2 threads
+  const std::vector<std::string> short_run = {"stop.travel_mm=2.0"};
+  auto run_with = [&](std::vector<std::string> sets) {
+    sets.insert(sets.end(), short_run.begin(), short_run.end());
+    return dem::run(dem::parse_scenario(kBase, "test.toml", sets));
+  };
+  const dem::Result off = run_with({});
+  const dem::Result weibull = run_with({"bonds.strength_weibull_modulus=3"});
+  const dem::Result weibull1 = run_with({"bonds.strength_weibull_modulus=3", "simulation.threads=1"});
+  const dem::Result soft = run_with({"bonds.softening_ratio=1"});
+  const dem::Result rated = run_with({"bonds.rate_sensitivity=0.2"});
+  CHECK(off.summary.broken_bonds > 0);
+  CHECK(weibull.curve.force_N != off.curve.force_N);
+  CHECK(weibull.curve.force_N == weibull1.curve.force_N);
+  CHECK(soft.curve.force_N != off.curve.force_N);
+  CHECK(rated.curve.force_N != off.curve.force_N);
+  // here softening (fracture energy) and the rate gain (every bond at least as strong) raise the
+  // peak; the weakest-link scatter of equal-mean strengths lowers it (1.88 N off; 1.93, 2.12, 1.25 N)
+  CHECK(soft.summary.peak_force_N > off.summary.peak_force_N);
+  CHECK(rated.summary.peak_force_N > off.summary.peak_force_N);
+  CHECK(weibull.summary.peak_force_N < off.summary.peak_force_N);
 }

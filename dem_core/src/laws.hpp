@@ -12,6 +12,7 @@
 #include <algorithm>
 #include <limits>
 #include <cmath>
+#include <cstdint>
 #include <numbers>
 #include <string>
 #include <vector>
@@ -177,6 +178,62 @@ inline double bond_energy(const BondCoeffs& c, const BondState& s) {
   if (c.kb > 0) e += 0.5 * dot(s.mt, s.mt) / c.kb;
   return e;
 }
+
+// ---------------------------------------------------------------------------------------------
+// Bond extensions (all off by default; the brittle bond above is the m = 0, w = 0, beta = 0 case).
+//
+// Strength heterogeneity: w_b = (-ln(1 - u))^(1/m) / Gamma(1 + 1/m), u uniform in (0, 1) -- the
+// inverse CDF of a Weibull distribution of modulus m and unit scale, divided by its mean so that
+// E[w_b] = 1 (the mean strength stays sigma_c, tau_c; only the scatter is added). Its coefficient
+// of variation is sqrt(Gamma(1 + 2/m) / Gamma(1 + 1/m)^2 - 1).
+inline double weibull_unit_mean(double u, double m) {
+  return std::pow(-std::log1p(-u), 1.0 / m) / std::tgamma(1.0 + 1.0 / m);
+}
+inline double weibull_cv(double m) {
+  const double g1 = std::tgamma(1.0 + 1.0 / m);
+  return std::sqrt(std::tgamma(1.0 + 2.0 / m) / (g1 * g1) - 1.0);
+}
+// u in (0, 1) from 64 random bits: the top 53 bits, centred in their interval (never 0 or 1), so
+// the draw is the same with any standard library (std::uniform_real_distribution is not).
+inline double unit_open(std::uint64_t bits) { return (static_cast<double>(bits >> 11) + 0.5) * 0x1.0p-53; }
+
+// The elastic stress ratio of a bond, r = max(sigma / sigma_c, tau / tau_c), with the breakage
+// rule's stresses (sigma tension-positive: compression alone never reaches r > 1) and that bond's
+// current critical stresses; `tensile` says which of the two governs.
+struct StressRatio {
+  double r = 0;
+  bool tensile = true;
+};
+inline StressRatio bond_stress_ratio(const BondCoeffs& c, const BondState& s, double sigma_c, double tau_c) {
+  const double rn = bond_normal_stress(c, s) / sigma_c, rt = bond_shear_stress(c, s) / tau_c;
+  return rn >= rt ? StressRatio{rn, true} : StressRatio{rt, false};
+}
+
+// Softening (linear cohesive law, e.g. Hillerborg et al. 1976; bilinear bond softening in BPM):
+// with r_max the history maximum of the elastic stress ratio and w the softening ratio, the bond
+// transmits (1 - D) times its elastic forces and moments,
+//   1 - D = 1                             for r_max <= 1,
+//   1 - D = (1 - (r_max - 1) / w) / r_max  for 1 < r_max < 1 + w,
+// so the transmitted stress (1 - D) r sigma_c falls linearly from sigma_c (r = 1) to 0 (r = 1 + w)
+// on loading, and unloads along the secant (D is irreversible). Fracture energy per unit bond
+// area in pure tension: G = 1/2 sigma_c^2 / S_n (1 + w). The bond fails when r_max >= 1 + w
+// (w = 0: when r_max > 1, the brittle rule).
+inline bool softening_failed(double r_max, double w) { return r_max > 1 && r_max >= 1 + w; }
+inline double softening_transmitted_fraction(double r_max, double w) {
+  if (r_max <= 1) return 1;
+  if (w <= 0 || r_max >= 1 + w) return 0;
+  return (1 - (r_max - 1) / w) / r_max;
+}
+
+// Rate-dependent strength: the log-linear strength-rate relation (strength gain beta per decade of
+// deformation rate above a reference rate), common for biological and polymeric materials:
+//   gain = 1 + beta log10(max(rate, rate_ref) / rate_ref).
+inline double rate_strength_gain(double rate, double rate_ref, double beta) {
+  return rate > rate_ref ? 1 + beta * std::log10(rate / rate_ref) : 1.0;
+}
+// First-order low-pass filter of the rate (suppresses particle vibration): rate += a (raw - rate),
+// a = min(dt / T, 1) (a = 1: no filtering).
+inline double filter_rate(double rate, double raw, double a) { return rate + a * (raw - rate); }
 
 // ---------------------------------------------------------------------------------------------
 // Cundall non-viscous ("local") damping of one component.

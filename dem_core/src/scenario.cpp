@@ -268,6 +268,15 @@ Scenario parse_scenario(const std::string& text, const std::string& src, const s
     b.params.critical_normal_stress = r.positive("critical_normal_stress_Pa", b.params.critical_normal_stress);
     b.params.critical_tangential_stress = r.positive("critical_tangential_stress_Pa", b.params.critical_tangential_stress);
     b.params.radius = r.positive("radius_mm", b.params.radius * 1e3) * 1e-3;
+    // bond extensions, all off by default (dem_core/README.md, "Bond extensions")
+    b.params.strength_weibull_modulus = r.positive("strength_weibull_modulus", 0.0, true);
+    const long seed = r.integer("strength_seed", static_cast<long>(b.params.strength_seed));
+    if (seed < 0) r.fail("strength_seed", fmt::format("must be >= 0 (got {})", seed));
+    b.params.strength_seed = static_cast<std::uint64_t>(seed);
+    b.params.softening_ratio = r.positive("softening_ratio", 0.0, true);
+    b.params.rate_sensitivity = r.positive("rate_sensitivity", 0.0, true);
+    b.params.reference_rate = r.positive("reference_rate_per_s", b.params.reference_rate);
+    b.params.rate_filter_time = r.positive("rate_filter_time_s", b.params.rate_filter_time, true);
     r.finish();
   }
   if (const toml::table* t = top.table("clamps")) {

@@ -12,6 +12,7 @@
 #include <cmath>
 #include <limits>
 #include <numbers>
+#include <random>
 #include <set>
 
 namespace dem {
@@ -35,8 +36,9 @@ struct BondGeom {
 };
 
 // Hertz-Mindlin between spheres i and j, unit normal n (i -> j), overlap > 0: the force on j and
-// the torques on i and j (with type A rolling friction).
-inline void sphere_contact(const laws::HertzCoeffs& c, const Vec3& n, double overlap, double radi, double radj,
+// the torques on i and j (with type A rolling friction). Always inlined: it is the inner part of the
+// hot bond kernel (which has two instantiations, so GCC's heuristics would otherwise call it).
+[[gnu::always_inline]] inline void sphere_contact(const laws::HertzCoeffs& c, const Vec3& n, double overlap, double radi, double radj,
                            double rstar, double mstar, const Vec3& vi, const Vec3& wi, const Vec3& vj, const Vec3& wj,
                            double dt, double rs, Vec3& xi, Vec3& F, Vec3& Ti, Vec3& Tj) {
   const double ri = radi - 0.5 * overlap, rj = radj - 0.5 * overlap;
@@ -162,6 +164,16 @@ void BondParameters::validate() const {
   if (!(critical_tangential_stress > 0))
     throw InputError(fmt::format("bond critical tangential stress must be > 0 Pa (got {})", critical_tangential_stress));
   if (!(radius > 0)) throw InputError(fmt::format("bond radius must be > 0 (got {} m)", radius));
+  if (!(strength_weibull_modulus >= 0 && std::isfinite(strength_weibull_modulus)))
+    throw InputError(fmt::format("bond strength_weibull_modulus must be >= 0 (0: off; got {})", strength_weibull_modulus));
+  if (!(softening_ratio >= 0 && std::isfinite(softening_ratio)))
+    throw InputError(fmt::format("bond softening_ratio must be >= 0 (got {})", softening_ratio));
+  if (!(rate_sensitivity >= 0 && std::isfinite(rate_sensitivity)))
+    throw InputError(fmt::format("bond rate_sensitivity must be >= 0 (got {})", rate_sensitivity));
+  if (!(reference_rate > 0 && std::isfinite(reference_rate)))
+    throw InputError(fmt::format("bond reference_rate must be > 0 1/s (got {})", reference_rate));
+  if (!(rate_filter_time >= 0 && std::isfinite(rate_filter_time)))
+    throw InputError(fmt::format("bond rate_filter_time must be >= 0 s (got {})", rate_filter_time));
 }
 void SimulationOptions::validate() const {
   if (!(time_step >= 0)) throw InputError(fmt::format("time step must be >= 0 (got {} s)", time_step));
@@ -204,6 +216,12 @@ struct Simulation::Impl {
   std::vector<uint8_t> bact;
   std::size_t nbroken = 0;
   std::vector<BondBreak> breaks;
+  // bond extensions (BondParameters::extended()); each array exists only while its option is on
+  bool bext = false;
+  std::vector<double> bstr;   // Weibull strength factor of each bond (mean 1)
+  std::vector<double> brmax;  // softening: history maximum of the elastic stress ratio
+  std::vector<double> brate;  // rate-dependent strength: filtered physical deformation rate, 1/s
+  std::mt19937_64 strength_rng;
   // contact pairs without a bond (Verlet list) with their history
   std::vector<int> pi, pj;
   std::vector<Vec3> pxi;
@@ -326,6 +344,30 @@ struct Simulation::Impl {
       if (e & 1) bg[e >> 1].sj = k;
       else bg[e >> 1].si = k;
     }
+    setup_bond_extensions();
+  }
+
+  // Per-bond arrays of the bond extensions, sized to the bond list, allocated only for the options
+  // that are on. The Weibull factors are drawn serially in bond order from one mt19937_64 stream
+  // seeded with strength_seed (the engine's output is fixed by the standard): the same bonds and
+  // seed give the same factors whatever the thread count; bonds formed later continue the stream.
+  void setup_bond_extensions() {
+    const std::size_t nb = bi.size();
+    bext = bp.extended();
+    if (bp.strength_weibull_modulus > 0) {
+      if (bstr.empty()) strength_rng.seed(bp.strength_seed);
+      const std::size_t old = bstr.size();
+      bstr.resize(nb);
+      for (std::size_t b = old; b < nb; ++b)
+        bstr[b] = laws::weibull_unit_mean(laws::unit_open(strength_rng()), bp.strength_weibull_modulus);
+    }
+    if (bp.softening_ratio > 0) brmax.resize(nb, 0.0);
+    if (bp.rate_sensitivity > 0) brate.resize(nb, 0.0);
+  }
+  // The share of its elastic forces that bond b transmits (1 - D; 1 unless it is softening).
+  double bond_transmitted_fraction(std::size_t b) const {
+    if (!(bp.softening_ratio > 0) || b >= brmax.size()) return 1.0;
+    return laws::softening_transmitted_fraction(brmax[b], bp.softening_ratio);
   }
 
   // The bond between i < j, or -1.
@@ -522,8 +564,13 @@ struct Simulation::Impl {
     return count;
   }
 
-  // Bonded pairs: the parallel bond (while intact) plus Hertz-Mindlin when the spheres touch.
-  std::size_t bonds(double dt) {
+  // Bonded pairs: the parallel bond (while intact) plus Hertz-Mindlin when the spheres touch. The
+  // extended kernel (strength factors, softening, rate-dependent strength) is a separate
+  // instantiation, so the default brittle bond runs exactly the code it always did.
+  std::size_t bonds(double dt) { return bext ? bond_kernel<true>(dt) : bond_kernel<false>(dt); }
+
+  template <bool Extended>
+  std::size_t bond_kernel(double dt) {
     const long nb = static_cast<long>(bi.size());
     const double rs = 1.0 / opt.speed_scale;
     const laws::BondCoeffs c = bc;
@@ -536,6 +583,17 @@ struct Simulation::Impl {
     uint8_t* brk = broken.data();
     Slot* row = brow.data();
     const Vec3 *X = x.data(), *V = v.data(), *W = w.data();
+    // extensions (used by the Extended instantiation only)
+    const bool weibull = Extended && bp.strength_weibull_modulus > 0;
+    const bool soften = Extended && bp.softening_ratio > 0;
+    const bool rated = Extended && bp.rate_sensitivity > 0;
+    const double wsoft = bp.softening_ratio, beta = bp.rate_sensitivity, rate_ref = bp.reference_rate;
+    const double inv_speed = 1.0 / opt.speed_scale;
+    // the filter's time constant in simulated time is rate_filter_time / speed_scale
+    const double rate_a = bp.rate_filter_time > 0 ? std::min(1.0, dt * opt.speed_scale / bp.rate_filter_time) : 1.0;
+    const double* wfac = weibull ? bstr.data() : nullptr;
+    double* rmax = soften ? brmax.data() : nullptr;
+    double* rate = rated ? brate.data() : nullptr;
 #pragma omp parallel for schedule(static) num_threads(threads_for(bi.size())) reduction(+ : newly, count)
     for (long b = 0; b < nb; ++b) {
       const BondGeom& g = geom[b];
@@ -561,20 +619,64 @@ struct Simulation::Impl {
           s.ft -= kt_dt * (vrel - vn * n);
           s.mn -= ktw_dt * wn;
           s.mt -= kb_dt * (wrel - wn * n);
-          // breakage: -F_n/A + 2|M_t|R/J > sigma_c (tensile) or |F_t|/A + |M_n|R/J > tau_c (shear)
-          const double rhs_n = c.sigma_c + s.fn * inv_area;
-          const bool tensile = rhs_n < 0 || kbend2 * dot(s.mt, s.mt) > rhs_n * rhs_n;
-          const double rhs_t = c.tau_c - std::abs(s.mn) * r_over_j;
-          const bool shear = rhs_t < 0 || dot(s.ft, s.ft) > rhs_t * rhs_t * area2;
-          if (tensile || shear) {
-            brk[b] = tensile ? kNewTensile : kNewShear;
-            ++newly;
+          if constexpr (!Extended) {
+            // breakage: -F_n/A + 2|M_t|R/J > sigma_c (tensile) or |F_t|/A + |M_n|R/J > tau_c (shear)
+            const double rhs_n = c.sigma_c + s.fn * inv_area;
+            const bool tensile = rhs_n < 0 || kbend2 * dot(s.mt, s.mt) > rhs_n * rhs_n;
+            const double rhs_t = c.tau_c - std::abs(s.mn) * r_over_j;
+            const bool shear = rhs_t < 0 || dot(s.ft, s.ft) > rhs_t * rhs_t * area2;
+            if (tensile || shear) {
+              brk[b] = tensile ? kNewTensile : kNewShear;
+              ++newly;
+            } else {
+              const Vec3 mom = s.mt + s.mn * n;
+              const Vec3 nxf = cross(n, s.ft);
+              F = s.fn * n + s.ft;
+              Tj = mom - rj * nxf;
+              Ti = -mom - ri * nxf;
+            }
           } else {
-            const Vec3 mom = s.mt + s.mn * n;
-            const Vec3 nxf = cross(n, s.ft);
-            F = s.fn * n + s.ft;
-            Tj = mom - rj * nxf;
-            Ti = -mom - ri * nxf;
+            // This bond's strength is its Weibull factor times the rate gain (the gain sees the
+            // physical rate |v_rel| / L / speed_scale, filtered with the physical time constant).
+            const double base = weibull ? wfac[b] : 1.0;
+            if (rated) rate[b] = laws::filter_rate(rate[b], norm(vrel) / dist * inv_speed, rate_a);
+            // The gain is >= 1, so a bond below `seen` x its static strength (seen: the largest
+            // stress ratio it went through, 1 while elastic) gains no damage and does not break:
+            // the square-root-free test screens it, the exact ratio and the gain (a log10) are
+            // computed only beyond it.
+            const double seen = soften ? std::max(rmax[b], 1.0) : 1.0;
+            bool tensile = false;
+            auto exceeds = [&](double sc, double tc) {  // sigma > sc or tau > tc, the brittle rule
+              const double rhs_n = sc + s.fn * inv_area;
+              tensile = rhs_n < 0 || kbend2 * dot(s.mt, s.mt) > rhs_n * rhs_n;
+              const double rhs_t = tc - std::abs(s.mn) * r_over_j;
+              return tensile || rhs_t < 0 || dot(s.ft, s.ft) > rhs_t * rhs_t * area2;
+            };
+            bool fail = false;
+            if (exceeds(c.sigma_c * (base * seen), c.tau_c * (base * seen))) {
+              const double strength = rated ? base * laws::rate_strength_gain(rate[b], rate_ref, beta) : base;
+              if (soften) {
+                const laws::StressRatio q = laws::bond_stress_ratio(c, s, c.sigma_c * strength, c.tau_c * strength);
+                rmax[b] = std::max(rmax[b], q.r);
+                fail = laws::softening_failed(rmax[b], wsoft);
+                tensile = q.tensile;
+              } else {
+                fail = !rated || exceeds(c.sigma_c * strength, c.tau_c * strength);
+              }
+            }
+            // 1 - D, the transmitted share of the (undamaged) elastic state
+            const double keep = soften && !fail ? laws::softening_transmitted_fraction(rmax[b], wsoft) : 1.0;
+            if (fail) {
+              brk[b] = tensile ? kNewTensile : kNewShear;
+              ++newly;
+            } else {
+              const Vec3 mom = keep * (s.mt + s.mn * n);
+              const Vec3 ftk = keep * s.ft;
+              const Vec3 nxf = cross(n, ftk);
+              F = (keep * s.fn) * n + ftk;
+              Tj = mom - rj * nxf;
+              Ti = -mom - ri * nxf;
+            }
           }
         }
         if (touch) {
@@ -763,7 +865,12 @@ struct Simulation::Impl {
       e.kinetic_rotational += 0.5 * inertia[i] * dot(w[i], w[i]);
     }
     for (std::size_t b = 0; b < bi.size(); ++b)
-      if (!broken[b]) e.bond_elastic += laws::bond_energy(bc, bs[b]);
+      if (!broken[b]) {
+        // a softening bond stores (1 - D) of its undamaged energy: the energy of the transmitted
+        // forces on the secant it unloads along (the rest is dissipated in fracture)
+        if (bext) e.bond_elastic += bond_transmitted_fraction(b) * laws::bond_energy(bc, bs[b]);
+        else e.bond_elastic += laws::bond_energy(bc, bs[b]);
+      }
     const std::size_t nm = mats.size();
     for (std::size_t p = 0; p < pi.size(); ++p) {
       const int i = pi[p], j = pj[p];
@@ -877,7 +984,10 @@ void Simulation::set_bonds(const BondParameters& b, double formation_time) {
   p_->have_bonds = true;
   p_->bonds_pending = true;
   p_->bond_time = formation_time;
-  if (p_->prepared) p_->bc = laws::bond_coeffs(b);
+  if (p_->prepared) {
+    p_->bc = laws::bond_coeffs(b);
+    p_->setup_bond_extensions();
+  }
 }
 int Simulation::add_bond(int i, int j) {
   Impl& s = *p_;
@@ -924,7 +1034,24 @@ bool Simulation::is_fixed(int i) const { return p_->fixt.at(i) != 0; }
 std::size_t Simulation::broken_bond_count() const { return p_->nbroken; }
 std::pair<int, int> Simulation::bond_ends(int b) const { return {p_->bi.at(b), p_->bj.at(b)}; }
 bool Simulation::bond_broken(int b) const { return p_->broken.at(b) != kIntact; }
-double Simulation::bond_normal_force(int b) const { return p_->bs.at(b).fn; }
+double Simulation::bond_normal_force(int b) const {
+  const double fn = p_->bs.at(b).fn;
+  return p_->bext ? p_->bond_transmitted_fraction(b) * fn : fn;
+}
+double Simulation::bond_damage(int b) const {
+  p_->bs.at(b);
+  return 1.0 - p_->bond_transmitted_fraction(b);
+}
+double Simulation::bond_strength_factor(int b) const {
+  p_->bs.at(b);
+  const Impl& s = *p_;
+  return s.bp.strength_weibull_modulus > 0 && static_cast<std::size_t>(b) < s.bstr.size() ? s.bstr[b] : 1.0;
+}
+double Simulation::bond_deformation_rate(int b) const {
+  p_->bs.at(b);
+  const Impl& s = *p_;
+  return s.bp.rate_sensitivity > 0 && static_cast<std::size_t>(b) < s.brate.size() ? s.brate[b] : 0.0;
+}
 const std::vector<BondBreak>& Simulation::breaks() const { return p_->breaks; }
 std::size_t Simulation::contact_count() const { return p_->ncontacts; }
 const WallState& Simulation::wall_state(int w) const { return p_->wstate.at(w); }

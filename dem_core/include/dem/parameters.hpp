@@ -3,6 +3,7 @@
 #include <dem/errors.hpp>
 #include <dem/vec3.hpp>
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -24,13 +25,28 @@ struct PairProperties {
   void validate() const;
 };
 
-// EDEM bond parameters (all bonds of a simulation share them).
+// EDEM bond parameters (all bonds of a simulation share them), plus three optional extensions of
+// the brittle Potyondy-Cundall bond, each off by default (dem_core/README.md, "Bond extensions"):
+//  * strength heterogeneity: each bond's critical stresses times a factor w_b drawn, in bond order,
+//    from a Weibull distribution of modulus m scaled to mean 1;
+//  * softening: past its strength the bond's transmitted stress falls linearly to zero while its
+//    elastic stress ratio grows from 1 to 1 + softening_ratio (linear cohesive law);
+//  * rate-dependent strength: critical stresses times 1 + beta log10(max(rate, ref) / ref), rate the
+//    bond's filtered physical deformation rate |v_rel| / L / speed_scale.
 struct BondParameters {
   double normal_stiffness = 1e10;           // N/m^3 (stiffness per unit area)
   double tangential_stiffness = 1e10;       // N/m^3
   double critical_normal_stress = 1e12;     // Pa
   double critical_tangential_stress = 1e12; // Pa
   double radius = 0.5e-3;                   // bonded disk radius, m
+  double strength_weibull_modulus = 0;      // -, Weibull modulus m of the strength factors; 0: all equal
+  std::uint64_t strength_seed = 1;          // seed of the strength factors (drawn serially in bond order)
+  double softening_ratio = 0;               // -, w: failure at elastic stress ratio 1 + w; 0: brittle
+  double rate_sensitivity = 0;              // -, beta: strength gain per decade of deformation rate; 0: off
+  double reference_rate = 1e-3;             // 1/s, the rate below which the strength is the static one
+  double rate_filter_time = 0.005;          // s (physical), time constant of the per-bond rate filter
+  // Whether any extension is on (the bond kernel then runs its extended variant).
+  bool extended() const { return strength_weibull_modulus > 0 || softening_ratio > 0 || rate_sensitivity > 0; }
   void validate() const;
 };
 

@@ -95,7 +95,13 @@ class Simulation {
   std::size_t broken_bond_count() const;
   std::pair<int, int> bond_ends(int b) const;
   bool bond_broken(int b) const;
-  double bond_normal_force(int b) const;  // N, positive in compression
+  double bond_normal_force(int b) const;  // N, positive in compression; transmitted ((1 - D) x elastic)
+  // Bond extensions (BondParameters): the softening damage D in [0, 1] (0 unless softening is on),
+  // the Weibull strength factor (1 unless strength_weibull_modulus > 0) and the filtered physical
+  // deformation rate in 1/s that the rate-dependent strength sees (0 unless rate_sensitivity > 0).
+  double bond_damage(int b) const;
+  double bond_strength_factor(int b) const;
+  double bond_deformation_rate(int b) const;
   const std::vector<BondBreak>& breaks() const;
   std::size_t contact_count() const;  // touching particle pairs of the last step
   const WallState& wall_state(int w) const;
