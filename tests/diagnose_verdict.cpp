@@ -82,11 +82,10 @@ TEST_CASE("small concealed-effect benchmark (seed 1): never a wrong name, never 
     check_small_benchmark(1);
 }
 
-// Known defect (docs/DIAGNOSE.md): at seed 5 a null case whose base parameters perturb the
-// blade-contact stiffness is named blade_friction, because the two-scale refit of the calibrated
-// parameters cannot absorb that perturbation. should_fail: this test turns red when the defect is
-// fixed, so the marker is removed then, not forgotten.
-TEST_CASE("known defect: seed 5 names blade_friction on a null case" * doctest::should_fail()) {
+// Seed 5 once named blade_friction on a null case whose blade-contact stiffness was perturbed (the
+// two-scale refit could not absorb it); the refit now moves the blade contact too (the stand-in's
+// sensitivity) and corrects the baseline, so this seed holds the rules as well.
+TEST_CASE("small concealed-effect benchmark (seed 5): never a wrong name, never a name on null cases") {
     check_small_benchmark(5);
 }
 

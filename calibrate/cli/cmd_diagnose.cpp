@@ -107,20 +107,43 @@ diagnose::Simulator dem_simulator(const calibrate::Config& cfg, const std::map<s
         }
         return p;
     };
+    // The candidates' bond-law physics as dem_core's [bonds] options. The rate law's reference rate:
+    // a bond at the reference speed deforms at about v / (2 r) (the blade's speed over one particle
+    // diameter), so the slowest recording's speed gives the base strength.
+    const double diameter_m = 2 * s0.particles.radius;
+    auto physics_overrides = [diameter_m](const diagnose::Physics& physics) {
+        std::vector<std::string> ov;
+        for (const auto& [name, value] : physics) {
+            if (name == "strength_weibull_modulus") ov.push_back(fmt::format("bonds.strength_weibull_modulus={:.8g}", value));
+            else if (name == "softening_ratio") ov.push_back(fmt::format("bonds.softening_ratio={:.8g}", value));
+            else if (name == "rate_sensitivity") ov.push_back(fmt::format("bonds.rate_sensitivity={:.8g}", value));
+            else if (name == "reference_speed_mm_min") ov.push_back(fmt::format("bonds.reference_rate_per_s={:.8g}", value / 60000.0 / diameter_m));
+            else throw diagnose::RecordingError("dem_core simulator: unknown physics '" + name + "'");
+        }
+        return ov;
+    };
     diagnose::Simulator sim;
     sim.name = "dem_core: " + cfg.scenario.string();
-    sim.run = [=](double speed, double a, double b) {
+    sim.run = [=](double speed, double a, double b, const diagnose::Physics& physics) {
         std::vector<std::string> ov = base;
         for (const auto& [k, v] : scaled(a, b)) ov.push_back(k + "=" + v);
+        for (auto& o : physics_overrides(physics)) ov.push_back(std::move(o));
         const double f = speed / v0;
         ov.push_back(fmt::format("walls.{}.velocity_mm_min=[{},{},{}]", wname, vel.x * 60000 * f, vel.y * 60000 * f, vel.z * 60000 * f));
+        // the whole travel: the recording's tail (friction, softening) is compared too
+        ov.push_back("stop.force_drop_fraction=0");
         if (threads > 0) ov.push_back(fmt::format("simulation.threads={}", threads));
         return dem::run(dem::load_scenario(cfg.scenario, ov)).curve;
     };
-    sim.corrected_parameters = [=](double a, double b) {
+    sim.corrected_parameters = [=](double a, double b, const diagnose::Physics& physics) {
         std::string t = fmt::format("# Corrected parameters: {} — calibrate diagnose (force scale {:.5g}, displacement scale {:.5g}: stiffnesses x a/b, "
                                     "strengths x a; other keys unchanged)\n", cfg.name, a, b);
         for (const auto& [k, v] : scaled(a, b)) t += k + " = " + v + "\n";
+        if (!physics.empty()) t += "# the missing physics, as scenario keys (calibrate simulate --set KEY=VALUE)\n";
+        for (const auto& o : physics_overrides(physics)) {
+            const auto eq = o.find('=');
+            t += o.substr(0, eq) + " = " + o.substr(eq + 1) + "\n";
+        }
         return t;
     };
     return sim;

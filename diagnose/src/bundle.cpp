@@ -5,9 +5,11 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdlib>
 #include <cmath>
 #include <map>
 #include <random>
+#include <stdexcept>
 
 namespace diagnose {
 
@@ -23,8 +25,10 @@ dem::Curve bundle_curve(const BundleParams& p, double speed_mm_min) {
         xb[i] = w;
         mean += w / N;
     }
+    // the log-linear rate law of dem_core, with the bundle's uniform rate proportional to the speed
+    const double gain = 1 + p.rate_sensitivity * std::log10(std::max(speed_mm_min, p.reference_speed_mm_min) / p.reference_speed_mm_min);
     for (int i = 0; i < N; ++i) {
-        xb[i] *= p.break_mm / mean;
+        xb[i] *= p.break_mm * gain / mean;
         if (p.node_fraction > 0 && i % 1000 < p.node_fraction * 1000) xb[i] *= 2.2;
     }
     const double k = p.stiffness_N_mm / N;
@@ -33,8 +37,13 @@ dem::Curve bundle_curve(const BundleParams& p, double speed_mm_min) {
     for (double u = 0; u <= p.travel_mm * 1.5; u += du) {
         double f = 0;
         for (int i = 0; i < N; ++i) {
-            if (u < xb[i]) f += k * (u + p.damping_time_s * v);
-            else if (p.softening_mm > 0 && u < xb[i] + p.softening_mm) f += k * xb[i] * (1 - (u - xb[i]) / p.softening_mm);
+            // bond i engages at o_i, evenly spread over the engagement travel, in an order unrelated
+            // to its strength (a fixed permutation: 7919 is prime to the bond count)
+            const double e = u - p.engagement_mm * ((static_cast<long>(i) * 7919 % N) + 0.5) / N;
+            if (e <= 0) continue;
+            if (e < xb[i]) f += k * e;
+            else if (p.softening_ratio > 0 && e < xb[i] * (1 + p.softening_ratio))
+                f += k * xb[i] * (1 - (e - xb[i]) / (p.softening_ratio * xb[i]));  // linear softening, as dem_core
         }
         c.x_mm.push_back(u);
         c.force_N.push_back(f);
@@ -69,16 +78,32 @@ dem::Curve bundle_curve(const BundleParams& p, double speed_mm_min) {
 Simulator bundle_simulator(const BundleParams& nominal) {
     Simulator s;
     s.name = "fibre-bundle stand-in";
-    s.run = [nominal](double speed, double a, double b) {
+    auto with = [nominal](double a, double b, const Physics& physics) {
         BundleParams p = nominal;
         p.break_mm *= b;
+        p.engagement_mm *= b;
         p.stiffness_N_mm *= a / b;
         p.contact_N_mm15 *= a / std::pow(b, 1.5);
-        return bundle_curve(p, speed);
+        for (const auto& [name, value] : physics) {
+            if (name == "strength_weibull_modulus") p.strength_cv = value > 0 ? weibull_cv(value) : 0.0;
+            else if (name == "softening_ratio") p.softening_ratio = value;
+            else if (name == "rate_sensitivity") p.rate_sensitivity = value;
+            else if (name == "reference_speed_mm_min") p.reference_speed_mm_min = value;
+            else if (name == "contact_stiffness") p.contact_N_mm15 *= 1 + value;
+            else throw std::invalid_argument("fibre-bundle stand-in: unknown physics '" + name + "'");
+        }
+        return p;
     };
-    s.corrected_parameters = [nominal](double a, double b) {
-        return fmt::format("# corrected stand-in parameters (scales a = {:.5g}, b = {:.5g})\nstiffness_N_mm = {:.6g}\nbreak_mm = {:.6g}\n", a, b,
-                           nominal.stiffness_N_mm * a / b, nominal.break_mm * b);
+    s.run = [with](double speed, double a, double b, const Physics& physics) { return bundle_curve(with(a, b, physics), speed); };
+    s.sensitivities = {"contact_stiffness"};  // the blade contact: not a bond parameter, so not in a or b
+    s.corrected_parameters = [with](double a, double b, const Physics& physics) {
+        const BundleParams p = with(a, b, physics);
+        std::string t = fmt::format("# corrected stand-in parameters (scales a = {:.5g}, b = {:.5g})\nstiffness_N_mm = {:.6g}\nbreak_mm = {:.6g}\n", a, b,
+                                    p.stiffness_N_mm, p.break_mm);
+        t += fmt::format("contact_N_mm15 = {:.6g}\n", p.contact_N_mm15);
+        for (const auto& [name, value] : physics)
+            if (name != "contact_stiffness") t += fmt::format("{} = {:.6g}\n", name, value);
+        return t;
     };
     return s;
 }
@@ -141,8 +166,13 @@ BenchResult run_bench(const BenchOptions& o) {
         if (kind == "machine_compliance") t.compliance_mm_per_N = mag = uni(0.15, 0.6) * xp / P;
         else if (kind == "seating_offset") t.toe_mm = mag = uni(0.1, 0.4) * xp, t.toe_force_N = uni(0.05, 0.2) * P;
         else if (kind == "blade_friction") t.friction = mag = uni(0.05, 0.25);
-        else if (kind == "rate_dependence") t.damping_time_s = mag = uni(0.1, 0.3) * P / (t.stiffness_N_mm * 4.0);  // k tau v / P at 240 mm/min
-        else if (kind == "bond_softening") t.softening_mm = mag = uni(0.2, 1.0) * xp;
+        else if (kind == "rate_dependence") {
+            // strength gain per decade above the slower test speed (60 mm/min), with the strength at the
+            // nominal 240 mm/min kept: the calibration at 240 mm/min absorbed it
+            t.rate_sensitivity = mag = uni(0.08, 0.3);
+            t.reference_speed_mm_min = 60.0;
+            t.break_mm /= 1 + t.rate_sensitivity * std::log10(240.0 / 60.0);
+        } else if (kind == "bond_softening") t.softening_ratio = mag = uni(0.3, 2.0);
         else if (kind == "strength_heterogeneity") t.strength_cv = mag = uni(0.2, 0.5);
         else if (kind == "out:node") t.node_fraction = uni(0.2, 0.4);
         else if (kind == "out:drift") t.drift_N_per_mm = uni(0.03, 0.08) * P / xp;
@@ -161,6 +191,12 @@ BenchResult run_bench(const BenchOptions& o) {
         opt.starts = o.quick ? 2 : 4;
         opt.max_evaluations = o.quick ? 600 : 1500;
         const Diagnosis d = diagnose(opt, in);
+        if (std::getenv("DEMCAL_BENCH_VERBOSE")) {
+            fmt::print(stderr, "case {} {}: {} — {}\n", case_no, kind, d.verdict, d.evidence);
+            for (const auto& c : d.candidates)
+                fmt::print(stderr, "    {:<24} dBIC {:>9.1f} windows {} expl {:.3f} cv {:.1f}/{:.1f} p0 {}\n", c.name, c.delta_bic, c.remaining_windows, c.explained_fraction, c.cv_error,
+                           c.cv_error_base, c.parameters.empty() ? 0.0 : c.parameters[0].value);
+        }
         BenchCase bc;
         bc.truth = kind;
         bc.verdict = d.verdict;

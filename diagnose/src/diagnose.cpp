@@ -3,10 +3,12 @@
 
 #include <Eigen/Dense>
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <nlopt.hpp>
 
 #include <algorithm>
 #include <chrono>
+#include <cstdlib>
 #include <cmath>
 #include <map>
 #include <numeric>
@@ -29,31 +31,110 @@ struct Data {
     double v_mm_s = 0;
     double w = 1;                 // efficiency / sigma^2
     double eff = 1;
+    std::vector<std::vector<double>> dF;  // per sensitivity: F(parameter x 1.1) - F on sim.x_mm
+    double level_N = 0, x_at_level = 0;   // the recording crosses level_N (30 % of its peak) on its rise at x_at_level
+};
+
+/// Where a curve first reaches `level` (linear between samples); the last x when it never does.
+double first_crossing(const std::vector<double>& x, const std::vector<double>& f, double level) {
+    for (std::size_t i = 1; i < f.size(); ++i)
+        if (f[i] >= level) {
+            const double t = f[i] > f[i - 1] ? (level - f[i - 1]) / (f[i] - f[i - 1]) : 1.0;
+            return x[i - 1] + std::clamp(t, 0.0, 1.0) * (x[i] - x[i - 1]);
+        }
+    return x.empty() ? 0.0 : x.back();
+}
+
+/// Relative step of the sensitivity runs: the curve's change for +10 % of a calibrated parameter.
+constexpr double kSensitivityStep = 0.1;
+
+/// An engine candidate's surrogate over its parameter: the simulated curve (a = b = 1) at each grid
+/// value, held as its peak (displacement, force) and its shape F/F_peak over xi = x/x_peak. Between
+/// grid values the peak moves linearly and the shapes blend on the xi axis, so a peak that slides
+/// with the parameter slides in the surrogate too (blending raw curves would show two half peaks).
+struct EngineGrid {
+    struct Shape {
+        double x_peak = 1, f_peak = 0;
+        std::vector<double> f;  // F/F_peak at xi = j * dxi
+    };
+    static constexpr double dxi = 0.002;
+    std::vector<double> values;                 // ascending, values[0] = the parameter's low end
+    std::vector<std::vector<Shape>> shapes;     // [recording][grid value]
+    static Shape shape_of(const CurveXY& c, double xi_max) {
+        Shape s;
+        const std::size_t ip = std::max_element(c.force_N.begin(), c.force_N.end()) - c.force_N.begin();
+        s.x_peak = std::max(1e-6, c.x_mm[ip]);
+        s.f_peak = std::max(1e-12, c.force_N[ip]);
+        const std::size_t n = static_cast<std::size_t>(xi_max / dxi) + 2;
+        std::vector<double> q(n);
+        for (std::size_t j = 0; j < n; ++j) q[j] = j * dxi * s.x_peak;
+        s.f = interpolate(c.x_mm, c.force_N, q);
+        for (auto& v : s.f) v /= s.f_peak;
+        return s;
+    }
+    /// The surrogate's force at x (mm) for parameter value p, recording r.
+    void force(std::size_t r, double p, const std::vector<double>& x, std::vector<double>& out) const {
+        std::size_t k = std::upper_bound(values.begin(), values.end(), p) - values.begin();
+        k = std::clamp<std::size_t>(k, 1, values.size() - 1);
+        const double t = std::clamp((p - values[k - 1]) / (values[k] - values[k - 1]), 0.0, 1.0);
+        const Shape &a = shapes[r][k - 1], &b = shapes[r][k];
+        const double xp = (1 - t) * a.x_peak + t * b.x_peak, fp = (1 - t) * a.f_peak + t * b.f_peak;
+        const std::size_t n = std::min(a.f.size(), b.f.size());
+        out.resize(x.size());
+        for (std::size_t i = 0; i < x.size(); ++i) {
+            const double u = std::max(0.0, x[i] / xp / dxi);
+            const std::size_t j = std::min(static_cast<std::size_t>(u), n - 2);
+            const double w = std::min(1.0, u - j);
+            const double fa = a.f[j] + w * (a.f[j + 1] - a.f[j]), fb = b.f[j] + w * (b.f[j + 1] - b.f[j]);
+            out[i] = fp * ((1 - t) * fa + t * fb);
+        }
+    }
 };
 
 /// The model: base scales, an onset shift per recording, then a candidate (or none).
 struct Model {
     const Candidate* cand = nullptr;
+    const EngineGrid* grid = nullptr;  // engine candidates
     std::size_t R = 0;
+    const std::vector<std::string>* sensitivities = nullptr;  // further calibrated parameters, linearised
+    double base_range = 1.0;  // N, the baseline correction's range
+    std::size_t S() const { return sensitivities ? sensitivities->size() : 0; }
+    std::size_t sens0() const { return 2 + 2 * R; }  // the first relative change
+    std::size_t off() const { return 2 + 2 * R + S(); }  // the candidate's first parameter
     std::vector<Spec> specs() const {
         std::vector<Spec> s = {{"scale_force", "-", 0.6, 1.6, 1.0}, {"scale_displacement", "-", 0.6, 1.6, 1.0}};
-        for (std::size_t r = 0; r < R; ++r) s.push_back({fmt::format("onset_shift_{}_mm", r), "mm", -0.5, 0.5, 0.0});
+        for (std::size_t r = 0; r < R; ++r) s.push_back({fmt::format("onset_shift_{}_mm", r), "mm", -0.2, 0.2, 0.0});
+        // the baseline is the median of the pre-contact samples, uncertain by about sigma / sqrt(n): a correction per recording
+        for (std::size_t r = 0; r < R; ++r) s.push_back({fmt::format("baseline_shift_{}_N", r), "N", -base_range, base_range, 0.0});
+        for (std::size_t j = 0; j < S(); ++j) s.push_back({"relative_change:" + (*sensitivities)[j], "-", -0.3, 0.3, 0.0});
         if (cand)
             for (const auto& p : cand->parameters) s.push_back({p.name, p.unit, p.low, p.high, p.default_value});
         return s;
     }
     std::vector<double> predict(const Data& d, std::size_t r, const std::vector<double>& th) const {
         CurveXY c;
-        c.x_mm.resize(d.sim.x_mm.size());
-        c.force_N.resize(d.sim.x_mm.size());
-        for (std::size_t i = 0; i < c.x_mm.size(); ++i) {
+        const std::size_t n = d.sim.x_mm.size();
+        c.x_mm.resize(n);
+        c.force_N.resize(n);
+        // engine candidate: its surrogate between the two bracketing simulations
+        std::vector<double> fe;
+        if (grid) grid->force(r, th[off()], d.sim.x_mm, fe);
+        const std::vector<double>& f0 = grid ? fe : d.sim.force_N;
+        for (std::size_t i = 0; i < n; ++i) {
+            double f = f0[i];
+            for (std::size_t j = 0; j < S(); ++j) f += th[sens0() + j] / kSensitivityStep * d.dF[j][i];
             c.x_mm[i] = d.sim.x_mm[i] * th[1];
-            c.force_N[i] = d.sim.force_N[i] * th[0];
+            c.force_N[i] = f * th[0];
         }
-        if (cand) cand->apply(c, th.data() + 2 + R, d.v_mm_s);
+        if (cand && cand->apply) cand->apply(c, th.data() + off(), d.v_mm_s);
+        // the model and the recording put on one another where they cross 30 % of the recorded peak on
+        // the rise (contact onsets are ill-defined under a toe), plus the fitted onset correction
+        const double anchor = first_crossing(c.x_mm, c.force_N, d.level_N) - d.x_at_level;
         std::vector<double> q(d.grid.size());
-        for (std::size_t i = 0; i < q.size(); ++i) q[i] = d.grid[i] + th[2 + r];
-        return interpolate(c.x_mm, c.force_N, q);
+        for (std::size_t i = 0; i < q.size(); ++i) q[i] = d.grid[i] + anchor + th[2 + r];
+        std::vector<double> out = interpolate(c.x_mm, c.force_N, q);
+        for (auto& v : out) v += th[2 + R + r];
+        return out;
     }
 };
 
@@ -106,7 +187,7 @@ Fit minimise(const Model& m, const std::vector<Data>& ds, const std::vector<std:
             const Spec& s = sp[idx[k]];
             u[k] = std::clamp((st[idx[k]] - s.low) / (s.high - s.low), 0.0, 1.0);
         }
-        nlopt::opt opt(nlopt::LN_BOBYQA, static_cast<unsigned>(idx.size()));
+        nlopt::opt opt(nlopt::LN_SBPLX, static_cast<unsigned>(idx.size()));
         opt.set_lower_bounds(std::vector<double>(idx.size(), 0.0));
         opt.set_upper_bounds(std::vector<double>(idx.size(), 1.0));
         opt.set_min_objective(f, &ctx);
@@ -136,7 +217,7 @@ std::vector<std::vector<double>> make_starts(const Model& m, const std::vector<d
     // the candidate's parameters over their range (low, quarter, ...), the rest at the anchor
     for (int k = 1; k < n; ++k) {
         auto s = anchor;
-        for (std::size_t j = 2 + m.R; j < sp.size(); ++j) s[j] = sp[j].low + (sp[j].high - sp[j].low) * std::pow(u(g), 2.0);
+        for (std::size_t j = m.off(); j < sp.size(); ++j) s[j] = sp[j].low + (sp[j].high - sp[j].low) * std::pow(u(g), 2.0);
         out.push_back(s);
     }
     return out;
@@ -146,6 +227,33 @@ std::vector<double> default_theta(const Model& m) {
     std::vector<double> th;
     for (const auto& s : m.specs()) th.push_back(s.start);
     return th;
+}
+
+/// Starts that put the model's peaks on the recorded ones (the fit is not convex in the
+/// displacement scale and the onsets: a brittle cut's drop only overlaps its recorded drop when the
+/// peaks are near): from the model at th with unit scales and no shifts, (a) a and b from the mean
+/// peak force and displacement ratios, (b) a from the force ratio and b = 1 with per-recording shifts.
+std::vector<std::vector<double>> peak_starts(const Model& m, const std::vector<Data>& ds, const std::vector<double>& th) {
+    auto t = th;
+    t[0] = t[1] = 1.0;
+    for (std::size_t r = 0; r < m.R; ++r) t[2 + r] = 0.0;
+    for (std::size_t r = 0; r < m.R; ++r) t[2 + m.R + r] = 0.0;
+    for (std::size_t j = 0; j < m.S(); ++j) t[m.sens0() + j] = 0.0;  // the calibrated parameters as given
+    double ra = 0, rb = 0;
+    std::vector<double> dx(m.R);
+    for (std::size_t r = 0; r < m.R; ++r) {
+        const auto p = m.predict(ds[r], r, t);
+        const std::size_t ip = std::max_element(p.begin(), p.end()) - p.begin();
+        const std::size_t id = std::max_element(ds[r].y.begin(), ds[r].y.end()) - ds[r].y.begin();
+        ra += ds[r].y[id] / std::max(1e-12, p[ip]) / m.R;
+        rb += ds[r].grid[id] / std::max(1e-12, ds[r].grid[ip]) / m.R;
+        dx[r] = ds[r].grid[ip] - ds[r].grid[id];
+    }
+    auto s1 = t, s2 = t;
+    s1[0] = s2[0] = std::clamp(ra, 0.6, 1.6);
+    s1[1] = std::clamp(rb, 0.6, 1.6);
+    (void)dx;  // onsets are anchored at the 30 % crossing: s2 keeps b = 1 and no correction
+    return {s1, s2};
 }
 
 /// 95 % intervals from the curvature of chi-square / 2 at the optimum.
@@ -179,7 +287,7 @@ std::vector<FittedParameter> intervals(const Model& m, const std::vector<Data>& 
     Eigen::MatrixXd C = H.completeOrthogonalDecomposition().pseudoInverse();
     std::vector<FittedParameter> out;
     for (std::size_t j = 0; j < k; ++j) {
-        if (sp[j].name.rfind("onset_shift_", 0) == 0) continue;
+        if (sp[j].name.rfind("onset_shift_", 0) == 0 || sp[j].name.rfind("baseline_shift_", 0) == 0) continue;
         FittedParameter p;
         p.name = sp[j].name;
         p.unit = sp[j].unit;
@@ -189,8 +297,10 @@ std::vector<FittedParameter> intervals(const Model& m, const std::vector<Data>& 
         p.ci_high = th[j] + 1.96 * se;
         out.push_back(p);
     }
-    // the candidate's own parameters first
-    std::rotate(out.begin(), out.begin() + 2, out.end());
+    // the candidate's own parameters first, then the scales, then the relative changes
+    const std::size_t ns = m.S(), nc = out.size() - 2 - ns;
+    std::rotate(out.begin(), out.begin() + 2 + ns, out.end());  // cand, scales, relative changes
+    (void)nc;
     return out;
 }
 
@@ -216,6 +326,7 @@ void Options::validate() const {
     align.validate();
     for (const auto& c : candidates) candidate(c);
     if (!(decisive_delta_bic > 0)) throw RecordingError(fmt::format("diagnose options: decisive_delta_bic must be > 0 (got {})", decisive_delta_bic));
+    if (profile_points < 1) throw RecordingError(fmt::format("diagnose options: profile_points must be >= 1 (got {})", profile_points));
     if (starts < 1) throw RecordingError(fmt::format("diagnose options: starts must be >= 1 (got {})", starts));
     if (max_evaluations < 10) throw RecordingError(fmt::format("diagnose options: max_evaluations must be >= 10 (got {})", max_evaluations));
     if (!(scale_tolerance > 1)) throw RecordingError(fmt::format("diagnose options: scale_tolerance must be > 1 (got {})", scale_tolerance));
@@ -275,7 +386,7 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
     // one simulation per distinct speed
     std::map<double, dem::Curve> sims;
     for (double v : speeds)
-        if (!sims.count(v)) sims[v] = in.simulator.run(v, 1.0, 1.0);
+        if (!sims.count(v)) sims[v] = in.simulator.run(v, 1.0, 1.0, {});
     std::vector<Data> ds(R);
     D.recordings.resize(R);
     for (std::size_t r = 0; r < R; ++r) {
@@ -294,6 +405,23 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
             }
         if (d.grid.size() < 20)
             throw RecordingError(fmt::format("{}: only {} samples overlap the simulated travel (0–{:.3g} mm)", a.source, d.grid.size(), xend));
+        {
+            // the rise's crossing of 30 % of the peak, from a line through the samples between 20 % and
+            // 40 % before the peak (robust to noise and to sparse sampling)
+            const std::size_t ip = std::max_element(d.y.begin(), d.y.end()) - d.y.begin();
+            const double P = d.y[ip];
+            d.level_N = 0.3 * P;
+            double sx = 0, sy = 0, sxx = 0, sxy = 0;
+            int n = 0;
+            for (std::size_t i = 0; i < ip; ++i)
+                if (d.y[i] >= 0.2 * P && d.y[i] <= 0.4 * P) sx += d.y[i], sy += d.grid[i], sxx += d.y[i] * d.y[i], sxy += d.y[i] * d.grid[i], ++n;
+            if (n >= 2 && n * sxx - sx * sx > 0) {
+                const double slope = (n * sxy - sx * sy) / (n * sxx - sx * sx);
+                d.x_at_level = (sy - slope * sx) / n + slope * d.level_N;
+            } else {
+                d.x_at_level = first_crossing(d.grid, d.y, d.level_N);
+            }
+        }
         d.eff = a.noise.efficiency();
         d.w = d.eff / (a.noise.sigma_N * a.noise.sigma_N);
         RecordingResult& rr = D.recordings[r];
@@ -304,6 +432,18 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
         std::vector<double> xg = d.grid;
         rr.windows = residual_windows(xg, rr.residual_before_N, a.noise, phases_of(xg, d.y), o.align);
         rr.nrmse_before = nrmse(d.y, rr.sim_before_N, a.peak_N);
+    }
+    // sensitivities: one simulation per further calibrated parameter (+10 %) and speed
+    {
+        std::map<std::pair<double, std::size_t>, CurveXY> pert;
+        for (std::size_t r = 0; r < R; ++r)
+            for (std::size_t j = 0; j < in.simulator.sensitivities.size(); ++j) {
+                const auto key = std::make_pair(speeds[r], j);
+                if (!pert.count(key)) pert[key] = to_xy(in.simulator.run(speeds[r], 1.0, 1.0, {{in.simulator.sensitivities[j], kSensitivityStep}}));
+                std::vector<double> f = interpolate(pert[key].x_mm, pert[key].force_N, ds[r].sim.x_mm);
+                for (std::size_t i = 0; i < f.size(); ++i) f[i] -= ds[r].sim.force_N[i];
+                ds[r].dF.push_back(std::move(f));
+            }
     }
     double n_eff = 0;
     for (const auto& d : ds) n_eff += d.grid.size() * d.eff;
@@ -337,21 +477,32 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
     };
 
     // the unaugmented refit
+    // the baseline correction's range: 4 SD of the noise (the median of even 5 samples is within that)
+    double base_range = 0;
+    for (const auto& d : ds) base_range = std::max(base_range, 4.0 * d.a->noise.sigma_N);
     Model base;
     base.R = R;
+    base.base_range = base_range;
+    base.sensitivities = &in.simulator.sensitivities;
     const std::vector<bool> free_base(base.specs().size(), true);
-    Fit bf = minimise(base, ds, all, default_theta(base), free_base, make_starts(base, default_theta(base), 1, 1), o.max_evaluations);
-    {
-        // a second start from the peak-matching scales
-        auto s = default_theta(base);
-        const Fit b2 = minimise(base, ds, all, s, free_base, {s}, o.max_evaluations);
-        if (b2.chi2 < bf.chi2) bf = b2;
-    }
+    // starts: the calibrated parameters as given, and the scales 15 % off them each way (the fit is
+    // not convex in the displacement scale: the peak must slide onto the recorded one)
+    std::vector<std::vector<double>> base_starts;
+    for (double a : {1.0, 0.85, 1.15})
+        for (double b : {1.0, 0.85, 1.15}) {
+            auto s = default_theta(base);
+            s[0] = a, s[1] = b;
+            base_starts.push_back(s);
+        }
+    for (auto& st : peak_starts(base, ds, default_theta(base))) base_starts.push_back(st);
+    Fit bf = minimise(base, ds, all, default_theta(base), free_base, base_starts, o.max_evaluations);
     double base_aicc;
     ic(bf.chi2, base.specs().size(), D.base_bic, base_aicc);
     D.base_chi2 = bf.chi2;
     D.base_parameters = intervals(base, ds, all, bf.th);
     const int base_windows = windows_after(base, bf.th, &D.recordings);
+    // the noise expectation of chi-square is n_eff (weights eff / sigma^2)
+    auto explained = [&](double chi2) { return D.base_chi2 > n_eff ? (D.base_chi2 - chi2) / (D.base_chi2 - n_eff) : 0.0; };
     std::vector<double> base_res;  // pooled residual of the base refit, for the signature scores
     std::vector<std::vector<double>> base_pred(R);
     for (std::size_t r = 0; r < R; ++r) {
@@ -368,10 +519,10 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
             for (std::size_t r = 0; r < R; ++r)
                 if (r != k) use.push_back(r);
             std::vector<bool> fr(m.specs().size(), true);
-            fr[2 + k] = false;
+            fr[2 + k] = fr[2 + R + k] = false;
             const Fit f = minimise(m, ds, use, anchor, fr, make_starts(m, anchor, std::max(1, o.starts / 2), 7 + k), o.max_evaluations);
             std::vector<bool> only(m.specs().size(), false);
-            only[2 + k] = true;
+            only[2 + k] = only[2 + R + k] = true;
             const Fit g = minimise(m, ds, {k}, f.th, only, {f.th}, o.max_evaluations);
             total += g.chi2;
         }
@@ -383,13 +534,59 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
     if (names.empty())
         for (const auto& c : registry()) names.push_back(c.name);
     std::vector<Fit> fits;
-    for (const auto& name : names) {
+    std::vector<EngineGrid> grids(names.size());
+    for (std::size_t ci = 0; ci < names.size(); ++ci) {
+        const std::string& name = names[ci];
         const Candidate& cand = candidate(name);
         Model m;
         m.cand = &cand;
         m.R = R;
+        m.base_range = base_range;
+        m.sensitivities = &in.simulator.sensitivities;
         CandidateResult cr;
         cr.name = name;
+        if (cand.needs_two_speeds && !two_speeds) {
+            // not fitted: at one speed it cannot be told apart from the calibrated stiffness and strength
+            cr.eligible = false;
+            cr.note = fmt::format("needs recordings at two or more speeds (ratio >= {}) to be told apart from stiffness; not fitted",
+                                  o.speed_ratio_for_rate);
+            cr.chi2 = bf.chi2;
+            cr.bic = D.base_bic;
+            cr.aicc = base_aicc;
+            for (const auto& rr : D.recordings) cr.nrmse_before += rr.nrmse_before / R;
+            cr.nrmse_after = pooled_nrmse(base, bf.th);
+            cr.remaining_windows = base_windows;
+            fits.push_back(bf);
+            D.candidates.push_back(cr);
+            continue;
+        }
+        if (cand.acts_in_engine()) {
+            // the surrogate over the parameter: one simulation per grid value and speed, the physics in the bonds
+            EngineGrid& g = grids[ci];
+            const ParameterSpec& ps = cand.parameters.at(0);
+            const int K = std::max(3, cand.grid_points);
+            for (int k = 0; k < K; ++k) {
+                const double u = static_cast<double>(k) / (K - 1);
+                g.values.push_back(ps.low + (ps.high - ps.low) * u * u);  // denser at small magnitudes
+            }
+            std::map<double, std::vector<CurveXY>> by_speed;
+            for (double v : speeds) {
+                if (by_speed.count(v)) continue;
+                auto& curves = by_speed[v];
+                for (double value : g.values) {
+                    if (value == 0.0) curves.push_back(to_xy(sims.at(v)));  // the physics off: the base simulation
+                    else curves.push_back(to_xy(in.simulator.run(v, 1.0, 1.0, cand.engine(&value, vmin))));
+                }
+            }
+            g.shapes.resize(R);
+            for (std::size_t r = 0; r < R; ++r) {
+                // the shapes reach as far as the comparison can look: the simulated travel over the smallest peak travel, x 1.7
+                double xi_max = 0;
+                for (const CurveXY& c : by_speed.at(speeds[r])) xi_max = std::max(xi_max, c.x_mm.back() / std::max(1e-6, EngineGrid::shape_of(c, 0).x_peak));
+                for (const CurveXY& c : by_speed.at(speeds[r])) g.shapes[r].push_back(EngineGrid::shape_of(c, 1.7 * xi_max));
+            }
+            m.grid = &g;
+        }
         std::vector<double> anchor = bf.th;
         for (const auto& p : cand.parameters) anchor.push_back(p.default_value);
         // signature score: the change its default magnitude predicts against the base residual
@@ -408,9 +605,28 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
             cr.signature_score = (n1 > 0 && n2 > 0) ? dot / std::sqrt(n1 * n2) : 0;
         }
         std::vector<double> zero_anchor = anchor;
-        for (std::size_t j = 0; j < cand.parameters.size(); ++j) zero_anchor[2 + R + j] = cand.parameters[j].low;
+        for (std::size_t j = 0; j < cand.parameters.size(); ++j) zero_anchor[m.off() + j] = cand.parameters[j].low;
         auto starts = make_starts(m, anchor, o.starts, 100 + fits.size());
         starts.push_back(zero_anchor);
+        // a profile over the candidate's first parameter: the rest refitted at each of its values, the
+        // best as a further start (the candidate's parameter and the scales trade off, and a local
+        // search from one magnitude can stall at zero)
+        {
+            const ParameterSpec& ps = cand.parameters[0];
+            std::vector<bool> rest(m.specs().size(), true);
+            rest[m.off()] = false;
+            Fit best;
+            for (int k = 1; k <= o.profile_points; ++k) {
+                const double u = static_cast<double>(k) / o.profile_points;
+                auto s = anchor;
+                s[m.off()] = ps.low + (ps.high - ps.low) * u * u;
+                auto pst = peak_starts(m, ds, s);
+                pst.push_back(s);
+                const Fit pf = minimise(m, ds, all, s, rest, pst, o.max_evaluations / 4);
+                if (pf.chi2 < best.chi2) best = pf;
+            }
+            if (!best.th.empty()) starts.push_back(best.th);
+        }
         const Fit f = minimise(m, ds, all, anchor, std::vector<bool>(m.specs().size(), true), starts, o.max_evaluations);
         fits.push_back(f);
         cr.chi2 = f.chi2;
@@ -420,11 +636,8 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
         for (const auto& rr : D.recordings) cr.nrmse_before += rr.nrmse_before / R;
         cr.nrmse_after = pooled_nrmse(m, f.th);
         cr.remaining_windows = windows_after(m, f.th, nullptr);
+        cr.explained_fraction = explained(f.chi2);
         cr.parameters = intervals(m, ds, all, f.th);
-        if (cand.needs_two_speeds && !two_speeds) {
-            cr.eligible = false;
-            cr.note = fmt::format("needs recordings at two or more speeds (ratio >= {}) to be told apart from stiffness", o.speed_ratio_for_rate);
-        }
         if (R >= 2) {
             cr.cv_error = cv_error(m, f.th);
             cr.cv_error_base = base_cv;
@@ -474,11 +687,18 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
     // the after curves: the winner's refit, or the unaugmented one
     Model fin;
     fin.R = R;
+    fin.base_range = base_range;
+    fin.sensitivities = &in.simulator.sensitivities;
     std::vector<double> th = bf.th;
+    Physics physics;  // the winner's, when it acts in the engine
     if (!winner.empty()) {
+        const std::size_t wi = std::find(names.begin(), names.end(), winner) - names.begin();
         fin.cand = &candidate(winner);
-        th = fits[std::find(names.begin(), names.end(), winner) - names.begin()].th;
+        fin.grid = fin.cand->acts_in_engine() ? &grids[wi] : nullptr;
+        th = fits[wi].th;
+        if (fin.cand->acts_in_engine()) physics = fin.cand->engine(th.data() + fin.off(), vmin);
     }
+    for (std::size_t j = 0; j < fin.S(); ++j) physics.emplace_back(in.simulator.sensitivities[j], th[fin.sens0() + j]);
     for (std::size_t r = 0; r < R; ++r) {
         auto& rr = D.recordings[r];
         rr.sim_after_N = fin.predict(ds[r], r, th);
@@ -487,22 +707,27 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
         rr.nrmse_after = nrmse(ds[r].y, rr.sim_after_N, rr.aligned.peak_N);
     }
     if (o.rerun) {
-        // the full simulation with the corrected calibrated parameters, the candidate's physics on it
+        // the full simulation with the corrected calibrated parameters and the winner's physics: in the
+        // engine for a bond-law winner, on the simulated curve for a measurement-chain one
+        Model chain = fin;
+        chain.grid = nullptr;
+        if (chain.cand && chain.cand->acts_in_engine()) chain.cand = nullptr;
+        std::vector<double> th2(th.begin(), th.begin() + chain.specs().size());
+        th2[0] = th2[1] = 1.0;  // the scales and the relative changes are in the simulation now
+        for (std::size_t j = 0; j < chain.S(); ++j) th2[chain.sens0() + j] = 0.0;
         std::map<double, dem::Curve> again;
         for (std::size_t r = 0; r < R; ++r) {
-            if (!again.count(speeds[r])) again[speeds[r]] = in.simulator.run(speeds[r], th[0], th[1]);
+            if (!again.count(speeds[r])) again[speeds[r]] = in.simulator.run(speeds[r], th[0], th[1], physics);
             Data d2 = ds[r];
             d2.sim = to_xy(again.at(speeds[r]));
-            std::vector<double> th2 = th;
-            th2[0] = th2[1] = 1.0;
-            const auto p = fin.predict(d2, r, th2);
+            const auto p = chain.predict(d2, r, th2);
             D.recordings[r].nrmse_rerun = nrmse(ds[r].y, p, D.recordings[r].aligned.peak_N);
             D.recordings[r].sim_after_N = p;
             for (std::size_t i = 0; i < p.size(); ++i) D.recordings[r].residual_after_N[i] = ds[r].y[i] - p[i];
         }
     }
     if (in.simulator.corrected_parameters) {
-        D.corrected_parameters = in.simulator.corrected_parameters(th[0], th[1]);
+        D.corrected_parameters = in.simulator.corrected_parameters(th[0], th[1], physics);
         D.corrected_parameters += fmt::format("# diagnose: missing physics = {}\n", D.verdict);
         for (const auto& p : D.parameters)
             D.corrected_parameters += fmt::format("# diagnose.{} = {:.6g}  # {}, 95 % CI [{:.4g}, {:.4g}]\n", p.name, p.value, p.unit, p.ci_low, p.ci_high);

@@ -19,7 +19,8 @@ namespace diagnose {
 struct AlignOptions {
     double onset_sigmas = 5.0;          ///< contact: force above the baseline by this many noise SDs ...
     double onset_peak_fraction = 0.02;  ///< ... and by this fraction of the peak
-    int min_baseline_samples = 10;      ///< fewer pre-contact samples: noise from second differences
+    int min_baseline_samples = 30;      ///< fewer pre-contact samples: noise from second differences (an SD from
+                                        ///< n samples is uncertain by ~1/sqrt(2n): 13 % at 30, 22 % at 10)
     double contact_sigmas = 10.0;       ///< a recording whose peak is not this many SDs above the baseline never reached contact
     double family_alpha = 0.001;        ///< false-alarm probability of the window search (Bonferroni over runs)
     double min_z = 4.0;                 ///< and at least this z (whatever the count of runs)

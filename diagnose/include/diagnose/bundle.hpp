@@ -1,9 +1,9 @@
 // diagnose/bundle.hpp — a fast stand-in for the straw shear DEM (tests and `calibrate bench
-// diagnose`): a fibre bundle of N bonds (linear elastic, Weibull strengths, optional linear
-// softening and a dashpot per bond) cut by a blade through a Hertzian blade contact in series,
-// with the measurement chain (compliance, seating layer, blade friction) and out-of-library effects
-// for the benchmark's generator. Its discrete mechanics differ from the registry's mean-field
-// surrogate, so the benchmark does not fit its own generator.
+// diagnose`): a fibre bundle of N bonds (linear elastic, with the three bond-law options of
+// dem_core: Weibull strengths, linear softening past the strength, log-linear rate-dependent
+// strength) cut by a blade through a Hertzian blade contact in series, with the measurement chain
+// (compliance, seating layer, blade friction) and out-of-library effects for the benchmark's
+// generator. As a Simulator it takes the same Physics names as the DEM simulator.
 #pragma once
 
 #include "diagnose/diagnose.hpp"
@@ -15,12 +15,16 @@
 namespace diagnose {
 
 struct BundleParams {
-    double stiffness_N_mm = 20.0;   ///< bundle stiffness (all bonds)
+    double stiffness_N_mm = 30.0;   ///< bundle stiffness (all bonds engaged)
     double break_mm = 1.8;          ///< mean bond break displacement (peak ~ 36 N: the paper's 35.68 N)
+    double engagement_mm = 1.2;     ///< the blade engages the bonds progressively over this travel (the
+                                    ///< straw wall is cut across its section), so the drop is gradual as in
+                                    ///< the DEM, not a brittle step
     double contact_N_mm15 = 60.0;   ///< Hertz blade contact, F = k d^1.5
-    double strength_cv = 0.0;       ///< Weibull scatter of the strengths
-    double softening_mm = 0.0;
-    double damping_time_s = 0.0;
+    double strength_cv = 0.0;       ///< Weibull scatter of the strengths (CV; the modulus from it)
+    double softening_ratio = 0.0;   ///< softening travel / break travel of each bond (0: brittle)
+    double rate_sensitivity = 0.0;  ///< strength gain per decade of speed above the reference
+    double reference_speed_mm_min = 60.0;
     double compliance_mm_per_N = 0.0, toe_mm = 0.0, toe_force_N = 1.0, friction = 0.0;
     // out-of-library effects (benchmark)
     double node_fraction = 0.0;     ///< a share of the bonds 2.2x stronger (a node in the straw)
@@ -32,7 +36,8 @@ struct BundleParams {
 
 /// The curve (1 point per 0.01 mm of travel) at a speed in mm/min.
 dem::Curve bundle_curve(const BundleParams& p, double speed_mm_min);
-/// The simulator over nominal parameters (a scales the strength, b the break displacement).
+/// The simulator over nominal parameters (a scales the strength, b the break displacement); its
+/// Physics: strength_weibull_modulus, softening_ratio, rate_sensitivity, reference_speed_mm_min.
 Simulator bundle_simulator(const BundleParams& nominal);
 
 struct BenchOptions {

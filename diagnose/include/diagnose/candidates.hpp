@@ -1,22 +1,27 @@
 // diagnose/candidates.hpp — the physics-candidate registry. Each entry is a plug-in: name,
 // description, where the physics acts, parameters with units, ranges and defaults, the signature
-// it predicts, and `apply`, the physics itself. Two kinds:
+// it predicts, and the physics itself. Two kinds:
 //  * measurement chain (machine_compliance, seating_offset, blade_friction): the model of the
 //    frame, fixture and load cell between the specimen and the recorded numbers, applied to a
-//    simulated curve; no new DEM run.
-//  * bond law (rate_dependence, bond_softening, strength_heterogeneity): the constitutive law of
-//    the bonds, through a mean-field fibre-bundle surrogate of the simulated curve (the curve is
-//    read as intact bonds F_e(x) times a surviving fraction S(x); the candidate changes the bond
-//    law — a dashpot per bond, linear softening after the strength with a fracture energy, a
-//    Weibull scatter of the strengths — and the bundle gives the new curve). dem_core has no such
-//    options yet; see docs/DIAGNOSE.md.
+//    simulated curve by `apply`; no new DEM run.
+//  * bond law (rate_dependence, bond_softening, strength_heterogeneity): options of the engine's
+//    bond law (dem_core's rate-dependent strength, linear softening with a fracture energy,
+//    Weibull strengths), handed to the simulator by `engine`; the diagnosis runs the simulator on a
+//    grid of the candidate's parameter and fits through that grid (a surrogate over the parameter,
+//    each of its points a full simulation with the physics in the bonds).
 #pragma once
 
 #include <functional>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace diagnose {
+
+/// Physics handed to a simulator: engine parameter name -> value. The names a simulator must
+/// understand: strength_weibull_modulus (-), softening_ratio (-), rate_sensitivity (per decade),
+/// reference_speed_mm_min (the test speed at which the rate law gives the base strength).
+using Physics = std::vector<std::pair<std::string, double>>;
 
 struct ParameterSpec {
     std::string name, unit, description;
@@ -30,13 +35,18 @@ struct CurveXY {
 
 struct Candidate {
     std::string name, description;
-    std::string acts_on;     ///< "measurement chain" | "bond law (surrogate)"
+    std::string acts_on;     ///< "measurement chain" | "bond law (engine)"
     std::string signature;   ///< the phases and signs of the residual it predicts
     std::vector<ParameterSpec> parameters;
     bool needs_two_speeds = false;  ///< cannot be told apart from stiffness at one speed
     int stage = 0;                  ///< 0 bond law, 1 load cell, 2 series (displacement) chain
-    /// The physics: modifies `c` in place for parameter values `p` at test speed `speed_mm_s`.
+    /// Measurement chain: modifies `c` in place for parameter values `p` at test speed `speed_mm_s`.
     std::function<void(CurveXY& c, const double* p, double speed_mm_s)> apply;
+    /// Bond law: the engine physics for parameter values `p`; `slowest_speed_mm_min` is the slowest
+    /// recording's speed (the rate law's reference). Engine candidates have one parameter.
+    std::function<Physics(const double* p, double slowest_speed_mm_min)> engine;
+    int grid_points = 17;           ///< engine candidates: simulations over the parameter's range
+    bool acts_in_engine() const { return static_cast<bool>(engine); }
 };
 
 const std::vector<Candidate>& registry();

@@ -5,6 +5,11 @@
 // candidate of the registry with it, compare by BIC on the estimated noise and by leave-one-
 // recording-out cross-validation, and name a candidate only when the evidence is decisive.
 //
+// Bond-law candidates act in the simulator: it runs on a grid of the candidate's parameter (at
+// every recorded speed) and the fit interpolates between those curves; measurement-chain
+// candidates transform the simulated curve. The after comparison is a full simulation with the
+// corrected parameters and the winner's physics.
+//
 // Verdict rules (thresholds from statistics, not from the benchmark):
 //  * ΔBIC = BIC(candidate) - BIC(unaugmented refit) < -10: "very strong" evidence (Kass & Raftery
 //    1995, 2 ln B > 10), and the runner-up is at least 10 behind the winner (otherwise ambiguous);
@@ -36,12 +41,17 @@
 namespace diagnose {
 
 /// What simulates the test: the curve at a speed (mm/min) with the calibrated parameters scaled
-/// by the similarity factors (force scale a: strengths x a, stiffnesses x a/b; displacement scale b).
+/// by the similarity factors (force scale a: strengths x a, stiffnesses x a/b; displacement scale b)
+/// and the bond-law physics of a candidate (empty: the calibrated model as it is).
 struct Simulator {
     std::string name;
-    std::function<dem::Curve(double speed_mm_min, double a, double b)> run;
-    /// The corrected parameter set (TOML lines) for scales a, b.
-    std::function<std::string(double a, double b)> corrected_parameters;
+    std::function<dem::Curve(double speed_mm_min, double a, double b, const Physics& physics)> run;
+    /// The corrected parameter set (TOML lines) for scales a, b and the physics.
+    std::function<std::string(double a, double b, const Physics& physics)> corrected_parameters;
+    /// Further calibrated parameters the refit may move (beyond what a and b stand for): the
+    /// simulator takes Physics {name, d} as "this parameter x (1 + d)". The unaugmented refit and
+    /// every candidate's move along each, linearised from one simulation at +10 %.
+    std::vector<std::string> sensitivities;
 };
 
 struct Options {
@@ -50,6 +60,7 @@ struct Options {
     double decisive_delta_bic = 10.0;      ///< Kass & Raftery "very strong"
     double speed_ratio_for_rate = 1.5;
     int starts = 4;                        ///< multi-start of each fit
+    int profile_points = 8;                ///< values of a candidate's parameter profiled for a start
     int max_evaluations = 1500;            ///< per start
     double speed_tolerance = 0.05;         ///< a recording's speed vs the config's nominal speed (when not declared)
     double scale_tolerance = 5.0;          ///< recording peak / simulated peak outside [1/x, x]: units or material
@@ -75,6 +86,9 @@ struct CandidateResult {
     double nrmse_before = 0, nrmse_after = 0;  ///< as given / after its refit (first recording... all pooled)
     double cv_error = -1, cv_error_base = -1;  ///< leave-one-out chi-square (-1: one recording)
     int remaining_windows = 0;
+    /// Share of the unaugmented refit's excess misfit (chi-square above its noise expectation) that
+    /// the candidate's refit removes: 1 explains it all, 0 nothing.
+    double explained_fraction = 0;
     std::vector<FittedParameter> parameters;   ///< its own, then scale_force, scale_displacement
     bool eligible = true;
     std::string note;
