@@ -194,7 +194,7 @@ BenchResult run_bench(const BenchOptions& o) {
         if (std::getenv("DEMCAL_BENCH_VERBOSE")) {
             fmt::print(stderr, "case {} {}: {} — {}\n", case_no, kind, d.verdict, d.evidence);
             for (const auto& c : d.candidates)
-                fmt::print(stderr, "    {:<24} dBIC {:>9.1f} windows {} expl {:.3f} cv {:.1f}/{:.1f} p0 {}\n", c.name, c.delta_bic, c.remaining_windows, c.explained_fraction, c.cv_error,
+                fmt::print(stderr, "    {:<24} dBIC {:>9.1f} windows {} expl {:.3f} area {:.3f} cv {:.1f}/{:.1f} p0 {}\n", c.name, c.delta_bic, c.remaining_windows, c.explained_fraction, c.remaining_area, c.cv_error,
                            c.cv_error_base, c.parameters.empty() ? 0.0 : c.parameters[0].value);
         }
         BenchCase bc;

@@ -326,6 +326,8 @@ void Options::validate() const {
     align.validate();
     for (const auto& c : candidates) candidate(c);
     if (!(decisive_delta_bic > 0)) throw RecordingError(fmt::format("diagnose options: decisive_delta_bic must be > 0 (got {})", decisive_delta_bic));
+    if (!(explained_area >= 0 && explained_area < 1))
+        throw RecordingError(fmt::format("diagnose options: explained_area must be in [0, 1) (got {})", explained_area));
     if (profile_points < 1) throw RecordingError(fmt::format("diagnose options: profile_points must be >= 1 (got {})", profile_points));
     if (starts < 1) throw RecordingError(fmt::format("diagnose options: starts must be >= 1 (got {})", starts));
     if (max_evaluations < 10) throw RecordingError(fmt::format("diagnose options: max_evaluations must be >= 10 (got {})", max_evaluations));
@@ -452,14 +454,24 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
     const double vmin = *std::min_element(speeds.begin(), speeds.end()), vmax = *std::max_element(speeds.begin(), speeds.end());
     const bool two_speeds = vmax / vmin >= o.speed_ratio_for_rate;
 
+    // the located mismatch as an area: sum over windows of |mean residual| x width, N mm, relative to
+    // the recording's peak (so recordings weigh alike)
+    auto area_of = [](const std::vector<Window>& ws, double peak) {
+        double a = 0;
+        for (const auto& w : ws) a += std::abs(w.mean_residual_N) * (w.to_mm - w.from_mm) / std::max(1e-12, peak);
+        return a;
+    };
+    double last_area = 0;
     auto windows_after = [&](const Model& m, const std::vector<double>& th, std::vector<RecordingResult>* store) {
         int count = 0;
+        last_area = 0;
         for (std::size_t r = 0; r < R; ++r) {
             const auto p = m.predict(ds[r], r, th);
             std::vector<double> res(p.size());
             for (std::size_t i = 0; i < p.size(); ++i) res[i] = ds[r].y[i] - p[i];
             const auto w = residual_windows(ds[r].grid, res, ds[r].a->noise, phases_of(ds[r].grid, ds[r].y), o.align);
             count += static_cast<int>(w.size());
+            last_area += area_of(w, ds[r].a->peak_N);
             if (store) {
                 (*store)[r].windows_refit = w;
             }
@@ -501,6 +513,7 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
     D.base_chi2 = bf.chi2;
     D.base_parameters = intervals(base, ds, all, bf.th);
     const int base_windows = windows_after(base, bf.th, &D.recordings);
+    const double base_area = last_area;
     // the noise expectation of chi-square is n_eff (weights eff / sigma^2)
     auto explained = [&](double chi2) { return D.base_chi2 > n_eff ? (D.base_chi2 - chi2) / (D.base_chi2 - n_eff) : 0.0; };
     std::vector<double> base_res;  // pooled residual of the base refit, for the signature scores
@@ -636,6 +649,7 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
         for (const auto& rr : D.recordings) cr.nrmse_before += rr.nrmse_before / R;
         cr.nrmse_after = pooled_nrmse(m, f.th);
         cr.remaining_windows = windows_after(m, f.th, nullptr);
+        cr.remaining_area = base_area > 0 ? last_area / base_area : (last_area > 0 ? 1.0 : 0.0);
         cr.explained_fraction = explained(f.chi2);
         cr.parameters = intervals(m, ds, all, f.th);
         if (R >= 2) {
@@ -658,13 +672,16 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
         const double margin = std::min(runner, 0.0) - b.delta_bic;
         const bool strong = b.delta_bic < -o.decisive_delta_bic;
         const bool distinct = margin > o.decisive_delta_bic;
-        const bool explains = b.remaining_windows == 0;
+        // it explains the mismatch when its refit removes at least four fifths of the located mismatch
+        // (|mean residual| x width summed over the significant windows); a partial absorption of an
+        // effect outside the library leaves more
+        const bool explains = b.remaining_area <= o.explained_area;
         const bool cv_ok = R < 2 || b.cv_error < b.cv_error_base;
         why = fmt::format("best {}: ΔBIC {:.1f} ({} −{}), runner-up {} at {:.1f} (margin {:.1f}, {} {}), {} residual window(s) left after its "
-                          "refit{}{}",
+                          "refit ({:.0f} % of the located mismatch){}{}",
                           b.name, b.delta_bic, strong ? "beyond" : "not beyond", o.decisive_delta_bic,
                           order.size() > 1 ? D.candidates[order[1]].name : "-", runner, margin, distinct ? "beyond" : "not beyond",
-                          o.decisive_delta_bic, b.remaining_windows,
+                          o.decisive_delta_bic, b.remaining_windows, 100 * b.remaining_area,
                           R >= 2 ? fmt::format(", leave-one-out χ² {:.1f} vs {:.1f} unaugmented", b.cv_error, b.cv_error_base) : ", one recording: no cross-validation",
                           b.eligible ? "" : "; " + b.note);
         if (strong && distinct && explains && cv_ok && b.eligible) {

@@ -13,7 +13,8 @@
 // Verdict rules (thresholds from statistics, not from the benchmark):
 //  * ΔBIC = BIC(candidate) - BIC(unaugmented refit) < -10: "very strong" evidence (Kass & Raftery
 //    1995, 2 ln B > 10), and the runner-up is at least 10 behind the winner (otherwise ambiguous);
-//  * the candidate's refit leaves no significant residual window (it explains the mismatch);
+//  * the candidate's refit removes at least 80 % of the located mismatch (|mean residual| x width
+//    summed over the significant windows left by the unaugmented refit): it explains the mismatch;
 //  * with two or more recordings, its leave-one-out prediction error is below the unaugmented one;
 //  * rate_dependence needs recordings at two or more speeds (ratio >= 1.5).
 //  Winner when all hold; otherwise `unexplained` when a window remains after the unaugmented refit,
@@ -61,6 +62,7 @@ struct Options {
     double speed_ratio_for_rate = 1.5;
     int starts = 4;                        ///< multi-start of each fit
     int profile_points = 8;                ///< values of a candidate's parameter profiled for a start
+    double explained_area = 0.2;           ///< a winner leaves at most this share of the located mismatch
     int max_evaluations = 1500;            ///< per start
     double speed_tolerance = 0.05;         ///< a recording's speed vs the config's nominal speed (when not declared)
     double scale_tolerance = 5.0;          ///< recording peak / simulated peak outside [1/x, x]: units or material
@@ -89,6 +91,9 @@ struct CandidateResult {
     /// Share of the unaugmented refit's excess misfit (chi-square above its noise expectation) that
     /// the candidate's refit removes: 1 explains it all, 0 nothing.
     double explained_fraction = 0;
+    /// The located mismatch left after its refit (sum of |mean residual| x width over the remaining
+    /// windows) over the one left by the unaugmented refit: 0 removes it all.
+    double remaining_area = 1;
     std::vector<FittedParameter> parameters;   ///< its own, then scale_force, scale_displacement
     bool eligible = true;
     std::string note;
