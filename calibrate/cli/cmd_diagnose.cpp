@@ -12,7 +12,9 @@
 #include <fmt/format.h>
 #include <toml++/toml.h>
 
+#include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <memory>
@@ -86,6 +88,9 @@ std::map<std::string, std::string> load_params(const std::string& path, const ca
     return kv;
 }
 
+/// dem_core as the diagnosis's simulator: the config's scenario with its fixed keys and the parameter
+/// set; a, b as similarity scales (stiffnesses x a/b, strengths x a); the candidates' bond-law physics
+/// as [bonds] options; the config's further factors as sensitivities.
 diagnose::Simulator dem_simulator(const calibrate::Config& cfg, const std::map<std::string, std::string>& params, int threads, double* nominal) {
     std::vector<std::string> base;
     for (const auto& [k, v] : cfg.fixed) base.push_back(k + "=" + v);
@@ -97,13 +102,28 @@ diagnose::Simulator dem_simulator(const calibrate::Config& cfg, const std::map<s
     const auto vel = s0.walls[wi].spec.velocity;
     const double v0 = std::sqrt(vel.x * vel.x + vel.y * vel.y + vel.z * vel.z) * 60000.0;  // mm/min
     *nominal = v0;
+    const double speed_scale0 = s0.sim.speed_scale;
     const std::string wname = s0.walls[wi].spec.name;
-    auto scaled = [params](double a, double b) {
+    // a and b stand for the first stiffness and the first strength factor; the other factors (the
+    // tangential stiffness, the bond radius, ...) move through their sensitivities
+    std::vector<std::string> sens;
+    bool have_stiffness = false, have_strength = false;
+    for (const auto& fc : cfg.factors) {
+        const bool stiff = fc.key.find("stiffness") != std::string::npos, strength = fc.key.find("stress") != std::string::npos;
+        if (stiff && !have_stiffness) have_stiffness = true;
+        else if (strength && !have_strength) have_strength = true;
+        else sens.push_back(fc.key);
+    }
+    auto scaled = [params](double a, double b, const diagnose::Physics& physics) {
         std::map<std::string, std::string> p = params;
         for (auto& [k, v] : p) {
             const bool stiff = k.find("stiffness") != std::string::npos, strength = k.find("stress") != std::string::npos;
-            if (stiff) v = fmt::format("{:.8g}", std::stod(v) * a / b);
-            else if (strength) v = fmt::format("{:.8g}", std::stod(v) * a);
+            double x = std::stod(v);
+            if (stiff) x *= a / b;
+            else if (strength) x *= a;
+            for (const auto& [name, d] : physics)
+                if (name == k) x *= 1 + d;  // a sensitivity: this factor x (1 + d)
+            v = fmt::format("{:.8g}", x);
         }
         return p;
     };
@@ -111,25 +131,30 @@ diagnose::Simulator dem_simulator(const calibrate::Config& cfg, const std::map<s
     // a bond at the reference speed deforms at about v / (2 r) (the blade's speed over one particle
     // diameter), so the slowest recording's speed gives the base strength.
     const double diameter_m = 2 * s0.particles.radius;
-    auto physics_overrides = [diameter_m](const diagnose::Physics& physics) {
+    auto physics_overrides = [diameter_m, params](const diagnose::Physics& physics) {
         std::vector<std::string> ov;
         for (const auto& [name, value] : physics) {
             if (name == "strength_weibull_modulus") ov.push_back(fmt::format("bonds.strength_weibull_modulus={:.8g}", value));
             else if (name == "softening_ratio") ov.push_back(fmt::format("bonds.softening_ratio={:.8g}", value));
             else if (name == "rate_sensitivity") ov.push_back(fmt::format("bonds.rate_sensitivity={:.8g}", value));
             else if (name == "reference_speed_mm_min") ov.push_back(fmt::format("bonds.reference_rate_per_s={:.8g}", value / 60000.0 / diameter_m));
-            else throw diagnose::RecordingError("dem_core simulator: unknown physics '" + name + "'");
+            else if (!params.count(name)) throw diagnose::RecordingError("dem_core simulator: unknown physics '" + name + "'");
         }
         return ov;
     };
     diagnose::Simulator sim;
     sim.name = "dem_core: " + cfg.scenario.string();
+    sim.sensitivities = sens;
     sim.run = [=](double speed, double a, double b, const diagnose::Physics& physics) {
         std::vector<std::string> ov = base;
-        for (const auto& [k, v] : scaled(a, b)) ov.push_back(k + "=" + v);
+        for (const auto& [k, v] : scaled(a, b, physics)) ov.push_back(k + "=" + v);
         for (auto& o : physics_overrides(physics)) ov.push_back(std::move(o));
+        // the recording's speed as the nominal one, and the speed scale changed with it so that the
+        // simulated blade moves as fast as in the scenario (same cost, same inertia); rate-dependent
+        // terms see the physical rate
         const double f = speed / v0;
         ov.push_back(fmt::format("walls.{}.velocity_mm_min=[{},{},{}]", wname, vel.x * 60000 * f, vel.y * 60000 * f, vel.z * 60000 * f));
+        ov.push_back(fmt::format("simulation.speed_scale={:.10g}", speed_scale0 / f));
         // the whole travel: the recording's tail (friction, softening) is compared too
         ov.push_back("stop.force_drop_fraction=0");
         if (threads > 0) ov.push_back(fmt::format("simulation.threads={}", threads));
@@ -137,10 +162,11 @@ diagnose::Simulator dem_simulator(const calibrate::Config& cfg, const std::map<s
     };
     sim.corrected_parameters = [=](double a, double b, const diagnose::Physics& physics) {
         std::string t = fmt::format("# Corrected parameters: {} — calibrate diagnose (force scale {:.5g}, displacement scale {:.5g}: stiffnesses x a/b, "
-                                    "strengths x a; other keys unchanged)\n", cfg.name, a, b);
-        for (const auto& [k, v] : scaled(a, b)) t += k + " = " + v + "\n";
-        if (!physics.empty()) t += "# the missing physics, as scenario keys (calibrate simulate --set KEY=VALUE)\n";
-        for (const auto& o : physics_overrides(physics)) {
+                                    "strengths x a; further factors by their fitted relative changes)\n", cfg.name, a, b);
+        for (const auto& [k, v] : scaled(a, b, physics)) t += k + " = " + v + "\n";
+        const auto extra = physics_overrides(physics);
+        if (!extra.empty()) t += "# the missing physics, as scenario keys (calibrate simulate --set KEY=VALUE)\n";
+        for (const auto& o : extra) {
             const auto eq = o.find('=');
             t += o.substr(0, eq) + " = " + o.substr(eq + 1) + "\n";
         }
@@ -179,6 +205,85 @@ void register_diagnose(CLI::App& app) {
         d.write(a->out);
         fmt::print("{}", d.report());
         fmt::print("wrote {0}/diagnosis.json, {0}/parameters.toml, {0}/report/index.html\n", a->out);
+    });
+
+    // calibrate synthesize-recording: a recording made from a simulated curve, for trying the
+    // diagnosis and for concealed-effect tests with the DEM itself
+    struct Synth {
+        std::string curve, out, effect;
+        double speed = 0, noise = 2, hz = 100, baseline = 0, pre = 0.4;
+        std::uint64_t seed = 1;
+    };
+    auto y = std::make_shared<Synth>();
+    CLI::App* sy = app.add_subcommand("synthesize-recording",
+                                      "Make a SYNTHETIC recording (labelled so) from a simulated curve: a measurement-chain effect, noise, sampling, baseline");
+    sy->add_option("--curve", y->curve, "curve.csv from calibrate simulate (displacement_mm, force_N)")->required()->check(CLI::ExistingFile);
+    sy->add_option("--speed", y->speed, "Test speed of the recording, mm/min (the simulation's nominal speed)")->required();
+    sy->add_option("--effect", y->effect,
+                   "A measurement-chain effect NAME=P1[,P2]: machine_compliance=C_mm_per_N, seating_offset=toe_mm,toe_force_N, "
+                   "blade_friction=mu (bond-law effects: simulate with --set bonds.KEY=VALUE)");
+    sy->add_option("--noise-percent", y->noise, "White noise, % of the peak force")->capture_default_str();
+    sy->add_option("--hz", y->hz, "Sampling rate, Hz")->capture_default_str();
+    sy->add_option("--baseline-N", y->baseline, "Load-cell offset, N")->capture_default_str();
+    sy->add_option("--precontact-mm", y->pre, "Crosshead travel before contact, mm")->capture_default_str();
+    sy->add_option("--seed", y->seed, "Noise seed")->capture_default_str();
+    sy->add_option("--out", y->out, "Recording to write (CSV)")->required();
+    sy->callback([y]() {
+        // the curve: the columns displacement_mm and force_N of calibrate simulate's curve.csv
+        std::ifstream f(y->curve);
+        std::string line;
+        std::getline(f, line);
+        std::vector<std::string> head;
+        {
+            std::stringstream ss(line);
+            for (std::string c; std::getline(ss, c, ',');) head.push_back(c);
+        }
+        const auto col = [&](const std::string& name) {
+            const auto it = std::find(head.begin(), head.end(), name);
+            if (it == head.end()) throw diagnose::RecordingError(fmt::format("{}:1: no column '{}' (a calibrate simulate curve.csv?)", y->curve, name));
+            return static_cast<std::size_t>(it - head.begin());
+        };
+        const std::size_t cx = col("displacement_mm"), cf = col("force_N"), ct = col("time_s");
+        diagnose::CurveXY xy;
+        for (int ln = 2; std::getline(f, line); ++ln) {
+            std::vector<std::string> cells;
+            std::stringstream ss(line);
+            for (std::string c; std::getline(ss, c, ',');) cells.push_back(c);
+            if (cells.size() < head.size()) throw diagnose::RecordingError(fmt::format("{}:{}: {} cells, the header has {}", y->curve, ln, cells.size(), head.size()));
+            try {
+                xy.x_mm.push_back(std::stod(cells[cx]));
+                xy.force_N.push_back(std::stod(cells[cf]));
+                (void)ct;
+            } catch (const std::exception&) {
+                throw diagnose::RecordingError(fmt::format("{}:{}: not a number", y->curve, ln));
+            }
+        }
+        std::string how = fmt::format("from {} at {} mm/min", y->curve, y->speed);
+        if (!y->effect.empty()) {
+            const auto eq = y->effect.find('=');
+            if (eq == std::string::npos) throw diagnose::RecordingError(fmt::format("--effect '{}': expected NAME=P1[,P2]", y->effect));
+            const diagnose::Candidate& c = diagnose::candidate(y->effect.substr(0, eq));
+            if (!c.apply) throw diagnose::RecordingError(fmt::format("--effect {}: a bond-law effect; simulate it instead (calibrate simulate --set bonds.KEY=VALUE)", c.name));
+            std::vector<double> p;
+            std::stringstream ss(y->effect.substr(eq + 1));
+            for (std::string v; std::getline(ss, v, ',');) p.push_back(std::stod(v));
+            if (p.size() != c.parameters.size())
+                throw diagnose::RecordingError(fmt::format("--effect {}: {} parameter(s) expected, got {}", c.name, c.parameters.size(), p.size()));
+            c.apply(xy, p.data(), y->speed / 60.0);
+            how += ", " + y->effect + " concealed";
+        }
+        dem::Curve cv;
+        for (std::size_t i = 0; i < xy.x_mm.size(); ++i) cv.add(xy.x_mm[i] / (y->speed / 60.0), xy.x_mm[i], xy.force_N[i]);
+        how += fmt::format(", {} % noise, {} Hz, baseline {} N, {} mm pre-contact, seed {}", y->noise, y->hz, y->baseline, y->pre, y->seed);
+        const std::string csv = diagnose::synthetic_recording_csv(cv, y->speed, y->noise, y->hz, y->baseline, y->pre, y->seed, how);
+        const std::filesystem::path out(y->out), tmp = out.string() + ".tmp";
+        {
+            std::ofstream o(tmp);
+            o << csv;
+            if (!o) throw diagnose::RecordingError(fmt::format("{}: cannot write", tmp.string()));
+        }
+        std::filesystem::rename(tmp, out);  // atomic: no half-written recording
+        fmt::print("wrote {} ({})\n", y->out, how);
     });
 
     CLI::App* bench = app.get_subcommand("bench");

@@ -108,26 +108,36 @@ Simulator bundle_simulator(const BundleParams& nominal) {
     return s;
 }
 
-std::string synthetic_recording_csv(const BundleParams& truth, double speed, double noise_percent, double hz, double baseline, double pre_mm,
+std::string synthetic_recording_csv(const dem::Curve& c, double speed, double noise_percent, double hz, double baseline, double pre_mm,
                                     std::uint64_t seed, const std::string& how) {
-    const dem::Curve c = bundle_curve(truth, speed);
+    if (c.size() < 2) throw RecordingError("synthetic recording: the curve has fewer than two points");
+    if (!(speed > 0) || !(hz > 0) || !(noise_percent >= 0) || !(pre_mm >= 0))
+        throw RecordingError("synthetic recording: speed and sampling rate must be > 0, noise and pre-contact travel >= 0");
     const double v = speed / 60.0;
     const double peak = c.peak_force_N();
     std::mt19937_64 g(seed);
     std::normal_distribution<double> e(0.0, noise_percent / 100.0 * peak);
-    std::string s = "# SYNTHETIC recording made by demcal's fibre-bundle stand-in (not a laboratory test)\n";
+    std::string s = "# SYNTHETIC recording made by demcal (not a laboratory test)\n";
     s += "# how it was made: " + how + "\n";
     s += fmt::format("# speed: {} mm/min\n", speed);
     s += "Time,Extension,Load\n(sec),(mm),(N)\n";
-    const double t_end = (pre_mm + c.displacement_mm.back()) / v;
-    for (double t = 0; t <= t_end; t += 1.0 / hz) {
+    const double x0 = c.displacement_mm.front();
+    const double t_end = (pre_mm + c.displacement_mm.back() - x0) / v;
+    const std::size_t n = static_cast<std::size_t>(t_end * hz);
+    for (std::size_t k = 0; k <= n; ++k) {
+        const double t = k / hz;
         const double x = t * v;
         const double xs = x - pre_mm;
         double f = 0;
-        if (xs > 0) f = interpolate(c.displacement_mm, c.force_N, {xs})[0];
+        if (xs > 0) f = interpolate(c.displacement_mm, c.force_N, {xs + x0})[0];
         s += fmt::format("{:.5f},{:.5f},{:.5f}\n", t, x, f + baseline + e(g));
     }
     return s;
+}
+
+std::string synthetic_recording_csv(const BundleParams& truth, double speed, double noise_percent, double hz, double baseline, double pre_mm,
+                                    std::uint64_t seed, const std::string& how) {
+    return synthetic_recording_csv(bundle_curve(truth, speed), speed, noise_percent, hz, baseline, pre_mm, seed, how);
 }
 
 namespace {

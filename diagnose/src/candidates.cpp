@@ -20,6 +20,18 @@ double weibull_modulus_for_cv(double cv) {
     return std::sqrt(lo * hi);
 }
 
+std::vector<double> smoothed(const std::vector<double>& x, const std::vector<double>& f, double h) {
+    std::vector<double> out(f.size());
+    std::size_t lo = 0, hi = 0;
+    double sum = 0;
+    for (std::size_t i = 0; i < f.size(); ++i) {
+        while (hi < f.size() && x[hi] <= x[i] + h) sum += f[hi++];
+        while (x[lo] < x[i] - h) sum -= f[lo++];
+        out[i] = sum / static_cast<double>(hi - lo);
+    }
+    return out;
+}
+
 void series_element(CurveXY& c, const std::function<double(double)>& delta) {
     double xmax = -1e300;
     CurveXY out;
@@ -73,16 +85,21 @@ std::vector<Candidate> make_registry() {
     {
         Candidate c;
         c.name = "blade_friction";
-        c.description = "straw-blade friction on the blade faces carried by the load cell: mu times the side force, which follows the largest cut force so far";
+        c.description = "straw-blade friction on the blade faces carried by the load cell: mu times the side force, which follows the largest cut force so far (its envelope)";
         c.acts_on = "measurement chain";
         c.signature = "recording above the simulation, growing with the force and persisting after the peak (post-peak drop and tail)";
         c.parameters = {{"friction_coefficient", "-", "effective friction coefficient (mu x side-force ratio)", 0.0, 0.5, 0.1}};
         c.stage = 1;
         c.apply = [](CurveXY& cv, const double* p, double) {
+            // the side force follows the cut force's envelope, not the single bond-break spikes of
+            // a simulated curve: the running maximum of the force averaged over +-3 % of the peak travel
+            if (cv.force_N.empty()) return;
+            const std::size_t ip = std::max_element(cv.force_N.begin(), cv.force_N.end()) - cv.force_N.begin();
+            const std::vector<double> env = smoothed(cv.x_mm, cv.force_N, 0.03 * std::max(1e-9, cv.x_mm[ip]));
             double run = 0;
-            for (auto& f : cv.force_N) {
-                run = std::max(run, f);
-                f += p[0] * run;
+            for (std::size_t i = 0; i < env.size(); ++i) {
+                run = std::max(run, env[i]);
+                cv.force_N[i] += p[0] * run;
             }
         };
         r.push_back(c);

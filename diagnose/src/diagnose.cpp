@@ -310,6 +310,9 @@ double nrmse(const std::vector<double>& y, const std::vector<double>& p, double 
     return std::sqrt(s / std::max<std::size_t>(1, y.size())) / std::max(1e-300, peak);
 }
 
+/// A simulated curve as the diagnosis compares it: from its first sample, forces >= 0. Its fine
+/// structure (the force drops of single bond breaks) is kept: with the calibrated parameters and the
+/// packing the recording's own, it is reproduced; averaging it out would round the peak.
 CurveXY to_xy(const dem::Curve& c) {
     CurveXY o;
     o.x_mm = c.displacement_mm;

@@ -60,8 +60,13 @@ struct BenchResult {
 };
 BenchResult run_bench(const BenchOptions& o);
 
-/// A synthetic recording (CSV text, labelled synthetic) from a bundle curve with noise, sampling,
-/// baseline offset and pre-contact travel.
+/// A synthetic recording (CSV text, labelled synthetic, Instron-style columns with a units row and
+/// the speed in the preamble) of any simulated curve: white noise of noise_percent of its peak,
+/// sampled at sampling_hz, a baseline offset, pre-contact travel. `calibrate synthesize-recording`
+/// makes one from a `calibrate simulate` curve (with a measurement-chain effect applied first).
+std::string synthetic_recording_csv(const dem::Curve& curve, double speed_mm_min, double noise_percent, double sampling_hz, double baseline_N,
+                                    double precontact_mm, std::uint64_t seed, const std::string& how_made);
+/// The same from a bundle curve.
 std::string synthetic_recording_csv(const BundleParams& truth, double speed_mm_min, double noise_percent, double sampling_hz,
                                     double baseline_N, double precontact_mm, std::uint64_t seed, const std::string& how_made);
 

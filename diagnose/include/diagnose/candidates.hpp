@@ -56,6 +56,9 @@ const Candidate& candidate(const std::string& name);  ///< throws std::invalid_a
 /// monotone travel (a snap-back becomes a vertical drop, as a displacement-controlled machine sees it).
 void series_element(CurveXY& c, const std::function<double(double)>& delta_mm);
 
+/// Moving average over +-h mm (on the curve's own grid, uniform or not).
+std::vector<double> smoothed(const std::vector<double>& x, const std::vector<double>& f, double h);
+
 /// Coefficient of variation of a Weibull variable with modulus m, and its inverse (m for a CV).
 double weibull_cv(double m);
 double weibull_modulus_for_cv(double cv);
