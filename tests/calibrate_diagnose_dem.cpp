@@ -1,0 +1,78 @@
+// calibrate diagnose with the DEM end to end (examples/rice_straw/quick.toml, ~1 min): a recording
+// made from the calibrated model's own simulation with a machine compliance concealed
+// (calibrate synthesize-recording), diagnosed blind with all six candidates; and the parameter-set
+// checks against the config. Needs dem_core in the build.
+#include "calibrate_support.hpp"
+
+#include <doctest/doctest.h>
+
+#include <cmath>
+
+using namespace support;
+
+#if __has_include(<dem/simulation.hpp>)
+namespace {
+const std::string src = DEMCAL_SOURCE_DIR;
+const std::string quick = src + "/examples/rice_straw/quick.toml";
+const std::string params = std::string(DEMCAL_TEST_DATA) + "/quick_params.toml";
+// quick.toml's fixed keys and the parameter set, as calibrate simulate overrides (the diagnosis
+// simulates the whole travel: no force-drop stop)
+const std::string model =
+    " --set particles.length_mm=16 --set walls.blade.center_mm=[4.0,0.0,8.0] --set simulation.speed_scale=2000"
+    " --set output.vtk_every_steps=0 --set particles.jitter_fraction=0.05 --set stop.force_drop_fraction=0"
+    " --set bonds.normal_stiffness_N_m3=3.092e10 --set bonds.tangential_stiffness_N_m3=4.452e10"
+    " --set bonds.critical_normal_stress_Pa=2e6 --set bonds.critical_tangential_stress_Pa=2e6 --set bonds.radius_mm=0.496";
+}  // namespace
+
+TEST_CASE("diagnose with the DEM: a concealed machine compliance is named, its size recovered, the report written") {
+    const fs::path dir = scratch("diagnose_dem");
+    auto o = cli("simulate " + src + "/examples/rice_straw/shear.toml" + model + " --out " + (dir / "sim").string());
+    REQUIRE_MESSAGE(o.exit_code == 0, o.err);
+    // 0.03 mm/N: 0.8 mm of frame deflection at the ~26 N peak, 2 % noise, 100 Hz, a 0.6 N offset
+    o = cli("synthesize-recording --curve " + (dir / "sim" / "curve.csv").string() +
+            " --speed 240 --effect machine_compliance=0.03 --noise-percent 2 --hz 100 --baseline-N 0.6 --seed 3 --out " +
+            (dir / "rec.csv").string());
+    REQUIRE_MESSAGE(o.exit_code == 0, o.err);
+    CHECK(slurp(dir / "rec.csv").find("SYNTHETIC") != std::string::npos);
+    o = cli("diagnose --config " + quick + " --params " + params + " --recording " + (dir / "rec.csv").string() + " --out " +
+            (dir / "diag").string());
+    REQUIRE_MESSAGE(o.exit_code == 0, o.err);
+    const auto j = nlohmann::json::parse(slurp(dir / "diag" / "diagnosis.json"));
+    CHECK(j["verdict"]["missing_physics"] == "machine_compliance");
+    const double C = j["verdict"]["parameters"][0]["value"].get<double>();
+    CHECK(C == doctest::Approx(0.03).epsilon(0.20));  // issue: recovered magnitudes within 20 %
+    CHECK(j["candidates"].size() == 6);
+    CHECK(!j["mismatch"].empty());
+    CHECK(fs::exists(dir / "diag" / "report" / "index.html"));
+    CHECK(slurp(dir / "diag" / "parameters.toml").find("bonds.critical_normal_stress_Pa") != std::string::npos);
+}
+
+TEST_CASE("diagnose: a parameter set from another material or config is refused, nothing written") {
+    const fs::path dir = scratch("diagnose_dem_bad");
+    const std::string rec = src + "/examples/rice_straw/recordings/compliance_240.csv";
+    // a factor outside the config's range (a soil aggregate's stiffness, say)
+    std::string text = slurp(params);
+    const auto at = text.find("3.092e10");
+    REQUIRE(at != std::string::npos);
+    std::ofstream(dir / "other.toml") << text.replace(at, 8, "9.5e11");
+    auto o = cli("diagnose --config " + quick + " --params " + (dir / "other.toml").string() + " --recording " + rec + " --out " + (dir / "a").string());
+    CHECK(o.exit_code != 0);
+    CHECK(o.err.find("outside the config's range") != std::string::npos);
+    CHECK_FALSE(fs::exists(dir / "a" / "diagnosis.json"));
+    // a key that is neither a factor nor a fixed key of the config
+    std::ofstream(dir / "unknown.toml") << slurp(params) << "bonds.poisson = 0.3\n";
+    o = cli("diagnose --config " + quick + " --params " + (dir / "unknown.toml").string() + " --recording " + rec + " --out " + (dir / "b").string());
+    CHECK(o.exit_code != 0);
+    CHECK(o.err.find("neither a factor nor a fixed key") != std::string::npos);
+    // a factor missing
+    std::ofstream(dir / "short.toml") << "bonds.radius_mm = 0.5\n";
+    o = cli("diagnose --config " + quick + " --params " + (dir / "short.toml").string() + " --recording " + rec + " --out " + (dir / "c").string());
+    CHECK(o.exit_code != 0);
+    CHECK(o.err.find("no value for the factor") != std::string::npos);
+    // the calibrated-parameters header of another config
+    std::ofstream(dir / "header.toml") << "# Calibrated parameters: soil aggregate (peak_force_N)\n" << slurp(params);
+    o = cli("diagnose --config " + quick + " --params " + (dir / "header.toml").string() + " --recording " + rec + " --out " + (dir / "d").string());
+    CHECK(o.exit_code != 0);
+    CHECK_FALSE(fs::exists(dir / "d" / "diagnosis.json"));
+}
+#endif
