@@ -131,7 +131,7 @@ TEST_CASE("analyze without replicates has no lack-of-fit row and says why") {
     CHECK(o.out.find("replicate") != std::string::npos);
 }
 
-TEST_CASE("bad input: one line naming the file, row or option; no output file") {
+TEST_CASE("bad input: one line naming the file, row or option, and no output file") {
     const auto out = scratch() / "never.json";
     const std::string json = " --json " + out.string();
     const std::string t11 = paper("table11_box_behnken.csv");
@@ -164,7 +164,7 @@ TEST_CASE("bad input: one line naming the file, row or option; no output file") 
     SUBCASE("aliased model: a quadratic on a Plackett-Burman design") {
         check_rejected("analyze " + paper("table07_plackett_burman.csv") +
                            " --response Fm_N --factors X1,X2,X3,X4,X5 --model quadratic" + json,
-                       "alias", out);
+                       "12 runs are too few for a model of 21 terms", out);
     }
     SUBCASE("low >= high in the levels") {
         check_rejected("analyze " + t11 + " --response Fm_N --factors X1,X2,X5 --levels " +

@@ -211,7 +211,7 @@ TEST_CASE("slurm: a task killed at its time limit is resubmitted and the run end
     CHECK(differences(summary_without_timings(run_dir), local_summary()) == "");
 }
 
-TEST_CASE("slurm: a task without a result after every resubmission stops the run; a rerun resumes") {
+TEST_CASE("slurm: a task without a result after every resubmission stops the run, and a rerun resumes") {
     const fs::path state = base() / "exhausted", run_dir = state / "run";
     spit(state / "kill_5", "2");
     spit(state / "no_sacct", "");  // a cluster without accounting: the state is unknown

@@ -117,7 +117,7 @@ TEST_CASE("Chung & Ooi Test 3: the EDEM damping recovers the coefficient of rest
   }
 }
 
-TEST_CASE("Chung & Ooi Test 4: oblique impact, gross-sliding regime against impulse theory; contact-point angular momentum at small angles") {
+TEST_CASE("Chung & Ooi Test 4: oblique impact, gross-sliding regime against impulse theory, and contact-point angular momentum at small angles") {
   // Al oxide sphere (Chung & Ooi 2011 Test 4): E = 3.8e11 Pa, v = 0.23, rho = 4000, R = 2.5 mm,
   // mu = 0.092, |v| = 3.9 m/s, elastic (e = 1).
   const double nu = 0.23, G = 3.8e11 / (2 * (1 + nu)), rho = 4000, R = 2.5e-3, mu = 0.092, speed = 3.9;

@@ -26,7 +26,10 @@ int main(int argc, char** argv) {
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
-        return app.exit(e);
+        // --help and --version print as CLI11 does; a bad option is one line like every other error
+        if (e.get_exit_code() == 0) return app.exit(e);
+        fmt::print(stderr, "calibrate: error: {} (see --help)\n", e.what());
+        return e.get_exit_code();
     } catch (const std::exception& e) {
         // One line naming the file, row, key or option and what is wrong (DEVELOPERS.md, Errors).
         fmt::print(stderr, "calibrate: error: {}\n", e.what());
