@@ -121,8 +121,10 @@ diagnose::Simulator dem_simulator(const calibrate::Config& cfg, const std::map<s
             double x = std::stod(v);
             if (stiff) x *= a / b;
             else if (strength) x *= a;
-            for (const auto& [name, d] : physics)
+            for (const auto& [name, d] : physics) {
                 if (name == k) x *= 1 + d;  // a sensitivity: this factor x (1 + d)
+                if (name == "strength_scale" && strength) x *= d;
+            }
             v = fmt::format("{:.8g}", x);
         }
         return p;
@@ -138,7 +140,7 @@ diagnose::Simulator dem_simulator(const calibrate::Config& cfg, const std::map<s
             else if (name == "softening_ratio") ov.push_back(fmt::format("bonds.softening_ratio={:.8g}", value));
             else if (name == "rate_sensitivity") ov.push_back(fmt::format("bonds.rate_sensitivity={:.8g}", value));
             else if (name == "reference_speed_mm_min") ov.push_back(fmt::format("bonds.reference_rate_per_s={:.8g}", value / 60000.0 / diameter_m));
-            else if (!params.count(name)) throw diagnose::RecordingError("dem_core simulator: unknown physics '" + name + "'");
+            else if (name != "strength_scale" && !params.count(name)) throw diagnose::RecordingError("dem_core simulator: unknown physics '" + name + "'");
         }
         return ov;
     };

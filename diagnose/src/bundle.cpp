@@ -90,6 +90,7 @@ Simulator bundle_simulator(const BundleParams& nominal) {
             else if (name == "rate_sensitivity") p.rate_sensitivity = value;
             else if (name == "reference_speed_mm_min") p.reference_speed_mm_min = value;
             else if (name == "contact_stiffness") p.contact_N_mm15 *= 1 + value;
+            else if (name == "strength_scale") p.break_mm *= value;
             else throw std::invalid_argument("fibre-bundle stand-in: unknown physics '" + name + "'");
         }
         return p;
@@ -191,6 +192,7 @@ BenchResult run_bench(const BenchOptions& o) {
         const int nrec = kind == "rate_dependence" ? 2 : (U(g) < 0.5 ? 2 : 1);
         Inputs in;
         in.simulator = bundle_simulator(nominal);
+        in.nominal_speed_mm_min = 240.0;  // the speed the nominal parameters stand for
         for (int r = 0; r < nrec; ++r) {
             const double speed = (kind == "rate_dependence" || (nrec == 2 && U(g) < 0.5)) ? (r == 0 ? 240.0 : 60.0) : 240.0;
             const std::string csv = synthetic_recording_csv(t, speed, noise, hz, uni(-2, 2), uni(0.2, 0.6), o.seed * 1000 + case_no * 10 + r,

@@ -113,7 +113,11 @@ std::vector<Candidate> make_registry() {
         c.signature = "peak and post-peak differ between test speeds in proportion to log10 of the speed ratio; the elastic rise unchanged";
         c.parameters = {{"rate_sensitivity", "1/decade", "strength gain per decade of deformation rate", 0.0, 0.6, 0.1}};
         c.needs_two_speeds = true;
-        c.engine = [](const double* p, double slowest) { return Physics{{"rate_sensitivity", p[0]}, {"reference_speed_mm_min", slowest}}; };
+        // the calibrated strength is the strength at the calibration's speed: the law is normalised there
+        c.engine = [](const double* p, double slowest, double calibrated) {
+            const double gain = 1 + p[0] * std::log10(std::max(calibrated, slowest) / slowest);
+            return Physics{{"rate_sensitivity", p[0]}, {"reference_speed_mm_min", slowest}, {"strength_scale", 1 / gain}};
+        };
         r.push_back(c);
     }
     {
@@ -124,7 +128,7 @@ std::vector<Candidate> make_registry() {
         c.acts_on = "bond law (engine)";
         c.signature = "recording above the simulation in the post-peak drop (a slower, longer drop) and at the peak; the rise unchanged";
         c.parameters = {{"softening_ratio", "-", "softening deformation / deformation at the strength", 0.0, 4.0, 0.5}};
-        c.engine = [](const double* p, double) { return Physics{{"softening_ratio", p[0]}}; };
+        c.engine = [](const double* p, double, double) { return Physics{{"softening_ratio", p[0]}}; };
         r.push_back(c);
     }
     {
@@ -134,7 +138,7 @@ std::vector<Candidate> make_registry() {
         c.acts_on = "bond law (engine)";
         c.signature = "recording below the simulation at the approach to peak (a rounded, lower peak), above it in the drop (a spread-out failure)";
         c.parameters = {{"strength_cv", "-", "coefficient of variation of the bond strength (the engine's Weibull modulus m from it)", 0.0, 0.8, 0.2}};
-        c.engine = [](const double* p, double) {
+        c.engine = [](const double* p, double, double) {
             return Physics{{"strength_weibull_modulus", p[0] > 1e-4 ? weibull_modulus_for_cv(p[0]) : 0.0}};
         };
         r.push_back(c);

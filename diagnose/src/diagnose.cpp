@@ -456,6 +456,8 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
     std::iota(all.begin(), all.end(), 0);
     const double vmin = *std::min_element(speeds.begin(), speeds.end()), vmax = *std::max_element(speeds.begin(), speeds.end());
     const bool two_speeds = vmax / vmin >= o.speed_ratio_for_rate;
+    // the speed the parameters were calibrated at: the config's, else the fastest recording's
+    const double calibrated_speed = in.nominal_speed_mm_min > 0 ? in.nominal_speed_mm_min : vmax;
 
     // the located mismatch as an area: sum over windows of |mean residual| x width, N mm, relative to
     // the recording's peak (so recordings weigh alike)
@@ -591,7 +593,7 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
                 auto& curves = by_speed[v];
                 for (double value : g.values) {
                     if (value == 0.0) curves.push_back(to_xy(sims.at(v)));  // the physics off: the base simulation
-                    else curves.push_back(to_xy(in.simulator.run(v, 1.0, 1.0, cand.engine(&value, vmin))));
+                    else curves.push_back(to_xy(in.simulator.run(v, 1.0, 1.0, cand.engine(&value, vmin, calibrated_speed))));
                 }
             }
             g.shapes.resize(R);
@@ -716,7 +718,7 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
         fin.cand = &candidate(winner);
         fin.grid = fin.cand->acts_in_engine() ? &grids[wi] : nullptr;
         th = fits[wi].th;
-        if (fin.cand->acts_in_engine()) physics = fin.cand->engine(th.data() + fin.off(), vmin);
+        if (fin.cand->acts_in_engine()) physics = fin.cand->engine(th.data() + fin.off(), vmin, calibrated_speed);
     }
     for (std::size_t j = 0; j < fin.S(); ++j) physics.emplace_back(in.simulator.sensitivities[j], th[fin.sens0() + j]);
     for (std::size_t r = 0; r < R; ++r) {

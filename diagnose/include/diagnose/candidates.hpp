@@ -20,7 +20,8 @@ namespace diagnose {
 
 /// Physics handed to a simulator: engine parameter name -> value. The names a simulator must
 /// understand: strength_weibull_modulus (-), softening_ratio (-), rate_sensitivity (per decade),
-/// reference_speed_mm_min (the test speed at which the rate law gives the base strength).
+/// reference_speed_mm_min (the test speed at which the rate law gives the base strength),
+/// strength_scale (the critical stresses x this).
 using Physics = std::vector<std::pair<std::string, double>>;
 
 struct ParameterSpec {
@@ -43,8 +44,9 @@ struct Candidate {
     /// Measurement chain: modifies `c` in place for parameter values `p` at test speed `speed_mm_s`.
     std::function<void(CurveXY& c, const double* p, double speed_mm_s)> apply;
     /// Bond law: the engine physics for parameter values `p`; `slowest_speed_mm_min` is the slowest
-    /// recording's speed (the rate law's reference). Engine candidates have one parameter.
-    std::function<Physics(const double* p, double slowest_speed_mm_min)> engine;
+    /// recording's speed (the rate law's reference), `calibrated_speed_mm_min` the speed the
+    /// parameters were calibrated at (the strength there is kept). Engine candidates have one parameter.
+    std::function<Physics(const double* p, double slowest_speed_mm_min, double calibrated_speed_mm_min)> engine;
     int grid_points = 17;           ///< engine candidates: simulations over the parameter's range
     bool acts_in_engine() const { return static_cast<bool>(engine); }
 };
