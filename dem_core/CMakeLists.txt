@@ -10,6 +10,10 @@ target_link_libraries(dem_core PUBLIC OpenMP::OpenMP_CXX PRIVATE fmt::fmt tomlpl
 target_compile_options(dem_core PRIVATE $<$<CONFIG:Release>:-O3>)
 # Value-safe: sqrt without the errno call path (results unchanged; no -ffast-math), no FMA contraction.
 target_compile_options(dem_core PRIVATE -fno-math-errno -ffp-contract=off)
+# The SIMD packs (src/lanes.hpp) are passed by value only between always-inlined functions inside
+# the functions compiled for AVX2 / AVX-512: GCC's note that such values would be passed differently
+# in an out-of-line call without those instruction sets does not apply.
+target_compile_options(dem_core PRIVATE -Wno-psabi)
 demcal_warnings(dem_core)
 install(TARGETS dem_core EXPORT demcalTargets)
 install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

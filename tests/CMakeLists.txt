@@ -38,6 +38,10 @@ demcal_add_tests(surrogate surrogate doe fmt::fmt GSL::gsl)
 demcal_add_tests(calibrate calibrate_lib surrogate doe fmt::fmt)
 if(TARGET dem_core)
   demcal_add_tests(dem dem_core fmt::fmt)
+  # The bond kernel runs in AVX2 packs where the processor has them; run the bond tests once more
+  # on the SSE2 packs (DEM_CORE_SIMD=sse2), so that both paths are tested on any machine.
+  add_test(NAME "dem_bond (SSE2 packs)" COMMAND test_dem_bond WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+  set_tests_properties("dem_bond (SSE2 packs)" PROPERTIES ENVIRONMENT DEM_CORE_SIMD=sse2 LABELS unit)
 endif()
 if(TARGET diagnose)
   demcal_add_tests(diagnose diagnose dem_core fmt::fmt)

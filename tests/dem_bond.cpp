@@ -135,6 +135,62 @@ TEST_CASE("undamped bonded cluster: energy drift below 1e-6 over 1e5 steps, mome
   CHECK(dem::norm(l1 - l0) < 1e-12 * lscale);
 }
 
+TEST_CASE("bonded pairs computed in SIMD packs and one at a time agree bit for bit (brittle and extended)") {
+  // The bond kernel runs consecutive bonds in the lanes of a SIMD pack and the last few (fewer
+  // than a pack) one at a time. Independent dimers, 10 mm apart: the first three alone are all in
+  // that tail; with nine more they share packs with others. Their spheres touch (Hertz-Mindlin,
+  // sliding and rolling friction), they are shaken at random (the same for dimer k in both runs),
+  // and some bonds break: each lane must compute exactly what the scalar code computes.
+  auto run = [](int n, const dem::BondParameters& b) {
+    dem::SimulationOptions o;
+    o.local_damping = 0.05;
+    o.time_step = 5e-6;  // the automatic one sees every dimer (their lengths round differently)
+    dem::Simulation sim(o);
+    const int m = sim.add_material({"m", 1000, 1e6, 0.3});
+    for (int k = 0; k < n; ++k) {
+      sim.add_particle({10e-3 * k, 0, 0}, R, 1.2 * R, m);
+      sim.add_particle({10e-3 * k + 1.99 * R, 0, 0}, R, 1.2 * R, m);
+    }
+    sim.set_bonds(b);
+    for (int k = 0; k < n; ++k) {
+      std::mt19937_64 rng(100 + k);
+      std::normal_distribution<double> g(0.0, 1.0);
+      for (int i = 2 * k; i < 2 * k + 2; ++i) {
+        sim.set_velocity(i, {0.05 * g(rng), 0.05 * g(rng), 0.05 * g(rng)});
+        sim.set_angular_velocity(i, {50.0 * g(rng), 50.0 * g(rng), 50.0 * g(rng)});
+      }
+    }
+    sim.run(3000);
+    return sim;
+  };
+  dem::BondParameters brittle = bond(1e10, 5e9, 3e4, 3e4);
+  dem::BondParameters extended = brittle;
+  extended.softening_ratio = 1;
+  extended.strength_weibull_modulus = 3;
+  for (const dem::BondParameters& b : {brittle, extended}) {
+    const dem::Simulation alone = run(3, b), packed = run(12, b);
+    REQUIRE(alone.bond_count() == 3);
+    REQUIRE(packed.bond_count() == 12);
+    bool same = true;
+    for (int i = 0; i < 6; ++i) {
+      const Vec3 p[3] = {alone.position(i), alone.velocity(i), alone.angular_velocity(i)};
+      const Vec3 q[3] = {packed.position(i), packed.velocity(i), packed.angular_velocity(i)};
+      for (int k = 0; k < 3; ++k) same = same && p[k].x == q[k].x && p[k].y == q[k].y && p[k].z == q[k].z;
+    }
+    CHECK(same);
+    int broken = 0;
+    for (int k = 0; k < 3; ++k) {
+      CHECK(alone.bond_broken(k) == packed.bond_broken(k));
+      broken += alone.bond_broken(k);
+    }
+    CHECK(packed.broken_bond_count() > 0);  // the packs saw broken bonds
+    CHECK(packed.broken_bond_count() < 12);  // and intact ones
+    CHECK(packed.contact_count() > 0);       // and touching spheres
+    MESSAGE("broken: " << broken << " of the first 3, " << packed.broken_bond_count() << " of 12; touching "
+                       << packed.contact_count());
+  }
+}
+
 // ---------------------------------------------------------------------------------------------
 // Bond extensions: Weibull strength factors, softening, rate-dependent strength.
 

@@ -9,6 +9,8 @@
 #include <dem/simulation.hpp>
 #include <dem/vec3.hpp>
 
+#include "lanes.hpp"
+
 #include <algorithm>
 #include <limits>
 #include <cmath>
@@ -25,12 +27,17 @@ namespace dem::laws {
 //   F_n = 4/3 E* sqrt(R*) d^1.5,  S_n = 2 E* sqrt(R* d),  F_n^d = -2 sqrt(5/6) beta sqrt(S_n m*) v_n
 //   S_t = 8 G* sqrt(R* d),  F_t = -S_t xi,  F_t^d = -2 sqrt(5/6) beta sqrt(S_t m*) v_t,  |F_t| <= mu_s F_n
 //   beta = ln e / sqrt(ln^2 e + pi^2)
-struct HertzCoeffs {
-  double e_star = 0, g_star = 0;
-  double damp = 0;  // 2 sqrt(5/6) |beta|
-  double mu_s = 0, mu_r = 0;
-  double st_over_sn_sqrt = 0;  // sqrt(S_t / S_n) = sqrt(4 G* / E*)
+//
+// The contact laws are templates on the real type R (lanes.hpp): double for one contact, a pack
+// for several contacts in SIMD lanes (the bond kernel), with the same operations in each lane.
+template <class R>
+struct HertzCoeffsT {
+  R e_star{}, g_star{};
+  R damp{};  // 2 sqrt(5/6) |beta|
+  R mu_s{}, mu_r{};
+  R st_over_sn_sqrt{};  // sqrt(S_t / S_n) = sqrt(4 G* / E*)
 };
+using HertzCoeffs = HertzCoeffsT<double>;
 
 inline double damping_beta(double restitution) {
   const double l = std::log(restitution);
@@ -50,44 +57,54 @@ inline HertzCoeffs hertz_coeffs(const Material& a, const Material& b, const Pair
   return c;
 }
 
-struct HertzResult {
-  double fn_elastic = 0;  // N, elastic normal force (>= 0)
-  double fn = 0;          // N, with damping
-  Vec3 ft;                // N, tangential force on j
-  double energy = 0;      // J, stored elastic energy (normal + tangential spring)
+template <class R>
+struct HertzResultT {
+  R fn_elastic{};    // N, elastic normal force (>= 0)
+  R fn{};            // N, with damping
+  lanes::Vec<R> ft;  // N, tangential force on j
+  R energy{};        // J, stored elastic energy (normal + tangential spring)
 };
+using HertzResult = HertzResultT<double>;
 
 // overlap > 0; vrel = velocity of j's contact point relative to i's; rate_scale divides the rates
 // seen by the viscous terms (quasi-static speed scaling); xi is the tangential spring history.
-inline HertzResult hertz_mindlin(const HertzCoeffs& c, const Vec3& n, double overlap, double r_star,
-                                 double m_star_physical, const Vec3& vrel, double dt, double rate_scale,
-                                 Vec3& xi) {
-  HertzResult out;
-  const double a = std::sqrt(r_star * overlap);
-  const double sn = 2 * c.e_star * a;
-  const double st = 8 * c.g_star * a;
-  const double vn = dot(vrel, n);
+// The Coulomb branch (sliding or sticking) is selected per lane.
+template <class R>
+inline HertzResultT<R> hertz_mindlin(const HertzCoeffsT<R>& c, const lanes::Vec<R>& n, R overlap, R r_star,
+                                     R m_star_physical, const lanes::Vec<R>& vrel, double dt, double rate_scale,
+                                     lanes::Vec<R>& xi) {
+  using lanes::sel, lanes::vsqrt;
+  using V = lanes::Vec<R>;
+  HertzResultT<R> out;
+  const R a = vsqrt(r_star * overlap);
+  const R sn = 2.0 * c.e_star * a;
+  const R st = 8.0 * c.g_star * a;
+  const R vn = dot(vrel, n);
   // sqrt(S_n m*) once; sqrt(S_t m*) = sqrt(S_n m*) sqrt(4 G*/E*)
-  const double cn = c.damp * std::sqrt(sn * m_star_physical) * rate_scale;
-  const double ct = cn * c.st_over_sn_sqrt;
+  const R cn = c.damp * vsqrt(sn * m_star_physical) * rate_scale;
+  const R ct = cn * c.st_over_sn_sqrt;
   out.fn_elastic = (2.0 / 3.0) * sn * overlap;
   out.fn = out.fn_elastic - cn * vn;
   // keep the history in the current tangent plane (the contact rotates by a small angle per step;
   // the projection changes the magnitude only at second order in that angle)
   xi -= dot(xi, n) * n;
-  const Vec3 vt = vrel - vn * n;
+  const V vt = vrel - vn * n;
   xi += vt * dt;
-  const Vec3 fs = -st * xi;
-  const double limit = c.mu_s * std::max(out.fn, 0.0);
-  const double fs2 = dot(fs, fs);
-  if (fs2 > limit * limit) {  // gross sliding: the spring sits at the Coulomb limit
-    const double s = fs2 > 0 ? limit / std::sqrt(fs2) : 0.0;
-    xi *= s;
-    out.ft = fs * s;
-  } else {
-    out.ft = fs - ct * vt;
-    const double f2 = dot(out.ft, out.ft);
-    if (f2 > limit * limit) out.ft *= limit / std::sqrt(f2);
+  const V fs = -st * xi;
+  const R limit = c.mu_s * lanes::vmax(out.fn, R{});
+  const R fs2 = dot(fs, fs);
+  // gross sliding: the spring sits at the Coulomb limit; otherwise spring plus dashpot, the sum
+  // capped at the limit. Each lane needs at most one of the two scalings limit / |f|, so one
+  // square root and one division serve both.
+  const auto slide = fs2 > limit * limit;
+  out.ft = fs - ct * vt;
+  const R f2 = dot(out.ft, out.ft);
+  const auto cap = lanes::land(lanes::lnot(slide), f2 > limit * limit);
+  if (lanes::any(lanes::lor(slide, cap))) {
+    const R q = limit / vsqrt(sel(slide, fs2, f2));
+    const R s = sel(fs2 > 0, q, R{});  // sliding
+    xi = sel(slide, xi * s, xi);
+    out.ft = sel(slide, fs * s, sel(cap, out.ft * q, out.ft));
   }
   out.energy = 0.4 * out.fn_elastic * overlap + 0.5 * st * dot(xi, xi);
   return out;
@@ -95,10 +112,12 @@ inline HertzResult hertz_mindlin(const HertzCoeffs& c, const Vec3& n, double ove
 
 // Rolling friction, EDEM type A (constant directional torque): tau_i = -mu_r F_n R_i w_hat, with
 // w_hat the unit relative angular velocity (w_i - w_j). Returns the torque on i per unit R_i.
-inline Vec3 rolling_torque_unit(double mu_r, double fn_elastic, const Vec3& w_rel) {
-  const double w2 = dot(w_rel, w_rel);
-  if (mu_r <= 0 || w2 <= 1e-30) return {};
-  return (-mu_r * fn_elastic / std::sqrt(w2)) * w_rel;
+template <class R>
+inline lanes::Vec<R> rolling_torque_unit(R mu_r, R fn_elastic, const lanes::Vec<R>& w_rel) {
+  const R w2 = dot(w_rel, w_rel);
+  const auto off = lanes::lor(mu_r <= 0, w2 <= 1e-30);
+  if (lanes::all(off)) return {};
+  return lanes::sel(off, lanes::Vec<R>{}, (-mu_r * fn_elastic / lanes::vsqrt(w2)) * w_rel);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -126,30 +145,40 @@ inline BondCoeffs bond_coeffs(const BondParameters& b) {
   return c;
 }
 
-struct BondState {
-  double fn = 0;  // N, along n, positive in compression
-  Vec3 ft;        // N, tangential force on j
-  double mn = 0;  // N m, twisting moment on j about n
-  Vec3 mt;        // N m, bending moment on j
+template <class R>
+struct BondStateT {
+  R fn{};            // N, along n, positive in compression
+  lanes::Vec<R> ft;  // N, tangential force on j
+  R mn{};            // N m, twisting moment on j about n
+  lanes::Vec<R> mt;  // N m, bending moment on j
 };
+using BondState = BondStateT<double>;
 
 // Keep a shear vector in the plane normal to the bond as the bond turns (projection; the bond
 // turns by a small angle per step, so the magnitude changes only at second order).
-inline void rotate_into_plane(Vec3& v, const Vec3& n) { v -= dot(v, n) * n; }
+template <class V>
+inline void rotate_into_plane(V& v, const V& n) { v -= dot(v, n) * n; }
+
+// The stiffnesses times the time step, for parallel_bond_update.
+struct BondIncrementCoeffs {
+  double kn_dt = 0, kt_dt = 0, ktw_dt = 0, kb_dt = 0;
+};
+inline BondIncrementCoeffs bond_increment_coeffs(const BondCoeffs& c, double dt) {
+  return {c.kn * dt, c.kt * dt, c.ktw * dt, c.kb * dt};
+}
 
 // vrel: velocity of j's contact point relative to i's; wrel = w_j - w_i.
-inline void parallel_bond_update(const BondCoeffs& c, const Vec3& n, const Vec3& vrel, const Vec3& wrel,
-                                 double dt, BondState& s) {
+template <class R>
+inline void parallel_bond_update(const BondIncrementCoeffs& k, const lanes::Vec<R>& n, const lanes::Vec<R>& vrel,
+                                 const lanes::Vec<R>& wrel, BondStateT<R>& s) {
   rotate_into_plane(s.ft, n);
   rotate_into_plane(s.mt, n);
-  const double vn = dot(vrel, n);
-  const Vec3 vt = vrel - vn * n;
-  const double wn = dot(wrel, n);
-  const Vec3 wt = wrel - wn * n;
-  s.fn -= c.kn * vn * dt;
-  s.ft -= (c.kt * dt) * vt;
-  s.mn -= c.ktw * wn * dt;
-  s.mt -= (c.kb * dt) * wt;
+  const R vn = dot(vrel, n);
+  const R wn = dot(wrel, n);
+  s.fn -= k.kn_dt * vn;
+  s.ft -= k.kt_dt * (vrel - vn * n);
+  s.mn -= k.ktw_dt * wn;
+  s.mt -= k.kb_dt * (wrel - wn * n);
 }
 
 // The breakage test without square roots: sigma > sigma_c or tau > tau_c.
@@ -236,9 +265,12 @@ inline double rate_strength_gain(double rate, double rate_ref, double beta) {
 inline double filter_rate(double rate, double raw, double a) { return rate + a * (raw - rate); }
 
 // ---------------------------------------------------------------------------------------------
-// Cundall non-viscous ("local") damping of one component.
-inline double local_damping(double f, double v, double alpha) {
-  return v > 0 ? f - alpha * std::abs(f) : (v < 0 ? f + alpha * std::abs(f) : f);
+// Cundall non-viscous ("local") damping of one component (or of each lane; no branches, as the
+// velocity's sign is unpredictable).
+template <class R>
+inline R local_damping(R f, R v, double alpha) {
+  const R d = alpha * lanes::vabs(f);
+  return lanes::sel(v > 0, f - d, lanes::sel(v < 0, f + d, f));
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -10,10 +10,14 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <functional>
 #include <limits>
 #include <numbers>
 #include <random>
 #include <set>
+#include <string_view>
 
 namespace dem {
 
@@ -25,32 +29,381 @@ constexpr uint8_t kIntact = 0, kNewTensile = 1, kNewShear = 2, kBroken = 8;
 struct Slot {
   Vec3 F, T;
 };
-// Per-bond constants, set when the bonds are formed.
-struct BondGeom {
-  int i = 0, j = 0;    // ends
-  int si = 0, sj = 0;  // their slots in brow
-  double fi = 0;       // r_i / (r_i + r_j): the bond plane's position along i -> j
-  double rsum = 0;     // r_i + r_j (physical radii: Hertz-Mindlin contact when closer)
-  double rstar = 0, mstar = 0;  // contact R* and physical m*
-  int hci = 0;         // Hertz coefficients of the material pair
+// A force and a torque side by side, (F.x, F.y | F.z, T.x | T.y, T.z) in three SSE2 packs, for the
+// per-particle gather: component by component the same additions (and damping) as two Vec3s, in
+// half the instructions.
+struct Wrench {
+  lanes::Pack2 a, b, c;
+  static_assert(sizeof(Slot) == 6 * sizeof(double));
+  static Wrench of(const Slot& s) {  // its 48 bytes as three pairs
+    Wrench r;
+    const auto* bytes = reinterpret_cast<const unsigned char*>(&s);
+    std::memcpy(&r.a, bytes, 16);
+    std::memcpy(&r.b, bytes + 16, 16);
+    std::memcpy(&r.c, bytes + 32, 16);
+    return r;
+  }
+  static Wrench of(const Vec3& F, const Vec3& T) {
+    using lanes::Pack2;
+    return {Pack2{F.x, F.y}, Pack2{F.z, T.x}, Pack2{T.y, T.z}};
+  }
+  Wrench& operator+=(const Wrench& o) {
+    a += o.a;
+    b += o.b;
+    c += o.c;
+    return *this;
+  }
+  // Cundall local damping of each component against the velocity (v, w) in the same layout
+  void damp(const Wrench& vw, double alpha) {
+    a = laws::local_damping(a, vw.a, alpha);
+    b = laws::local_damping(b, vw.b, alpha);
+    c = laws::local_damping(c, vw.c, alpha);
+  }
+  Vec3 force() const { return {a[0], a[1], b[0]}; }
+  Vec3 torque() const { return {b[1], c[0], c[1]}; }
+};
+
+// The components of an array of 3-vectors in three arrays: consecutive entries load as one pack.
+struct Vec3Columns {
+  std::vector<double> x, y, z;
+  void resize(std::size_t n) { x.resize(n); y.resize(n); z.resize(n); }
+  Vec3 operator[](std::size_t k) const { return {x[k], y[k], z[k]}; }
+  void set(std::size_t k, const Vec3& v) { x[k] = v.x; y[k] = v.y; z[k] = v.z; }
+  template <class R> lanes::Vec<R> load(std::size_t k) const {
+    return {lanes::load<R>(&x[k]), lanes::load<R>(&y[k]), lanes::load<R>(&z[k])};
+  }
+  template <class R> void store(std::size_t k, const lanes::Vec<R>& v) {
+    lanes::store<R>(&x[k], v.x); lanes::store<R>(&y[k], v.y); lanes::store<R>(&z[k], v.z);
+  }
+};
+
+// Per-bond constants, set when the bonds are formed; one array per field, so that the bond kernel
+// loads a field of consecutive bonds as one pack.
+struct BondConstants {
+  std::vector<int> i, j;             // ends
+  std::vector<int> si, sj;           // their slots in brow
+  std::vector<int> hci;              // Hertz coefficients of the material pair
+  std::vector<double> fi;            // r_i / (r_i + r_j): the bond plane's position along i -> j
+  std::vector<double> rsum;          // r_i + r_j (physical radii: Hertz-Mindlin contact when closer)
+  std::vector<double> radi, radj;    // r_i, r_j
+  std::vector<double> rstar, mstar;  // contact R* and physical m*
+  void resize(std::size_t n) {
+    for (auto* a : {&i, &j, &si, &sj, &hci}) a->resize(n);
+    for (auto* a : {&fi, &rsum, &radi, &radj, &rstar, &mstar}) a->resize(n);
+  }
+};
+// The incremental state of the bonds (a laws::BondState per bond), one array per component.
+struct BondStates {
+  std::vector<double> fn, mn;
+  Vec3Columns ft, mt;
+  void resize(std::size_t n) { fn.resize(n); mn.resize(n); ft.resize(n); mt.resize(n); }
+  laws::BondState operator[](std::size_t b) const { return {fn[b], ft[b], mn[b], mt[b]}; }
+  template <class R> laws::BondStateT<R> load(std::size_t b) const {
+    return {lanes::load<R>(&fn[b]), ft.load<R>(b), lanes::load<R>(&mn[b]), mt.load<R>(b)};
+  }
+  template <class R> void store(std::size_t b, const laws::BondStateT<R>& s) {
+    lanes::store<R>(&fn[b], s.fn); ft.store<R>(b, s.ft); lanes::store<R>(&mn[b], s.mn); mt.store<R>(b, s.mt);
+  }
 };
 
 // Hertz-Mindlin between spheres i and j, unit normal n (i -> j), overlap > 0: the force on j and
-// the torques on i and j (with type A rolling friction). Always inlined: it is the inner part of the
-// hot bond kernel (which has two instantiations, so GCC's heuristics would otherwise call it).
-[[gnu::always_inline]] inline void sphere_contact(const laws::HertzCoeffs& c, const Vec3& n, double overlap, double radi, double radj,
-                           double rstar, double mstar, const Vec3& vi, const Vec3& wi, const Vec3& vj, const Vec3& wj,
-                           double dt, double rs, Vec3& xi, Vec3& F, Vec3& Ti, Vec3& Tj) {
-  const double ri = radi - 0.5 * overlap, rj = radj - 0.5 * overlap;
-  const Vec3 vrel = (vj + cross(wj, -rj * n)) - (vi + cross(wi, ri * n));
-  const laws::HertzResult h = laws::hertz_mindlin(c, n, overlap, rstar, mstar, vrel, dt, rs, xi);
-  const Vec3 nxf = cross(n, h.ft);
+// the torques on i and j (with type A rolling friction); R: one contact or a pack of them
+// (lanes.hpp). Always inlined: it is the inner part of the hot bond kernel, which has several
+// instantiations, so GCC's heuristics would otherwise call it.
+template <class R>
+[[gnu::always_inline]] inline void sphere_contact(const laws::HertzCoeffsT<R>& c, const lanes::Vec<R>& n, R overlap,
+                                                  R radi, R radj, R rstar, R mstar, const lanes::Vec<R>& vi,
+                                                  const lanes::Vec<R>& wi, const lanes::Vec<R>& vj,
+                                                  const lanes::Vec<R>& wj, double dt, double rs, lanes::Vec<R>& xi,
+                                                  lanes::Vec<R>& F, lanes::Vec<R>& Ti, lanes::Vec<R>& Tj) {
+  using V = lanes::Vec<R>;
+  const R ri = radi - 0.5 * overlap, rj = radj - 0.5 * overlap;
+  const V vrel = (vj + cross(wj, -rj * n)) - (vi + cross(wi, ri * n));
+  const laws::HertzResultT<R> h = laws::hertz_mindlin(c, n, overlap, rstar, mstar, vrel, dt, rs, xi);
+  const V nxf = cross(n, h.ft);
   Ti = -ri * nxf;
   Tj = -rj * nxf;
-  const Vec3 tu = laws::rolling_torque_unit(c.mu_r, h.fn_elastic, wi - wj);
+  const V tu = laws::rolling_torque_unit(c.mu_r, h.fn_elastic, wi - wj);
   Ti += ri * tu;
   Tj -= rj * tu;
   F = h.fn * n + h.ft;
+}
+
+// counts of the bond kernel
+struct BondCounts {
+  std::size_t newly = 0;     // bonds that broke this step
+  std::size_t touching = 0;  // bonded pairs whose spheres touch
+  BondCounts operator+(const BondCounts& o) const { return {newly + o.newly, touching + o.touching}; }
+};
+
+// One step of the bonded pairs: the parallel bond while intact, its breakage test, plus
+// Hertz-Mindlin whenever the spheres touch. pair<R>(b) handles bond b (R = double) or the bonds
+// b .. b + width<R> - 1 in the lanes of a pack: consecutive bonds, whose per-bond data lie next to
+// each other (BondConstants, BondStates), and whose ends' positions and velocities are gathered.
+// A pack computes every branch for all of its lanes and keeps per lane what the scalar code would
+// have computed (the skipped sides are masked; they may hold NaN, never stored).
+struct BondPass {
+  // per bond
+  const BondConstants* g = nullptr;
+  BondStates* s = nullptr;
+  Vec3Columns* hist = nullptr;  // Hertz-Mindlin tangential history (zero while apart)
+  uint8_t* brk = nullptr;       // kIntact, kNew*, kBroken
+  Slot* row = nullptr;          // the two row slots of each bond
+  // per particle, per material pair
+  const Vec3 *X = nullptr, *V = nullptr, *W = nullptr;
+  const laws::HertzCoeffs* hc = nullptr;
+  // constants
+  laws::BondCoeffs c;
+  laws::BondIncrementCoeffs inc;
+  double inv_area = 0, area2 = 0, r_over_j = 0, kbend2 = 0;
+  double dt = 0, rs = 0;
+  // the bond extensions (the Extended instantiation only)
+  bool weibull = false, soften = false, rated = false;
+  double wsoft = 0, beta = 0, rate_ref = 0, inv_speed = 0, rate_a = 1;
+  const double* wfac = nullptr;
+  double* rmax = nullptr;
+  double* rate = nullptr;
+
+  // lanes whose bond is intact (almost always all of them: one test for the common case)
+  template <class R> static lanes::Mask<R> intact(const uint8_t* p) {
+    if constexpr (lanes::Pack<R>) {
+      constexpr int L = lanes::width<R>;
+      static_assert(kIntact == 0);
+      const unsigned char none[L] = {};
+      if (std::memcmp(p, none, L) == 0) return lanes::Mask<R>{} == lanes::Mask<R>{};  // all lanes true
+      lanes::Mask<R> m{};
+      for (int k = 0; k < L; ++k) lanes::set_lane(m, k, p[k] == kIntact);
+      return m;
+    } else {
+      return *p == kIntact;
+    }
+  }
+  // the Hertz coefficients of each lane's material pair (one lookup when the lanes share it)
+  template <class R> laws::HertzCoeffsT<R> coeffs(const int* idx) const {
+    if constexpr (lanes::Pack<R>) {
+      constexpr int L = lanes::width<R>;
+      if (std::equal(idx + 1, idx + L, idx)) {
+        const laws::HertzCoeffs& h = hc[idx[0]];
+        using lanes::splat;
+        return {splat<R>(h.e_star), splat<R>(h.g_star), splat<R>(h.damp), splat<R>(h.mu_s), splat<R>(h.mu_r),
+                splat<R>(h.st_over_sn_sqrt)};
+      }
+      laws::HertzCoeffsT<R> r;
+      for (int k = 0; k < L; ++k) {
+        const laws::HertzCoeffs& h = hc[idx[k]];
+        r.e_star[k] = h.e_star;
+        r.g_star[k] = h.g_star;
+        r.damp[k] = h.damp;
+        r.mu_s[k] = h.mu_s;
+        r.mu_r[k] = h.mu_r;
+        r.st_over_sn_sqrt[k] = h.st_over_sn_sqrt;
+      }
+      return r;
+    } else {
+      return hc[*idx];
+    }
+  }
+
+  // The bond extensions' verdict on intact bond b after this step's increment (state s; vrel and
+  // dist: the relative velocity of its contact points and its length): whether it fails, in which
+  // mode, and the share (1 - D) of its elastic forces and moments that it transmits.
+  struct ExtendedVerdict {
+    bool fail = false, tensile = false;
+    double keep = 1;
+  };
+  ExtendedVerdict extended_rule(long b, const laws::BondState& s, const Vec3& vrel, double dist) const {
+    ExtendedVerdict r;
+    // This bond's strength is its Weibull factor times the rate gain (the gain sees the physical
+    // rate |v_rel| / L / speed_scale, filtered with the physical time constant).
+    const double base = weibull ? wfac[b] : 1.0;
+    if (rated) rate[b] = laws::filter_rate(rate[b], norm(vrel) / dist * inv_speed, rate_a);
+    // The gain is >= 1, so a bond below `seen` x its static strength (seen: the largest stress
+    // ratio it went through, 1 while elastic) gains no damage and does not break: the
+    // square-root-free test screens it, the exact ratio and the gain (a log10) are computed only
+    // beyond it.
+    const double seen = soften ? std::max(rmax[b], 1.0) : 1.0;
+    auto exceeds = [&](double sc, double tc) {  // sigma > sc or tau > tc, the brittle rule
+      const double rhs_n = sc + s.fn * inv_area;
+      r.tensile = rhs_n < 0 || kbend2 * dot(s.mt, s.mt) > rhs_n * rhs_n;
+      const double rhs_t = tc - std::abs(s.mn) * r_over_j;
+      return r.tensile || rhs_t < 0 || dot(s.ft, s.ft) > rhs_t * rhs_t * area2;
+    };
+    if (exceeds(c.sigma_c * (base * seen), c.tau_c * (base * seen))) {
+      const double strength = rated ? base * laws::rate_strength_gain(rate[b], rate_ref, beta) : base;
+      if (soften) {
+        const laws::StressRatio q = laws::bond_stress_ratio(c, s, c.sigma_c * strength, c.tau_c * strength);
+        rmax[b] = std::max(rmax[b], q.r);
+        r.fail = laws::softening_failed(rmax[b], wsoft);
+        r.tensile = q.tensile;
+      } else {
+        r.fail = !rated || exceeds(c.sigma_c * strength, c.tau_c * strength);
+      }
+    }
+    r.keep = soften && !r.fail ? laws::softening_transmitted_fraction(rmax[b], wsoft) : 1.0;
+    return r;
+  }
+
+  template <class R, bool Extended>
+  [[gnu::always_inline]] inline void pair(long b, BondCounts& counts) const {
+    using namespace lanes;
+    using V3 = Vec<R>;
+    using M = Mask<R>;
+    constexpr int L = width<R>;
+    const int *ii = &g->i[b], *jj = &g->j[b];
+    const V3 xi = gather<R>(X, ii), xj = gather<R>(X, jj);
+    const V3 d = xj - xi;
+    const R d2 = dot(d, d);
+    const R rsum = load<R>(&g->rsum[b]);
+    const M touch = d2 < rsum * rsum;
+    const M intact = BondPass::intact<R>(brk + b);
+    V3 F, Ti, Tj;
+    if (any(lor(intact, touch))) {
+      const R dist = vsqrt(d2);
+      const V3 n = d * (1.0 / dist);
+      const V3 vi = gather<R>(V, ii), vj = gather<R>(V, jj), wi = gather<R>(W, ii), wj = gather<R>(W, jj);
+      if (any(intact)) {
+        const laws::BondStateT<R> old = s->load<R>(b);
+        laws::BondStateT<R> st = old;
+        const R ri = dist * load<R>(&g->fi[b]), rj = dist - ri;
+        // (v_j + w_j x (-r_j n)) - (v_i + w_i x (r_i n))
+        const V3 vrel = (vj - vi) - cross(rj * wj + ri * wi, n);
+        const V3 wrel = wj - wi;
+        laws::parallel_bond_update(inc, n, vrel, wrel, st);
+        M fail, tensile;
+        R keep{};  // Extended: the transmitted share (1 - D) of the elastic state
+        if constexpr (!Extended) {
+          // breakage: -F_n/A + 2|M_t|R/J > sigma_c (tensile) or |F_t|/A + |M_n|R/J > tau_c (shear)
+          const R rhs_n = c.sigma_c + st.fn * inv_area;
+          tensile = lor(rhs_n < 0, kbend2 * dot(st.mt, st.mt) > rhs_n * rhs_n);
+          const R rhs_t = c.tau_c - vabs(st.mn) * r_over_j;
+          fail = lor(tensile, lor(rhs_t < 0, dot(st.ft, st.ft) > rhs_t * rhs_t * area2));
+        } else {
+          // the extensions decide one bond at a time
+          fail = M{};
+          tensile = M{};
+          for (int k = 0; k < L; ++k)
+            if (lane(intact, k)) {
+              const laws::BondState sk{lane(st.fn, k), lane<R>(st.ft, k), lane(st.mn, k), lane<R>(st.mt, k)};
+              const ExtendedVerdict e = extended_rule(b + k, sk, lane<R>(vrel, k), lane(dist, k));
+              set_lane(fail, k, e.fail);
+              set_lane(tensile, k, e.tensile);
+              set_lane(keep, k, e.keep);
+            }
+        }
+        fail = land(intact, fail);
+        const M holds = land(intact, lnot(fail));
+        const bool all_hold = all(holds);
+        if (any(holds)) {  // the bond's force and moments on the particles
+          V3 mom = st.mt + st.mn * n, ft = st.ft;
+          R fn = st.fn;
+          if constexpr (Extended) {
+            mom = keep * mom;
+            ft = keep * ft;
+            fn = keep * fn;
+          }
+          const V3 nxf = cross(n, ft);
+          F = fn * n + ft;
+          Tj = mom - rj * nxf;
+          Ti = -mom - ri * nxf;
+          if (!all_hold) {  // zero where the bond broke or is broken
+            F = sel(holds, F, V3{});
+            Tj = sel(holds, Tj, V3{});
+            Ti = sel(holds, Ti, V3{});
+          }
+        }
+        // a broken bond keeps its last state
+        if (all(intact)) s->store<R>(b, st);
+        else
+          s->store<R>(b, {sel(intact, st.fn, old.fn), sel(intact, st.ft, old.ft), sel(intact, st.mn, old.mn),
+                          sel(intact, st.mt, old.mt)});
+        if (any(fail))
+          for (int k = 0; k < L; ++k)
+            if (lane(fail, k)) {
+              brk[b + k] = lane(tensile, k) ? kNewTensile : kNewShear;
+              ++counts.newly;
+            }
+      }
+      if (any(touch)) {
+        V3 h = hist->load<R>(b), Fc, Tci, Tcj;
+        sphere_contact(coeffs<R>(&g->hci[b]), n, rsum - dist, load<R>(&g->radi[b]), load<R>(&g->radj[b]),
+                       load<R>(&g->rstar[b]), load<R>(&g->mstar[b]), vi, wi, vj, wj, dt, rs, h, Fc, Tci, Tcj);
+        F = sel(touch, F + Fc, F);
+        Ti = sel(touch, Ti + Tci, Ti);
+        Tj = sel(touch, Tj + Tcj, Tj);
+        // the history lives while the spheres touch
+        hist->store<R>(b, sel(touch, h, V3{}));
+        counts.touching += lanes::count(touch);
+      }
+    }
+    if (!any(touch)) hist->store<R>(b, V3{});  // apart: no contact history (it is zero already, or ends now)
+    // into the two row slots of each bond: (-F, T_i) for i, (F, T_j) for j
+    static_assert(sizeof(Slot) == 6 * sizeof(double));
+    double* const slots = reinterpret_cast<double*>(row);
+    scatter<R>(slots, &g->si[b], -F, Ti);
+    scatter<R>(slots, &g->sj[b], F, Tj);
+  }
+};
+
+// Bonds b0 .. b1 - 1 in packs of P; the last few (fewer than a pack) one by one.
+template <class P, bool Extended>
+[[gnu::always_inline]] inline void bond_range(const BondPass& k, long b0, long b1, BondCounts& counts) {
+  long b = b0;
+  for (; b + lanes::width<P> <= b1; b += lanes::width<P>) k.pair<P, Extended>(b, counts);
+  for (; b < b1; ++b) k.pair<double, Extended>(b, counts);
+}
+// Chunks of bonds that the threads share (a multiple of every pack width).
+constexpr long kBondChunk = 256;
+using BondRange = void (*)(const BondPass&, long, long, BondCounts&);
+template <bool Extended>
+void bonds_sse2(const BondPass& k, long b0, long b1, BondCounts& counts) {
+  bond_range<lanes::Pack2, Extended>(k, b0, b1, counts);
+}
+// The same code in packs of 4 for processors with AVX2, chosen at run time: the binary still runs
+// on any x86-64. Every lane computes the same IEEE operations as the SSE2 and the scalar code (the
+// target does not enable FMA, and -ffp-contract=off forbids contraction anyway), so the results
+// are bit-identical whichever runs. (Packs of 8 with AVX-512 were measured too, on an AMD Zen 5:
+// within 3 % of AVX2 on the idle machine and slower under load, so they are not used.)
+#if defined(__x86_64__)
+template <bool Extended>
+[[gnu::target("avx2,popcnt"), gnu::flatten]] void bonds_avx2(const BondPass& k, long b0, long b1, BondCounts& counts) {
+  bond_range<lanes::Pack4, Extended>(k, b0, b1, counts);
+}
+#endif
+// AVX2 where the processor has it, unless DEM_CORE_SIMD=sse2 (to compare the two).
+template <bool Extended>
+BondRange bonds_kernel() {
+  static const BondRange r = [] {
+#if defined(__x86_64__)
+    const char* e = std::getenv("DEM_CORE_SIMD");
+    if (!(e && std::string_view(e) == "sse2") && __builtin_cpu_supports("avx2")) return bonds_avx2<Extended>;
+#endif
+    return bonds_sse2<Extended>;
+  }();
+  return r;
+}
+
+// [0, n) in one consecutive range per thread: body(i0, i1) on `threads` OpenMP threads, or called
+// directly when threads == 1 (entering an OpenMP region costs ~1.2 us even with one thread, and a
+// step has five). The ranges' results (counts, maxima: exact in any order, so they do not depend on
+// the thread count) are combined with op.
+template <class T, class Op, class Body>
+T over_ranges(long n, int threads, T init, Op op, Body&& body) {
+  if (threads <= 1) return op(init, body(0L, n));
+  std::vector<T> part(static_cast<std::size_t>(threads), init);
+#pragma omp parallel num_threads(threads)
+  {
+    const long t = omp_get_thread_num(), nt = omp_get_num_threads();
+    part[t] = body(n * t / nt, n * (t + 1) / nt);
+  }
+  for (const T& r : part) init = op(init, r);
+  return init;
+}
+template <class Body>
+void over_ranges(long n, int threads, Body&& body) {
+  over_ranges(n, threads, 0, [](int, int) { return 0; }, [&](long i0, long i1) {
+    body(i0, i1);
+    return 0;
+  });
 }
 
 // All pairs i<j with |x_i - x_j| < cut_i + cut_j + extra, by a cell list; sorted by (i, j).
@@ -207,13 +560,12 @@ struct Simulation::Impl {
   bool bonds_pending = false, have_bonds = false;
   double bond_time = 0;
   std::vector<int> bi, bj;
-  std::vector<laws::BondState> bs;
+  BondStates bs;
   std::vector<uint8_t> broken;
   std::vector<int> boff, bidx;  // per particle: its bonds (bond << 1 | side), in bond order
-  std::vector<BondGeom> bg;     // per-bond constants (ends, row slots, lever fraction, contact R*, m*)
+  BondConstants bg;             // per-bond constants (ends, row slots, lever fraction, contact R*, m*)
   std::vector<Slot> brow;       // per particle row (boff): force and torque from each bonded pair
-  std::vector<Vec3> bxi;        // Hertz-Mindlin tangential history of bonded pairs in contact
-  std::vector<uint8_t> bact;
+  Vec3Columns bxi;              // Hertz-Mindlin tangential history of bonded pairs in contact
   std::size_t nbroken = 0;
   std::vector<BondBreak> breaks;
   // bond extensions (BondParameters::extended()); each array exists only while its option is on
@@ -324,25 +676,25 @@ struct Simulation::Impl {
     bs.resize(nb);
     broken.resize(nb, kIntact);
     bxi.resize(nb);
-    bact.resize(nb, 0);
     build_csr(n, bi, &bj, boff, bidx);
     brow.assign(static_cast<std::size_t>(boff[n]), {});
     bg.resize(nb);
     for (std::size_t b = 0; b < nb; ++b) {
-      BondGeom& g = bg[b];
       const int i = bi[b], j = bj[b];
-      g.i = i;
-      g.j = j;
-      g.rsum = rad[i] + rad[j];
-      g.fi = rad[i] / g.rsum;
-      g.rstar = rad[i] * rad[j] / g.rsum;
-      g.mstar = mphys[i] * mphys[j] / (mphys[i] + mphys[j]);
-      g.hci = static_cast<int>(mat[i] * nm + mat[j]);
+      bg.i[b] = i;
+      bg.j[b] = j;
+      bg.radi[b] = rad[i];
+      bg.radj[b] = rad[j];
+      bg.rsum[b] = rad[i] + rad[j];
+      bg.fi[b] = rad[i] / bg.rsum[b];
+      bg.rstar[b] = rad[i] * rad[j] / bg.rsum[b];
+      bg.mstar[b] = mphys[i] * mphys[j] / (mphys[i] + mphys[j]);
+      bg.hci[b] = static_cast<int>(mat[i] * nm + mat[j]);
     }
     for (int k = 0; k < boff[n]; ++k) {
       const int e = bidx[k];
-      if (e & 1) bg[e >> 1].sj = k;
-      else bg[e >> 1].si = k;
+      if (e & 1) bg.sj[e >> 1] = k;
+      else bg.si[e >> 1] = k;
     }
     setup_bond_extensions();
   }
@@ -449,10 +801,7 @@ struct Simulation::Impl {
       nj.resize(keep);
       for (std::size_t b = 0; b < pi.size(); ++b) {  // pairs bonded since the last rebuild keep their history
         const int bb = bond_between(pi[b], pj[b]);
-        if (bb >= 0 && pact[b]) {
-          bxi[bb] = pxi[b];
-          bact[bb] = pact[b];
-        }
+        if (bb >= 0 && pact[b]) bxi.set(bb, pxi[b]);
       }
     }
     std::vector<Vec3> nxi(ni.size());
@@ -507,15 +856,18 @@ struct Simulation::Impl {
   double integrate_first_half(double dt) {
     const double hdt = 0.5 * dt;
     const long n = static_cast<long>(x.size());
-    double maxd2 = 0;
-#pragma omp parallel for schedule(static) num_threads(threads_for(x.size())) reduction(max : maxd2)
-    for (long i = 0; i < n; ++i) {
-      if (!fixt[i]) v[i] += (minv[i] * hdt) * f[i];
-      if (!fixr[i]) w[i] += (iinv[i] * hdt) * t[i];
-      x[i] += dt * v[i];
-      const Vec3 d = x[i] - xref[i];
-      maxd2 = std::max(maxd2, dot(d, d));
-    }
+    auto max = [](double a, double b) { return std::max(a, b); };
+    const double maxd2 = over_ranges(n, threads_for(x.size()), 0.0, max, [&](long i0, long i1) {
+      double m = 0;
+      for (long i = i0; i < i1; ++i) {
+        if (!fixt[i]) v[i] += (minv[i] * hdt) * f[i];
+        if (!fixr[i]) w[i] += (iinv[i] * hdt) * t[i];
+        x[i] += dt * v[i];
+        const Vec3 d = x[i] - xref[i];
+        m = std::max(m, dot(d, d));
+      }
+      return m;
+    });
     return std::sqrt(maxd2);
   }
 
@@ -533,171 +885,89 @@ struct Simulation::Impl {
     const long np = static_cast<long>(pi.size());
     const std::size_t nm = mats.size();
     const double rs = 1.0 / opt.speed_scale;
-    std::size_t count = 0;
-#pragma omp parallel for schedule(static) num_threads(threads_for(pi.size())) reduction(+ : count)
-    for (long p = 0; p < np; ++p) {
-      const int i = pi[p], j = pj[p];
-      const Vec3 d = x[j] - x[i];
-      const double r = rad[i] + rad[j];
-      const double d2 = dot(d, d);
-      Slot& si = prow[ppos[2 * p]];
-      Slot& sj = prow[ppos[2 * p + 1]];
-      if (d2 >= r * r) {
-        if (pact[p]) {
-          pact[p] = 0;
-          pxi[p] = {};
-          si = {};
-          sj = {};
+    return over_ranges(np, threads_for(pi.size()), std::size_t{0}, std::plus<>(), [&](long p0, long p1) {
+      std::size_t count = 0;
+      for (long p = p0; p < p1; ++p) {
+        const int i = pi[p], j = pj[p];
+        const Vec3 d = x[j] - x[i];
+        const double r = rad[i] + rad[j];
+        const double d2 = dot(d, d);
+        Slot& si = prow[ppos[2 * p]];
+        Slot& sj = prow[ppos[2 * p + 1]];
+        if (d2 >= r * r) {
+          if (pact[p]) {
+            pact[p] = 0;
+            pxi[p] = {};
+            si = {};
+            sj = {};
+          }
+          continue;
         }
-        continue;
+        ++count;
+        pact[p] = 1;
+        const double dist = std::sqrt(d2);
+        const Vec3 n = d * (1.0 / dist);
+        Vec3 F, Ti, Tj;
+        sphere_contact(hc[mat[i] * nm + mat[j]], n, r - dist, rad[i], rad[j], rad[i] * rad[j] / r,
+                       mphys[i] * mphys[j] / (mphys[i] + mphys[j]), v[i], w[i], v[j], w[j], dt, rs, pxi[p], F, Ti, Tj);
+        si = {-F, Ti};
+        sj = {F, Tj};
       }
-      ++count;
-      pact[p] = 1;
-      const double dist = std::sqrt(d2);
-      const Vec3 n = d * (1.0 / dist);
-      Vec3 F, Ti, Tj;
-      sphere_contact(hc[mat[i] * nm + mat[j]], n, r - dist, rad[i], rad[j], rad[i] * rad[j] / r,
-                     mphys[i] * mphys[j] / (mphys[i] + mphys[j]), v[i], w[i], v[j], w[j], dt, rs, pxi[p], F, Ti, Tj);
-      si = {-F, Ti};
-      sj = {F, Tj};
-    }
-    return count;
+      return count;
+    });
   }
 
   // Bonded pairs: the parallel bond (while intact) plus Hertz-Mindlin when the spheres touch. The
-  // extended kernel (strength factors, softening, rate-dependent strength) is a separate
-  // instantiation, so the default brittle bond runs exactly the code it always did.
+  // brittle bond runs in SIMD packs of consecutive bonds; the extended kernel (strength factors,
+  // softening, rate-dependent strength) is a separate instantiation, one bond at a time. Both run
+  // the same per-bond operations (BondPass::pair), so with neutral extensions they agree bit for bit.
   std::size_t bonds(double dt) { return bext ? bond_kernel<true>(dt) : bond_kernel<false>(dt); }
 
   template <bool Extended>
   std::size_t bond_kernel(double dt) {
     const long nb = static_cast<long>(bi.size());
-    const double rs = 1.0 / opt.speed_scale;
-    const laws::BondCoeffs c = bc;
-    const double kn_dt = c.kn * dt, kt_dt = c.kt * dt, ktw_dt = c.ktw * dt, kb_dt = c.kb * dt;
-    const double inv_area = 1.0 / c.area, area2 = c.area * c.area, r_over_j = c.radius / c.polar;
-    const double kbend = 2 * c.radius / c.polar, kbend2 = kbend * kbend;
-    std::size_t newly = 0, count = 0;
-    const BondGeom* geom = bg.data();
-    laws::BondState* state = bs.data();
-    uint8_t* brk = broken.data();
-    Slot* row = brow.data();
-    const Vec3 *X = x.data(), *V = v.data(), *W = w.data();
-    // extensions (used by the Extended instantiation only)
-    const bool weibull = Extended && bp.strength_weibull_modulus > 0;
-    const bool soften = Extended && bp.softening_ratio > 0;
-    const bool rated = Extended && bp.rate_sensitivity > 0;
-    const double wsoft = bp.softening_ratio, beta = bp.rate_sensitivity, rate_ref = bp.reference_rate;
-    const double inv_speed = 1.0 / opt.speed_scale;
-    // the filter's time constant in simulated time is rate_filter_time / speed_scale
-    const double rate_a = bp.rate_filter_time > 0 ? std::min(1.0, dt * opt.speed_scale / bp.rate_filter_time) : 1.0;
-    const double* wfac = weibull ? bstr.data() : nullptr;
-    double* rmax = soften ? brmax.data() : nullptr;
-    double* rate = rated ? brate.data() : nullptr;
-#pragma omp parallel for schedule(static) num_threads(threads_for(bi.size())) reduction(+ : newly, count)
-    for (long b = 0; b < nb; ++b) {
-      const BondGeom& g = geom[b];
-      const int i = g.i, j = g.j;
-      const Vec3 d = X[j] - X[i];
-      const double d2 = dot(d, d);
-      const bool touch = d2 < g.rsum * g.rsum;
-      Vec3 F, Ti, Tj;
-      if (brk[b] == kIntact || touch) {
-        const double dist = std::sqrt(d2);
-        const Vec3 n = d * (1.0 / dist);
-        if (brk[b] == kIntact) {
-          laws::BondState& s = state[b];
-          const double ri = dist * g.fi, rj = dist - ri;
-          // (v_j + w_j x (-r_j n)) - (v_i + w_i x (r_i n))
-          const Vec3 vrel = (V[j] - V[i]) - cross(rj * W[j] + ri * W[i], n);
-          const Vec3 wrel = W[j] - W[i];
-          laws::rotate_into_plane(s.ft, n);
-          laws::rotate_into_plane(s.mt, n);
-          const double vn = dot(vrel, n);
-          const double wn = dot(wrel, n);
-          s.fn -= kn_dt * vn;
-          s.ft -= kt_dt * (vrel - vn * n);
-          s.mn -= ktw_dt * wn;
-          s.mt -= kb_dt * (wrel - wn * n);
-          if constexpr (!Extended) {
-            // breakage: -F_n/A + 2|M_t|R/J > sigma_c (tensile) or |F_t|/A + |M_n|R/J > tau_c (shear)
-            const double rhs_n = c.sigma_c + s.fn * inv_area;
-            const bool tensile = rhs_n < 0 || kbend2 * dot(s.mt, s.mt) > rhs_n * rhs_n;
-            const double rhs_t = c.tau_c - std::abs(s.mn) * r_over_j;
-            const bool shear = rhs_t < 0 || dot(s.ft, s.ft) > rhs_t * rhs_t * area2;
-            if (tensile || shear) {
-              brk[b] = tensile ? kNewTensile : kNewShear;
-              ++newly;
-            } else {
-              const Vec3 mom = s.mt + s.mn * n;
-              const Vec3 nxf = cross(n, s.ft);
-              F = s.fn * n + s.ft;
-              Tj = mom - rj * nxf;
-              Ti = -mom - ri * nxf;
-            }
-          } else {
-            // This bond's strength is its Weibull factor times the rate gain (the gain sees the
-            // physical rate |v_rel| / L / speed_scale, filtered with the physical time constant).
-            const double base = weibull ? wfac[b] : 1.0;
-            if (rated) rate[b] = laws::filter_rate(rate[b], norm(vrel) / dist * inv_speed, rate_a);
-            // The gain is >= 1, so a bond below `seen` x its static strength (seen: the largest
-            // stress ratio it went through, 1 while elastic) gains no damage and does not break:
-            // the square-root-free test screens it, the exact ratio and the gain (a log10) are
-            // computed only beyond it.
-            const double seen = soften ? std::max(rmax[b], 1.0) : 1.0;
-            bool tensile = false;
-            auto exceeds = [&](double sc, double tc) {  // sigma > sc or tau > tc, the brittle rule
-              const double rhs_n = sc + s.fn * inv_area;
-              tensile = rhs_n < 0 || kbend2 * dot(s.mt, s.mt) > rhs_n * rhs_n;
-              const double rhs_t = tc - std::abs(s.mn) * r_over_j;
-              return tensile || rhs_t < 0 || dot(s.ft, s.ft) > rhs_t * rhs_t * area2;
-            };
-            bool fail = false;
-            if (exceeds(c.sigma_c * (base * seen), c.tau_c * (base * seen))) {
-              const double strength = rated ? base * laws::rate_strength_gain(rate[b], rate_ref, beta) : base;
-              if (soften) {
-                const laws::StressRatio q = laws::bond_stress_ratio(c, s, c.sigma_c * strength, c.tau_c * strength);
-                rmax[b] = std::max(rmax[b], q.r);
-                fail = laws::softening_failed(rmax[b], wsoft);
-                tensile = q.tensile;
-              } else {
-                fail = !rated || exceeds(c.sigma_c * strength, c.tau_c * strength);
-              }
-            }
-            // 1 - D, the transmitted share of the (undamaged) elastic state
-            const double keep = soften && !fail ? laws::softening_transmitted_fraction(rmax[b], wsoft) : 1.0;
-            if (fail) {
-              brk[b] = tensile ? kNewTensile : kNewShear;
-              ++newly;
-            } else {
-              const Vec3 mom = keep * (s.mt + s.mn * n);
-              const Vec3 ftk = keep * s.ft;
-              const Vec3 nxf = cross(n, ftk);
-              F = (keep * s.fn) * n + ftk;
-              Tj = mom - rj * nxf;
-              Ti = -mom - ri * nxf;
-            }
-          }
-        }
-        if (touch) {
-          ++count;
-          bact[b] = 1;
-          Vec3 Fc, Tci, Tcj;
-          sphere_contact(hc[g.hci], n, g.rsum - dist, rad[i], rad[j], g.rstar, g.mstar, V[i], W[i], V[j], W[j], dt, rs,
-                         bxi[b], Fc, Tci, Tcj);
-          F += Fc;
-          Ti += Tci;
-          Tj += Tcj;
-        }
-      }
-      if (!touch && bact[b]) {
-        bact[b] = 0;
-        bxi[b] = {};
-      }
-      row[g.si] = {-F, Ti};
-      row[g.sj] = {F, Tj};
+    BondPass k;
+    k.g = &bg;
+    k.s = &bs;
+    k.hist = &bxi;
+    k.brk = broken.data();
+    k.row = brow.data();
+    k.X = x.data();
+    k.V = v.data();
+    k.W = w.data();
+    k.hc = hc.data();
+    k.c = bc;
+    k.inc = laws::bond_increment_coeffs(bc, dt);
+    k.inv_area = 1.0 / bc.area;
+    k.area2 = bc.area * bc.area;
+    k.r_over_j = bc.radius / bc.polar;
+    const double kbend = 2 * bc.radius / bc.polar;
+    k.kbend2 = kbend * kbend;
+    k.dt = dt;
+    k.rs = 1.0 / opt.speed_scale;
+    if constexpr (Extended) {
+      k.weibull = bp.strength_weibull_modulus > 0;
+      k.soften = bp.softening_ratio > 0;
+      k.rated = bp.rate_sensitivity > 0;
+      k.wsoft = bp.softening_ratio;
+      k.beta = bp.rate_sensitivity;
+      k.rate_ref = bp.reference_rate;
+      k.inv_speed = 1.0 / opt.speed_scale;
+      // the filter's time constant in simulated time is rate_filter_time / speed_scale
+      k.rate_a = bp.rate_filter_time > 0 ? std::min(1.0, dt * opt.speed_scale / bp.rate_filter_time) : 1.0;
+      k.wfac = k.weibull ? bstr.data() : nullptr;
+      k.rmax = k.soften ? brmax.data() : nullptr;
+      k.rate = k.rated ? brate.data() : nullptr;
     }
-    if (newly) {
+    // packs of consecutive bonds, the threads sharing chunks of kBondChunk
+    const long nchunks = (nb + kBondChunk - 1) / kBondChunk;
+    const BondRange range = bonds_kernel<Extended>();
+    const BondCounts counts = over_ranges(nchunks, threads_for(bi.size()), BondCounts{}, std::plus<>(), [&](long c0, long c1) {
+      BondCounts c;
+      range(k, c0 * kBondChunk, std::min(nb, c1 * kBondChunk), c);
+      return c;
+    });
+    if (counts.newly) {
       for (long b = 0; b < nb; ++b) {
         if (broken[b] == kNewTensile || broken[b] == kNewShear) {
           BondBreak r;
@@ -711,38 +981,39 @@ struct Simulation::Impl {
         }
       }
     }
-    return count;
+    return counts.touching;
   }
 
   void wall_contacts(double dt) {
     const long nc = static_cast<long>(cp.size());
     const std::size_t nm = mats.size();
     const double rs = 1.0 / opt.speed_scale;
-#pragma omp parallel for schedule(static) num_threads(threads_for(cp.size()))
-    for (long c = 0; c < nc; ++c) {
-      const int p = cp[c], k = cw[c];
-      const WallSpec& wl = walls[k];
-      const laws::WallHit h = laws::wall_hit(wl, x[p] - woff[k], rad[p]);
-      if (h.overlap <= 0) {
-        if (cact[c]) {
-          cact[c] = 0;
-          cxi[c] = {};
-          cF[c] = {}; cT[c] = {};
+    over_ranges(nc, threads_for(cp.size()), [&](long c0, long c1) {
+      for (long c = c0; c < c1; ++c) {
+        const int p = cp[c], k = cw[c];
+        const WallSpec& wl = walls[k];
+        const laws::WallHit h = laws::wall_hit(wl, x[p] - woff[k], rad[p]);
+        if (h.overlap <= 0) {
+          if (cact[c]) {
+            cact[c] = 0;
+            cxi[c] = {};
+            cF[c] = {}; cT[c] = {};
+          }
+          continue;
         }
-        continue;
+        cact[c] = 1;
+        const double rc = rad[p] - h.overlap;
+        const Vec3 vw = time >= wl.start_time ? wl.velocity : Vec3{};
+        const Vec3 vrel = v[p] + cross(w[p], -rc * h.n) - vw;
+        const laws::HertzCoeffs& co = hc[mat[p] * nm + wl.material];
+        const laws::HertzResult r = laws::hertz_mindlin(co, h.n, h.overlap, rad[p], mphys[p], vrel, dt, rs, cxi[c]);
+        Vec3 tq = -rc * cross(h.n, r.ft);
+        tq -= rc * laws::rolling_torque_unit(co.mu_r, r.fn_elastic, -w[p]);
+        cF[c] = r.fn * h.n + r.ft;
+        cT[c] = tq;
+        cpt[c] = x[p] - rc * h.n;
       }
-      cact[c] = 1;
-      const double rc = rad[p] - h.overlap;
-      const Vec3 vw = time >= wl.start_time ? wl.velocity : Vec3{};
-      const Vec3 vrel = v[p] + cross(w[p], -rc * h.n) - vw;
-      const laws::HertzCoeffs& co = hc[mat[p] * nm + wl.material];
-      const laws::HertzResult r = laws::hertz_mindlin(co, h.n, h.overlap, rad[p], mphys[p], vrel, dt, rs, cxi[c]);
-      Vec3 tq = -rc * cross(h.n, r.ft);
-      tq -= rc * laws::rolling_torque_unit(co.mu_r, r.fn_elastic, -w[p]);
-      cF[c] = r.fn * h.n + r.ft;
-      cT[c] = tq;
-      cpt[c] = x[p] - rc * h.n;
-    }
+    });
   }
 
   // Sum the slot forces onto each particle in fixed order (clearing the previous step's forces),
@@ -752,35 +1023,25 @@ struct Simulation::Impl {
     const long n = static_cast<long>(x.size());
     const double alpha = opt.local_damping;
     const Vec3 g = opt.gravity;
-#pragma omp parallel for schedule(static) num_threads(threads_for(x.size()))
-    for (long i = 0; i < n; ++i) {
-      Vec3 F = fext[i] + mphys[i] * g, T;
-      for (int k = boff[i]; k < boff[i + 1]; ++k) {
-        F += brow[k].F;
-        T += brow[k].T;
+    over_ranges(n, threads_for(x.size()), [&](long i0, long i1) {
+      for (long i = i0; i < i1; ++i) {
+        Wrench ft = Wrench::of(fext[i] + mphys[i] * g, {});
+        for (int k = boff[i]; k < boff[i + 1]; ++k) ft += Wrench::of(brow[k]);
+        for (int k = poff[i]; k < poff[i + 1]; ++k) ft += Wrench::of(prow[k]);
+        for (int k = coff[i]; k < coff[i + 1]; ++k) {
+          const int c = cidx[k] >> 1;
+          ft += Wrench::of(cF[c], cT[c]);
+        }
+        if (alpha > 0) ft.damp(Wrench::of(v[i], w[i]), alpha);
+        const Vec3 F = ft.force(), T = ft.torque();
+        f[i] = F;
+        t[i] = T;
+        if (dt > 0) {
+          if (!fixt[i]) v[i] += (minv[i] * hdt) * F;
+          if (!fixr[i]) w[i] += (iinv[i] * hdt) * T;
+        }
       }
-      for (int k = poff[i]; k < poff[i + 1]; ++k) {
-        F += prow[k].F;
-        T += prow[k].T;
-      }
-      for (int k = coff[i]; k < coff[i + 1]; ++k) {
-        const int c = cidx[k] >> 1;
-        F += cF[c];
-        T += cT[c];
-      }
-      if (alpha > 0) {
-        F = {laws::local_damping(F.x, v[i].x, alpha), laws::local_damping(F.y, v[i].y, alpha),
-             laws::local_damping(F.z, v[i].z, alpha)};
-        T = {laws::local_damping(T.x, w[i].x, alpha), laws::local_damping(T.y, w[i].y, alpha),
-             laws::local_damping(T.z, w[i].z, alpha)};
-      }
-      f[i] = F;
-      t[i] = T;
-      if (dt > 0) {
-        if (!fixt[i]) v[i] += (minv[i] * hdt) * F;
-        if (!fixr[i]) w[i] += (iinv[i] * hdt) * T;
-      }
-    }
+    });
   }
 
   void sensors(double dt) {
@@ -882,12 +1143,12 @@ struct Simulation::Impl {
       e.contact_elastic += 0.4 * (4.0 / 3.0) * c.e_star * a * overlap * overlap + 0.5 * 8 * c.g_star * a * dot(pxi[p], pxi[p]);
     }
     for (std::size_t b = 0; b < bi.size(); ++b) {  // bonded pairs in contact
-      const BondGeom& g = bg[b];
-      const double overlap = g.rsum - norm(x[g.j] - x[g.i]);
+      const double overlap = bg.rsum[b] - norm(x[bg.j[b]] - x[bg.i[b]]);
       if (overlap <= 0) continue;
-      const laws::HertzCoeffs& c = hc[g.hci];
-      const double a = std::sqrt(g.rstar * overlap);
-      e.contact_elastic += 0.4 * (4.0 / 3.0) * c.e_star * a * overlap * overlap + 0.5 * 8 * c.g_star * a * dot(bxi[b], bxi[b]);
+      const laws::HertzCoeffs& c = hc[bg.hci[b]];
+      const double a = std::sqrt(bg.rstar[b] * overlap);
+      const Vec3 xi = bxi[b];
+      e.contact_elastic += 0.4 * (4.0 / 3.0) * c.e_star * a * overlap * overlap + 0.5 * 8 * c.g_star * a * dot(xi, xi);
     }
     for (std::size_t c = 0; c < cp.size(); ++c) {
       const laws::WallHit h = laws::wall_hit(walls[cw[c]], x[cp[c]] - woff[cw[c]], rad[cp[c]]);
@@ -998,7 +1259,7 @@ int Simulation::add_bond(int i, int j) {
   if (!s.have_bonds) throw InputError("set_bonds() before add_bond()");
   s.bi.push_back(std::min(i, j));
   s.bj.push_back(std::max(i, j));
-  s.bs.push_back({});
+  s.bs.resize(s.bi.size());
   s.broken.push_back(kIntact);
   return static_cast<int>(s.bi.size() - 1);
 }
@@ -1035,20 +1296,20 @@ std::size_t Simulation::broken_bond_count() const { return p_->nbroken; }
 std::pair<int, int> Simulation::bond_ends(int b) const { return {p_->bi.at(b), p_->bj.at(b)}; }
 bool Simulation::bond_broken(int b) const { return p_->broken.at(b) != kIntact; }
 double Simulation::bond_normal_force(int b) const {
-  const double fn = p_->bs.at(b).fn;
+  const double fn = p_->bs.fn.at(b);
   return p_->bext ? p_->bond_transmitted_fraction(b) * fn : fn;
 }
 double Simulation::bond_damage(int b) const {
-  p_->bs.at(b);
+  p_->bs.fn.at(b);
   return 1.0 - p_->bond_transmitted_fraction(b);
 }
 double Simulation::bond_strength_factor(int b) const {
-  p_->bs.at(b);
+  p_->bs.fn.at(b);
   const Impl& s = *p_;
   return s.bp.strength_weibull_modulus > 0 && static_cast<std::size_t>(b) < s.bstr.size() ? s.bstr[b] : 1.0;
 }
 double Simulation::bond_deformation_rate(int b) const {
-  p_->bs.at(b);
+  p_->bs.fn.at(b);
   const Impl& s = *p_;
   return s.bp.rate_sensitivity > 0 && static_cast<std::size_t>(b) < s.brate.size() ? s.brate[b] : 0.0;
 }
