@@ -297,5 +297,6 @@ void register_diagnose(CLI::App& app) {
     bd->add_option("--seed", b->seed, "Seed")->capture_default_str();
     bd->add_option("--only", b->only, "One candidate only");
     bd->add_flag("--quick", b->quick, "Fewer fit starts");
+    bd->add_flag("--verbose", b->verbose, "Each case's verdict, evidence and candidate table on stderr");
     bd->callback([b]() { fmt::print("{}", diagnose::run_bench(*b).report()); });
 }

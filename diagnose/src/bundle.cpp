@@ -5,7 +5,6 @@
 
 #include <algorithm>
 #include <chrono>
-#include <cstdlib>
 #include <cmath>
 #include <map>
 #include <random>
@@ -203,7 +202,7 @@ BenchResult run_bench(const BenchOptions& o) {
         opt.starts = o.quick ? 2 : 4;
         opt.max_evaluations = o.quick ? 600 : 1500;
         const Diagnosis d = diagnose(opt, in);
-        if (std::getenv("DEMCAL_BENCH_VERBOSE")) {
+        if (o.verbose) {
             fmt::print(stderr, "case {} {}: {} — {}\n", case_no, kind, d.verdict, d.evidence);
             for (const auto& c : d.candidates)
                 fmt::print(stderr, "    {:<24} dBIC {:>9.1f} windows {} expl {:.3f} area {:.3f} cv {:.1f}/{:.1f} p0 {}\n", c.name, c.delta_bic, c.remaining_windows, c.explained_fraction, c.remaining_area, c.cv_error,

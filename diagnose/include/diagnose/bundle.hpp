@@ -45,6 +45,7 @@ struct BenchOptions {
     std::uint64_t seed = 1;
     bool quick = false;  ///< fewer fit starts (tests)
     std::string only;    ///< one candidate (empty: all)
+    bool verbose = false; ///< each case's verdict, evidence and candidate table on stderr
 };
 struct BenchCase {
     std::string truth, verdict;
