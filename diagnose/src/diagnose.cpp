@@ -231,8 +231,8 @@ std::vector<double> default_theta(const Model& m) {
 
 /// Starts that put the model's peaks on the recorded ones (the fit is not convex in the
 /// displacement scale and the onsets: a brittle cut's drop only overlaps its recorded drop when the
-/// peaks are near): from the model at th with unit scales and no shifts, (a) a and b from the mean
-/// peak force and displacement ratios, (b) a from the force ratio and b = 1 with per-recording shifts.
+/// peaks are near): from the model at th with unit scales and no corrections, (a) a and b from the
+/// mean peak force and displacement ratios, (b) a from the force ratio and b = 1.
 std::vector<std::vector<double>> peak_starts(const Model& m, const std::vector<Data>& ds, const std::vector<double>& th) {
     auto t = th;
     t[0] = t[1] = 1.0;
@@ -240,19 +240,16 @@ std::vector<std::vector<double>> peak_starts(const Model& m, const std::vector<D
     for (std::size_t r = 0; r < m.R; ++r) t[2 + m.R + r] = 0.0;
     for (std::size_t j = 0; j < m.S(); ++j) t[m.sens0() + j] = 0.0;  // the calibrated parameters as given
     double ra = 0, rb = 0;
-    std::vector<double> dx(m.R);
     for (std::size_t r = 0; r < m.R; ++r) {
         const auto p = m.predict(ds[r], r, t);
         const std::size_t ip = std::max_element(p.begin(), p.end()) - p.begin();
         const std::size_t id = std::max_element(ds[r].y.begin(), ds[r].y.end()) - ds[r].y.begin();
         ra += ds[r].y[id] / std::max(1e-12, p[ip]) / m.R;
         rb += ds[r].grid[id] / std::max(1e-12, ds[r].grid[ip]) / m.R;
-        dx[r] = ds[r].grid[ip] - ds[r].grid[id];
     }
     auto s1 = t, s2 = t;
     s1[0] = s2[0] = std::clamp(ra, 0.6, 1.6);
     s1[1] = std::clamp(rb, 0.6, 1.6);
-    (void)dx;  // onsets are anchored at the 30 % crossing: s2 keeps b = 1 and no correction
     return {s1, s2};
 }
 
@@ -298,9 +295,7 @@ std::vector<FittedParameter> intervals(const Model& m, const std::vector<Data>& 
         out.push_back(p);
     }
     // the candidate's own parameters first, then the scales, then the relative changes
-    const std::size_t ns = m.S(), nc = out.size() - 2 - ns;
-    std::rotate(out.begin(), out.begin() + 2 + ns, out.end());  // cand, scales, relative changes
-    (void)nc;
+    std::rotate(out.begin(), out.begin() + 2 + m.S(), out.end());  // cand, scales, relative changes
     return out;
 }
 
