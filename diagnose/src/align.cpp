@@ -84,6 +84,7 @@ AlignedRecording align_recording(const Recording& r, const AlignOptions& o) {
         const std::size_t nb = std::max<std::size_t>(o.min_baseline_samples, ib * 4 / 5);
         std::vector<double> seg(f.begin(), f.begin() + nb);
         baseline = median(seg);
+        a.baseline_samples = nb;
         double sx = 0, sy = 0, sxx = 0, sxy = 0;
         for (std::size_t i = 0; i < nb; ++i) {
             sx += i;
@@ -107,8 +108,15 @@ AlignedRecording align_recording(const Recording& r, const AlignOptions& o) {
         noise.rho1 = 0;
         noise.samples = n;
         noise.source = "second differences of the whole recording (pre-contact baseline too short)";
-        a.notes.push_back(fmt::format("only {} samples before contact: baseline taken as the median of the first 5 samples ({:.4g} N), "
-                                      "noise from the high-frequency residual", ib, f0));
+        a.baseline_samples = std::min<std::size_t>(5, n);
+        if (ib >= 3) {
+            // too few for a noise estimate, but the baseline is still best taken over them all
+            const std::size_t nb = std::max<std::size_t>(3, ib * 4 / 5);
+            baseline = median(std::vector<double>(f.begin(), f.begin() + nb));
+            a.baseline_samples = nb;
+        }
+        a.notes.push_back(fmt::format("only {} samples before contact: baseline taken as the median of the first {} samples ({:.4g} N), "
+                                      "noise from the high-frequency residual", ib, a.baseline_samples, baseline));
     }
     if (!(noise.sigma_N > 0)) {
         // A noiseless (synthetic) recording: a floor of 1e-6 of the peak keeps the statistics finite.

@@ -33,6 +33,7 @@ struct Data {
     double eff = 1;
     std::vector<std::vector<double>> dF;  // per sensitivity: F(parameter x 1.1) - F on sim.x_mm
     double level_N = 0, x_at_level = 0;   // the recording crosses level_N (30 % of its peak) on its rise at x_at_level
+    double baseline_se_N = 1;             // standard error of the recording's baseline (median of its pre-contact samples)
 };
 
 /// Where a curve first reaches `level` (linear between samples); the last x when it never does.
@@ -145,6 +146,11 @@ double wchi2(const Model& m, const std::vector<Data>& ds, const std::vector<std:
         double t = 0;
         for (std::size_t i = 0; i < p.size(); ++i) t += (ds[r].y[i] - p[i]) * (ds[r].y[i] - p[i]);
         s += t * ds[r].w;
+        // the baseline correction against what the pre-contact samples know of the baseline: their
+        // median is uncertain by ~1.25 sigma / sqrt(n) (a Gaussian prior, so a correction the data do
+        // not ask for costs chi-square, and a constant offset is not free to mimic friction)
+        const double b = th[2 + m.R + r] / ds[r].baseline_se_N;
+        s += b * b;
     }
     return s;
 }
@@ -423,6 +429,7 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
             }
         }
         d.eff = a.noise.efficiency();
+        d.baseline_se_N = 1.2533 * a.noise.sigma_N / std::sqrt(std::max<double>(1, static_cast<double>(a.baseline_samples) * d.eff));
         d.w = d.eff / (a.noise.sigma_N * a.noise.sigma_N);
         RecordingResult& rr = D.recordings[r];
         rr.aligned = a;

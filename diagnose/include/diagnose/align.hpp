@@ -44,6 +44,7 @@ struct AlignedRecording {
     std::vector<double> time_s;    ///< from the onset (empty without time)
     double onset_mm = 0;           ///< in the recording's own displacement
     double baseline_N = 0;
+    std::size_t baseline_samples = 0;  ///< how many samples the baseline's median was taken over
     std::size_t pre_contact_samples = 0;
     double speed_mm_min = 0;
     double sampling_hz = 0;
