@@ -76,3 +76,30 @@ TEST_CASE("diagnose: a parameter set from another material or config is refused,
     CHECK_FALSE(fs::exists(dir / "d" / "diagnosis.json"));
 }
 #endif
+
+TEST_CASE("synthesize-recording: bad input is one line naming the cause, and no recording is written") {
+    const fs::path dir = scratch("synth_bad");
+    std::ofstream(dir / "curve.csv") << "time_s,displacement_mm,force_N\n0,0,0\n0.25,1,10\n0.5,2,4\n";
+    std::ofstream(dir / "nocol.csv") << "time_s,travel_mm,force_N\n0,0,0\n";
+    const std::string out = " --out " + (dir / "r.csv").string();
+    auto o = cli("synthesize-recording --curve " + (dir / "nocol.csv").string() + " --speed 240" + out);
+    CHECK(o.exit_code != 0);
+    CHECK(o.err.find("no column 'displacement_mm'") != std::string::npos);
+    o = cli("synthesize-recording --curve " + (dir / "curve.csv").string() + " --speed 240 --effect bond_softening=1" + out);
+    CHECK(o.exit_code != 0);
+    CHECK(o.err.find("a bond-law effect; simulate it instead") != std::string::npos);
+    o = cli("synthesize-recording --curve " + (dir / "curve.csv").string() + " --speed 240 --effect seating_offset=0.2" + out);
+    CHECK(o.exit_code != 0);
+    CHECK(o.err.find("2 parameter(s) expected, got 1") != std::string::npos);
+    o = cli("synthesize-recording --curve " + (dir / "curve.csv").string() + " --speed 240 --effect gravity=1" + out);
+    CHECK(o.exit_code != 0);
+    CHECK(o.err.find("unknown candidate 'gravity'") != std::string::npos);
+    CHECK_FALSE(fs::exists(dir / "r.csv"));
+    // and a good one: labelled, with the declared speed, the effect named in its header
+    o = cli("synthesize-recording --curve " + (dir / "curve.csv").string() + " --speed 240 --effect blade_friction=0.1 --seed 2" + out);
+    REQUIRE_MESSAGE(o.exit_code == 0, o.err);
+    const std::string r = slurp(dir / "r.csv");
+    CHECK(r.find("SYNTHETIC") != std::string::npos);
+    CHECK(r.find("# speed: 240 mm/min") != std::string::npos);
+    CHECK(r.find("blade_friction=0.1 concealed") != std::string::npos);
+}

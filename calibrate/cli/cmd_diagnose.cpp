@@ -245,7 +245,7 @@ void register_diagnose(CLI::App& app) {
             if (it == head.end()) throw diagnose::RecordingError(fmt::format("{}:1: no column '{}' (a calibrate simulate curve.csv?)", y->curve, name));
             return static_cast<std::size_t>(it - head.begin());
         };
-        const std::size_t cx = col("displacement_mm"), cf = col("force_N"), ct = col("time_s");
+        const std::size_t cx = col("displacement_mm"), cf = col("force_N");
         diagnose::CurveXY xy;
         for (int ln = 2; std::getline(f, line); ++ln) {
             std::vector<std::string> cells;
@@ -255,7 +255,6 @@ void register_diagnose(CLI::App& app) {
             try {
                 xy.x_mm.push_back(std::stod(cells[cx]));
                 xy.force_N.push_back(std::stod(cells[cf]));
-                (void)ct;
             } catch (const std::exception&) {
                 throw diagnose::RecordingError(fmt::format("{}:{}: not a number", y->curve, ln));
             }
