@@ -7,6 +7,8 @@
 
 #include <fmt/format.h>
 #include <omp.h>
+#include <pthread.h>
+#include <sched.h>
 
 #include <algorithm>
 #include <cmath>
@@ -600,6 +602,28 @@ struct Simulation::Impl {
 
   int threads_for(std::size_t n) const { return n > 512 ? nthreads : 1; }
 
+  // Threads that migrate between cores lose their caches every few steps (measured here: 2 threads
+  // 1.3x faster than 1 unbound, 1.65x bound). Unless the user chose a binding (OMP_PROC_BIND,
+  // GOMP_CPU_AFFINITY), each OpenMP thread of the pool is bound once to one CPU of the process's
+  // affinity mask; the pool's threads persist between parallel regions.
+  static void pin_threads(int n) {
+    static bool done = false;
+    if (done || n <= 1 || std::getenv("OMP_PROC_BIND") || std::getenv("GOMP_CPU_AFFINITY") || std::getenv("DEM_CORE_NO_PIN")) return;
+    done = true;
+    cpu_set_t allowed;
+    if (sched_getaffinity(0, sizeof allowed, &allowed) != 0 || CPU_COUNT(&allowed) < n) return;
+    std::vector<int> cpus;
+    for (int c = 0; c < CPU_SETSIZE; ++c)
+      if (CPU_ISSET(c, &allowed)) cpus.push_back(c);
+#pragma omp parallel num_threads(n)
+    {
+      cpu_set_t one;
+      CPU_ZERO(&one);
+      CPU_SET(cpus[static_cast<std::size_t>(omp_get_thread_num()) % cpus.size()], &one);
+      pthread_setaffinity_np(pthread_self(), sizeof one, &one);
+    }
+  }
+
   void check_particle(int i) const {
     if (i < 0 || static_cast<std::size_t>(i) >= x.size()) throw InputError(fmt::format("no particle {}", i));
   }
@@ -607,6 +631,7 @@ struct Simulation::Impl {
   void prepare() {
     opt.validate();
     nthreads = opt.threads > 0 ? opt.threads : omp_get_max_threads();
+    pin_threads(nthreads);
     if (x.empty()) throw InputError("the simulation has no particles");
     const std::size_t nm = mats.size();
     for (const auto& mm : mats) mm.validate();
