@@ -12,6 +12,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <atomic>
 #include <cstdlib>
 #include <cstring>
 #include <functional>
@@ -607,9 +608,11 @@ struct Simulation::Impl {
   // GOMP_CPU_AFFINITY), each OpenMP thread of the pool is bound once to one CPU of the process's
   // affinity mask; the pool's threads persist between parallel regions.
   static void pin_threads(int n) {
-    static bool done = false;
-    if (done || n <= 1 || std::getenv("OMP_PROC_BIND") || std::getenv("GOMP_CPU_AFFINITY") || std::getenv("DEM_CORE_NO_PIN")) return;
-    done = true;
+    // once per process (the first multi-threaded simulation's team); atomic: evaluations may be
+    // prepared on several application threads at once
+    static std::atomic<bool> done{false};
+    if (n <= 1 || std::getenv("OMP_PROC_BIND") || std::getenv("GOMP_CPU_AFFINITY") || std::getenv("DEM_CORE_NO_PIN")) return;
+    if (done.exchange(true)) return;
     cpu_set_t allowed;
     if (sched_getaffinity(0, sizeof allowed, &allowed) != 0 || CPU_COUNT(&allowed) < n) return;
     std::vector<int> cpus;
