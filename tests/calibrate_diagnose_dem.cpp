@@ -94,6 +94,12 @@ TEST_CASE("synthesize-recording: bad input is one line naming the cause, and no 
     o = cli("synthesize-recording --curve " + (dir / "curve.csv").string() + " --speed 240 --effect gravity=1" + out);
     CHECK(o.exit_code != 0);
     CHECK(o.err.find("unknown candidate 'gravity'") != std::string::npos);
+    o = cli("synthesize-recording --curve " + (dir / "curve.csv").string() + " --speed 240 --effect machine_compliance=abc" + out);
+    CHECK(o.exit_code != 0);
+    CHECK(o.err.find("'abc' is not a number") != std::string::npos);
+    o = cli("synthesize-recording --curve " + (dir / "curve.csv").string() + " --speed 240 --effect machine_compliance" + out);
+    CHECK(o.exit_code != 0);
+    CHECK(o.err.find("expected NAME=P1[,P2]") != std::string::npos);
     CHECK_FALSE(fs::exists(dir / "r.csv"));
     // and a good one: labelled, with the declared speed, the effect named in its header
     o = cli("synthesize-recording --curve " + (dir / "curve.csv").string() + " --speed 240 --effect blade_friction=0.1 --seed 2" + out);

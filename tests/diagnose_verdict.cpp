@@ -136,3 +136,12 @@ TEST_CASE("bad input at diagnosis: kN taken for N, another material, speed again
         CHECK_THROWS_WITH_AS(diagnose::diagnose(o, in), doctest::Contains("the config's test at 240 mm/min"), RecordingError);
     }
 }
+
+TEST_CASE("diagnose options: out-of-range rules are refused, naming the option") {
+    Options o;
+    o.explained_area = 1.0;
+    CHECK_THROWS_WITH_AS(o.validate(), doctest::Contains("explained_area must be in [0, 1)"), RecordingError);
+    o = Options{};
+    o.profile_points = 0;
+    CHECK_THROWS_WITH_AS(o.validate(), doctest::Contains("profile_points must be >= 1"), RecordingError);
+}

@@ -4,6 +4,7 @@
 #include "commands.hpp"
 
 #include "calibrate/config.hpp"
+#include "doe/csv.hpp"
 #include "diagnose/bundle.hpp"
 #include "diagnose/diagnose.hpp"
 
@@ -231,33 +232,14 @@ void register_diagnose(CLI::App& app) {
     sy->add_option("--seed", y->seed, "Noise seed")->capture_default_str();
     sy->add_option("--out", y->out, "Recording to write (CSV)")->required();
     sy->callback([y]() {
-        // the curve: the columns displacement_mm and force_N of calibrate simulate's curve.csv
-        std::ifstream f(y->curve);
-        std::string line;
-        std::getline(f, line);
-        std::vector<std::string> head;
-        {
-            std::stringstream ss(line);
-            for (std::string c; std::getline(ss, c, ',');) head.push_back(c);
-        }
-        const auto col = [&](const std::string& name) {
-            const auto it = std::find(head.begin(), head.end(), name);
-            if (it == head.end()) throw diagnose::RecordingError(fmt::format("{}:1: no column '{}' (a calibrate simulate curve.csv?)", y->curve, name));
-            return static_cast<std::size_t>(it - head.begin());
-        };
-        const std::size_t cx = col("displacement_mm"), cf = col("force_N");
+        // the curve: the columns displacement_mm and force_N of calibrate simulate's curve.csv (doe's
+        // CSV reader: missing columns, ragged rows and non-numbers name the file and line)
+        const doe::CsvTable t = doe::read_csv(y->curve);
+        const std::size_t cx = t.column("displacement_mm"), cf = t.column("force_N");
         diagnose::CurveXY xy;
-        for (int ln = 2; std::getline(f, line); ++ln) {
-            std::vector<std::string> cells;
-            std::stringstream ss(line);
-            for (std::string c; std::getline(ss, c, ',');) cells.push_back(c);
-            if (cells.size() < head.size()) throw diagnose::RecordingError(fmt::format("{}:{}: {} cells, the header has {}", y->curve, ln, cells.size(), head.size()));
-            try {
-                xy.x_mm.push_back(std::stod(cells[cx]));
-                xy.force_N.push_back(std::stod(cells[cf]));
-            } catch (const std::exception&) {
-                throw diagnose::RecordingError(fmt::format("{}:{}: not a number", y->curve, ln));
-            }
+        for (std::size_t i = 0; i < t.n_rows(); ++i) {
+            xy.x_mm.push_back(t.number(i, cx));
+            xy.force_N.push_back(t.number(i, cf));
         }
         std::string how = fmt::format("from {} at {} mm/min", y->curve, y->speed);
         if (!y->effect.empty()) {
@@ -266,8 +248,11 @@ void register_diagnose(CLI::App& app) {
             const diagnose::Candidate& c = diagnose::candidate(y->effect.substr(0, eq));
             if (!c.apply) throw diagnose::RecordingError(fmt::format("--effect {}: a bond-law effect; simulate it instead (calibrate simulate --set bonds.KEY=VALUE)", c.name));
             std::vector<double> p;
-            std::stringstream ss(y->effect.substr(eq + 1));
-            for (std::string v; std::getline(ss, v, ',');) p.push_back(std::stod(v));
+            for (const std::string& v : doe::split_list(y->effect.substr(eq + 1))) {
+                const auto x = diagnose::parse_number(v, '.');
+                if (!x) throw diagnose::RecordingError(fmt::format("--effect {}: '{}' is not a number", c.name, v));
+                p.push_back(*x);
+            }
             if (p.size() != c.parameters.size())
                 throw diagnose::RecordingError(fmt::format("--effect {}: {} parameter(s) expected, got {}", c.name, c.parameters.size(), p.size()));
             c.apply(xy, p.data(), y->speed / 60.0);
@@ -277,13 +262,7 @@ void register_diagnose(CLI::App& app) {
         for (std::size_t i = 0; i < xy.x_mm.size(); ++i) cv.add(xy.x_mm[i] / (y->speed / 60.0), xy.x_mm[i], xy.force_N[i]);
         how += fmt::format(", {} % noise, {} Hz, baseline {} N, {} mm pre-contact, seed {}", y->noise, y->hz, y->baseline, y->pre, y->seed);
         const std::string csv = diagnose::synthetic_recording_csv(cv, y->speed, y->noise, y->hz, y->baseline, y->pre, y->seed, how);
-        const std::filesystem::path out(y->out), tmp = out.string() + ".tmp";
-        {
-            std::ofstream o(tmp);
-            o << csv;
-            if (!o) throw diagnose::RecordingError(fmt::format("{}: cannot write", tmp.string()));
-        }
-        std::filesystem::rename(tmp, out);  // atomic: no half-written recording
+        doe::write_file_atomic(y->out, csv);  // no half-written recording
         fmt::print("wrote {} ({})\n", y->out, how);
     });
 
