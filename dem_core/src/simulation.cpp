@@ -355,7 +355,7 @@ template <class P, bool Extended>
   for (; b < b1; ++b) k.pair<double, Extended>(b, counts);
 }
 // Chunks of bonds that the threads share (a multiple of every pack width).
-constexpr long kBondChunk = 256;
+constexpr long kBondChunk = 64;
 using BondRange = void (*)(const BondPass&, long, long, BondCounts&);
 template <bool Extended>
 void bonds_sse2(const BondPass& k, long b0, long b1, BondCounts& counts) {
@@ -385,18 +385,35 @@ BondRange bonds_kernel() {
   return r;
 }
 
-// [0, n) in one consecutive range per thread: body(i0, i1) on `threads` OpenMP threads, or called
-// directly when threads == 1 (entering an OpenMP region costs ~1.2 us even with one thread, and a
-// step has five). The ranges' results (counts, maxima: exact in any order, so they do not depend on
-// the thread count) are combined with op.
+// [0, n) on `threads` OpenMP threads, or in one call when threads == 1 (entering an OpenMP region
+// costs ~1.2 us even with one thread, and a step has five). Each thread owns a consecutive share
+// (its cache keeps the same particles and bonds from step to step), split into blocks it takes in
+// order; a thread that finishes its share takes the remaining blocks of the others. A thread
+// descheduled by a busy machine, or a share with more contacts, no longer holds the team at the
+// barrier: on this 2-core VM static shares left the faster thread waiting 30 % of the step (perf).
+// Each block's result (counts, maxima) is kept and they are combined in block order, so the result
+// does not depend on which thread ran which block.
 template <class T, class Op, class Body>
 T over_ranges(long n, int threads, T init, Op op, Body&& body) {
   if (threads <= 1) return op(init, body(0L, n));
-  std::vector<T> part(static_cast<std::size_t>(threads), init);
+  constexpr long kBlocksPerShare = 8;
+  const long nblocks = threads * kBlocksPerShare;
+  struct alignas(64) Cursor {
+    std::atomic<long> next{0};  // the next block of this share to be taken
+  };
+  std::vector<Cursor> share(static_cast<std::size_t>(threads));
+  std::vector<T> part(static_cast<std::size_t>(nblocks), init);
 #pragma omp parallel num_threads(threads)
   {
-    const long t = omp_get_thread_num(), nt = omp_get_num_threads();
-    part[t] = body(n * t / nt, n * (t + 1) / nt);
+    // every thread visits every share (its own first), so all blocks run even if the team is smaller
+    const long self = omp_get_thread_num();
+    for (long k = 0; k < threads; ++k) {
+      const long owner = (self + k) % threads;
+      for (long b; (b = share[owner].next.fetch_add(1, std::memory_order_relaxed)) < kBlocksPerShare;) {
+        const long blk = owner * kBlocksPerShare + b;
+        part[blk] = body(n * blk / nblocks, n * (blk + 1) / nblocks);
+      }
+    }
   }
   for (const T& r : part) init = op(init, r);
   return init;
