@@ -17,6 +17,8 @@
 #include <cstring>
 #include <functional>
 #include <limits>
+#include <memory>
+#include <tuple>
 #include <numbers>
 #include <random>
 #include <set>
@@ -385,28 +387,35 @@ BondRange bonds_kernel() {
   return r;
 }
 
-// [0, n) on `threads` OpenMP threads, or in one call when threads == 1 (entering an OpenMP region
-// costs ~1.2 us even with one thread, and a step has five). Each thread owns a consecutive share
-// (its cache keeps the same particles and bonds from step to step), split into blocks it takes in
-// order; a thread that finishes its share takes the remaining blocks of the others. A thread
-// descheduled by a busy machine, or a share with more contacts, no longer holds the team at the
-// barrier: on this 2-core VM static shares left the faster thread waiting 30 % of the step (perf).
-// Each block's result (counts, maxima) is kept and they are combined in block order, so the result
-// does not depend on which thread ran which block.
+// A loop over [0, n) whose iterations are independent, run by a team of threads. Each thread owns
+// a consecutive share (its cache keeps the same particles and bonds from step to step), split into
+// blocks it takes in order; a thread that finishes its share takes the remaining blocks of the
+// others. A thread descheduled by a busy machine, or a share with more contacts, no longer holds the
+// team at the barrier: on this 2-core VM static shares left the faster thread waiting 30 % of the
+// step (perf). Each block's result (counts, maxima) is kept and they are combined in block order, so
+// the result does not depend on which thread ran which block.
 template <class T, class Op, class Body>
-T over_ranges(long n, int threads, T init, Op op, Body&& body) {
-  if (threads <= 1) return op(init, body(0L, n));
-  constexpr long kBlocksPerShare = 8;
-  const long nblocks = threads * kBlocksPerShare;
+struct RangeLoop {
+  static constexpr long kBlocksPerShare = 8;
   struct alignas(64) Cursor {
     std::atomic<long> next{0};  // the next block of this share to be taken
   };
-  std::vector<Cursor> share(static_cast<std::size_t>(threads));
-  std::vector<T> part(static_cast<std::size_t>(nblocks), init);
-#pragma omp parallel num_threads(threads)
-  {
-    // every thread visits every share (its own first), so all blocks run even if the team is smaller
-    const long self = omp_get_thread_num();
+  long n;
+  T init;
+  Op op;
+  Body body;  // body(i0, i1) -> T
+  int threads = 1;
+  std::unique_ptr<Cursor[]> share;
+  std::vector<T> part;
+
+  void prepare(int team) {
+    threads = team;
+    share = std::make_unique<Cursor[]>(static_cast<std::size_t>(team));
+    part.assign(static_cast<std::size_t>(team * kBlocksPerShare), init);
+  }
+  // every thread visits every share (its own first), so all blocks run even if the team is smaller
+  void run(long self) {
+    const long nblocks = threads * kBlocksPerShare;
     for (long k = 0; k < threads; ++k) {
       const long owner = (self + k) % threads;
       for (long b; (b = share[owner].next.fetch_add(1, std::memory_order_relaxed)) < kBlocksPerShare;) {
@@ -415,8 +424,36 @@ T over_ranges(long n, int threads, T init, Op op, Body&& body) {
       }
     }
   }
-  for (const T& r : part) init = op(init, r);
-  return init;
+  T result() const {
+    T r = init;
+    for (const T& x : part) r = op(r, x);
+    return r;
+  }
+};
+template <class T, class Op, class Body>
+RangeLoop<T, Op, Body> range_loop(long n, T init, Op op, Body body) {
+  return {n, init, op, std::move(body)};
+}
+
+// Independent loops run by one team in one parallel region: a thread that has no blocks left in one
+// loop goes on to the next without waiting (the loops write disjoint outputs), so the team meets at
+// one barrier instead of one per loop. With one thread each loop is one call (entering an OpenMP
+// region costs ~1.2 us even with one thread). Returns each loop's combined result.
+template <class... L>
+auto run_together(int threads, L&&... loops) {
+  if (threads <= 1) return std::tuple{loops.op(loops.init, loops.body(0L, loops.n))...};
+  (loops.prepare(threads), ...);
+#pragma omp parallel num_threads(threads)
+  {
+    const long self = omp_get_thread_num();
+    (loops.run(self), ...);
+  }
+  return std::tuple{loops.result()...};
+}
+
+template <class T, class Op, class Body>
+T over_ranges(long n, int threads, T init, Op op, Body&& body) {
+  return std::get<0>(run_together(threads, range_loop(n, init, op, std::ref(body))));
 }
 template <class Body>
 void over_ranges(long n, int threads, Body&& body) {
@@ -926,11 +963,11 @@ struct Simulation::Impl {
   }
 
   // Hertz-Mindlin between particles that have no bond (the Verlet list).
-  std::size_t particle_contacts(double dt) {
+  auto particle_contact_loop(double dt) {
     const long np = static_cast<long>(pi.size());
     const std::size_t nm = mats.size();
     const double rs = 1.0 / opt.speed_scale;
-    return over_ranges(np, threads_for(pi.size()), std::size_t{0}, std::plus<>(), [&](long p0, long p1) {
+    return range_loop(np, std::size_t{0}, std::plus<>(), [this, nm, rs, dt](long p0, long p1) {
       std::size_t count = 0;
       for (long p = p0; p < p1; ++p) {
         const int i = pi[p], j = pj[p];
@@ -962,15 +999,9 @@ struct Simulation::Impl {
     });
   }
 
-  // Bonded pairs: the parallel bond (while intact) plus Hertz-Mindlin when the spheres touch. The
-  // brittle bond runs in SIMD packs of consecutive bonds; the extended kernel (strength factors,
-  // softening, rate-dependent strength) is a separate instantiation, one bond at a time. Both run
-  // the same per-bond operations (BondPass::pair), so with neutral extensions they agree bit for bit.
-  std::size_t bonds(double dt) { return bext ? bond_kernel<true>(dt) : bond_kernel<false>(dt); }
-
+  // The bonded pairs' pass for this step: the bond law's constants and the state it updates.
   template <bool Extended>
-  std::size_t bond_kernel(double dt) {
-    const long nb = static_cast<long>(bi.size());
+  BondPass bond_pass(double dt) {
     BondPass k;
     k.g = &bg;
     k.s = &bs;
@@ -1004,14 +1035,25 @@ struct Simulation::Impl {
       k.rmax = k.soften ? brmax.data() : nullptr;
       k.rate = k.rated ? brate.data() : nullptr;
     }
-    // packs of consecutive bonds, the threads sharing chunks of kBondChunk
+    return k;
+  }
+
+  // packs of consecutive bonds, the threads sharing chunks of kBondChunk
+  template <bool Extended>
+  auto bond_loop(const BondPass& k) const {
+    const long nb = static_cast<long>(bi.size());
     const long nchunks = (nb + kBondChunk - 1) / kBondChunk;
     const BondRange range = bonds_kernel<Extended>();
-    const BondCounts counts = over_ranges(nchunks, threads_for(bi.size()), BondCounts{}, std::plus<>(), [&](long c0, long c1) {
+    return range_loop(nchunks, BondCounts{}, std::plus<>(), [&k, range, nb](long c0, long c1) {
       BondCounts c;
       range(k, c0 * kBondChunk, std::min(nb, c1 * kBondChunk), c);
       return c;
     });
+  }
+
+  // the bonds that broke in this step's pass, in bond order
+  void record_breaks(const BondCounts& counts) {
+    const long nb = static_cast<long>(bi.size());
     if (counts.newly) {
       for (long b = 0; b < nb; ++b) {
         if (broken[b] == kNewTensile || broken[b] == kNewShear) {
@@ -1026,14 +1068,13 @@ struct Simulation::Impl {
         }
       }
     }
-    return counts.touching;
   }
 
-  void wall_contacts(double dt) {
+  auto wall_contact_loop(double dt) {
     const long nc = static_cast<long>(cp.size());
     const std::size_t nm = mats.size();
     const double rs = 1.0 / opt.speed_scale;
-    over_ranges(nc, threads_for(cp.size()), [&](long c0, long c1) {
+    return range_loop(nc, 0, [](int, int) { return 0; }, [this, nm, rs, dt](long c0, long c1) {
       for (long c = c0; c < c1; ++c) {
         const int p = cp[c], k = cw[c];
         const WallSpec& wl = walls[k];
@@ -1058,7 +1099,29 @@ struct Simulation::Impl {
         cT[c] = tq;
         cpt[c] = x[p] - rc * h.n;
       }
+      return 0;
     });
+  }
+
+  // Every interaction of the step, into its slots: Hertz-Mindlin between unbonded particles (the
+  // pair slots), the bonded pairs (parallel bond, breakage and contact: the bond slots) and the
+  // walls (the wall-contact slots). The three loops write disjoint slots and read only the
+  // positions and velocities, so one team runs them without a barrier between them. Returns the
+  // particle-particle contacts (unbonded, and bonded pairs whose spheres touch).
+  //
+  // Bonded pairs: the brittle bond runs in SIMD packs of consecutive bonds; the extended kernel
+  // (strength factors, softening, rate-dependent strength) is a separate instantiation, one bond at
+  // a time. Both run the same per-bond operations (BondPass::pair), so with neutral extensions they
+  // agree bit for bit.
+  std::size_t interactions(double dt) { return bext ? interactions<true>(dt) : interactions<false>(dt); }
+  template <bool Extended>
+  std::size_t interactions(double dt) {
+    const BondPass k = bond_pass<Extended>(dt);
+    const auto [touching, bonded, walled] = run_together(threads_for(pi.size() + bi.size() + cp.size()), particle_contact_loop(dt),
+                                                         bond_loop<Extended>(k), wall_contact_loop(dt));
+    (void)walled;
+    record_breaks(bonded);
+    return touching + bonded.touching;
   }
 
   // Sum the slot forces onto each particle in fixed order (clearing the previous step's forces),
@@ -1112,8 +1175,7 @@ struct Simulation::Impl {
   }
 
   void compute_forces(double dt) {
-    ncontacts = particle_contacts(dt) + bonds(dt);
-    wall_contacts(dt);
+    ncontacts = interactions(dt);
     gather_and_kick(0.0);
     sensors(0.0);
   }
@@ -1125,9 +1187,7 @@ struct Simulation::Impl {
     const double moved = integrate_first_half(dt);           // half-kick, drift
     const double wall_moved = move_walls(dt);                 // prescribed wall motion
     if (2 * moved > skin || moved + wall_moved > skin) build_neighbours();  // Verlet skin exceeded
-    ncontacts = particle_contacts(dt);  // Hertz-Mindlin between unbonded particles (into the pair slots)
-    ncontacts += bonds(dt);             // bonded pairs: parallel bond, breakage, contact (into the bond slots)
-    wall_contacts(dt);      // Hertz-Mindlin with walls (into the wall-contact slots)
+    ncontacts = interactions(dt);  // contacts, bonds (and their breakage), walls: into their slots
     gather_and_kick(dt);    // clear + gather forces per particle, damping, second half-kick
     time += dt;
     ++nstep;
