@@ -109,3 +109,21 @@ TEST_CASE("synthesize-recording: bad input is one line naming the cause, and no 
     CHECK(r.find("# speed: 240 mm/min") != std::string::npos);
     CHECK(r.find("blade_friction=0.1 concealed") != std::string::npos);
 }
+
+TEST_CASE("diagnose --specimens: other packings through the config's seed key give the model's specimen scatter") {
+    const fs::path dir = scratch("diagnose_dem_specimens");
+    const std::string rec = src + "/examples/rice_straw/recordings/null_240.csv";
+    auto o = cli("diagnose --config " + quick + " --params " + params + " --recording " + rec + " --specimens 2 --no-rerun --out " +
+                 (dir / "diag").string());
+    REQUIRE_MESSAGE(o.exit_code == 0, o.err);
+    const auto j = nlohmann::json::parse(slurp(dir / "diag" / "diagnosis.json"));
+    CHECK(j["verdict"]["missing_physics"] == "none");
+    // quick.toml: noise.seed_key = particles.seed with a 5 % lattice jitter; other packings scatter by a
+    // few per cent of the ~30 N peak (the calibration's packing CV is ~3 %)
+    const double s = j["recordings"][0]["specimen_scatter_rms_N"].get<double>();
+    CHECK(s > 0.1);
+    CHECK(s < 6.0);
+    o = cli("diagnose --config " + quick + " --params " + params + " --recording " + rec + " --specimens -1 --out " + (dir / "bad").string());
+    CHECK(o.exit_code != 0);
+    CHECK_FALSE(fs::exists(dir / "bad" / "diagnosis.json"));
+}

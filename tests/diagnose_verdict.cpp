@@ -8,6 +8,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <numbers>
 #include <set>
 
 using namespace diagnose;
@@ -144,4 +145,69 @@ TEST_CASE("diagnose options: out-of-range rules are refused, naming the option")
     o = Options{};
     o.profile_points = 0;
     CHECK_THROWS_WITH_AS(o.validate(), doctest::Contains("profile_points must be >= 1"), RecordingError);
+}
+
+namespace {
+// A specimen's fine structure on the stand-in: A (F / F_peak) sin(2 pi x / lambda + phase), a
+// stretch-by-stretch wiggle proportional to the force (nothing before contact), phase per specimen.
+void add_fine_structure(dem::Curve& c, double phase) {
+    const double A = 3.0, lambda = 1.0;  // N, mm
+    const double peak = c.peak_force_N();
+    for (std::size_t i = 0; i < c.size(); ++i)
+        c.force_N[i] += A * c.force_N[i] / peak * std::sin(2 * std::numbers::pi * c.displacement_mm[i] / lambda + phase);
+}
+// the stand-in simulator whose Physics {"specimen", k} is another specimen: phase 2 pi k / 5
+Simulator specimen_simulator() {
+    Simulator s = bundle_simulator(BundleParams{});
+    s.specimens = 100;
+    s.run = [run = s.run](double v, double a, double b, const Physics& physics) {
+        double k = 0;
+        Physics rest;
+        for (const auto& [name, value] : physics)
+            if (name == "specimen") k = value;
+            else rest.emplace_back(name, value);
+        dem::Curve c = run(v, a, b, rest);
+        add_fine_structure(c, 2 * std::numbers::pi * k / 5);
+        return c;
+    };
+    return s;
+}
+}  // namespace
+
+TEST_CASE("specimen scatter: a recording of another specimen is no mismatch once the model's scatter is known") {
+    // the recording: another specimen (phase pi / 5, between the simulated ones), 1 % noise, 100 Hz
+    dem::Curve truth = bundle_curve(BundleParams{}, 240);
+    add_fine_structure(truth, std::numbers::pi / 5);
+    Inputs in;
+    in.simulator = specimen_simulator();
+    in.recordings.push_back(parse_recording(synthetic_recording_csv(truth, 240, 1.0, 100, 0.5, 0.3, 9, "test"), "rec.csv"));
+    Options o;
+    o.starts = 2;
+    o.max_evaluations = 600;
+    o.rerun = false;
+    SUBCASE("without the scatter term the specimen difference is a located mismatch the refit cannot follow") {
+        o.specimens = 0;
+        const Diagnosis d = diagnose::diagnose(o, in);
+        CHECK(!d.recordings[0].windows_refit.empty());
+        CHECK(d.verdict != "none");
+        CHECK(d.recordings[0].specimen_scatter_rms_N == 0.0);
+    }
+    SUBCASE("with four other specimens it is scatter: verdict none, no window after the refit") {
+        o.specimens = 4;
+        const Diagnosis d = diagnose::diagnose(o, in);
+        CHECK(d.verdict == "none");
+        CHECK(d.recordings[0].windows_refit.empty());
+        // independent computation: five equally spaced phases give the sample variance (1/2)(5/4) A^2 g^2
+        // at every x (g = F / F_peak); twice that for two specimens: RMS = A sqrt(5/4) RMS(g) over the
+        // compared samples (20 %: the smoothing over +-5 % of the peak travel and the alignment)
+        const dem::Curve clean = bundle_curve(BundleParams{}, 240);
+        const auto g = interpolate(clean.displacement_mm, clean.force_N, d.recordings[0].aligned.x_mm);
+        double s2 = 0;
+        std::size_t n = 0;
+        for (std::size_t i = 0; i < g.size() && d.recordings[0].aligned.x_mm[i] <= clean.displacement_mm.back(); ++i, ++n)
+            s2 += g[i] * g[i] / (clean.peak_force_N() * clean.peak_force_N());
+        const double expected = 3.0 * std::sqrt(5.0 / 4.0) * std::sqrt(s2 / n);
+        CHECK(d.recordings[0].specimen_scatter_rms_N == doctest::Approx(expected).epsilon(0.2));
+        CHECK(d.to_json()["recordings"][0]["specimen_scatter_rms_N"].get<double>() > 0);
+    }
 }

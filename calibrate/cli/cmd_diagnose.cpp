@@ -31,6 +31,7 @@ struct Args {
     double speed = 0;
     bool no_rerun = false;
     int threads = 0;
+    int specimens = 0;
 };
 
 void flatten(const toml::table& t, const std::string& prefix, std::map<std::string, std::string>& out) {
@@ -134,20 +135,29 @@ diagnose::Simulator dem_simulator(const calibrate::Config& cfg, const std::map<s
     // a bond at the reference speed deforms at about v / (2 r) (the blade's speed over one particle
     // diameter), so the slowest recording's speed gives the base strength.
     const double diameter_m = 2 * s0.particles.radius;
-    auto physics_overrides = [diameter_m, params](const diagnose::Physics& physics) {
+    const std::string seed_key = cfg.noise.seed_key;
+    auto physics_overrides = [diameter_m, params, seed_key](const diagnose::Physics& physics) {
         std::vector<std::string> ov;
         for (const auto& [name, value] : physics) {
             if (name == "strength_weibull_modulus") ov.push_back(fmt::format("bonds.strength_weibull_modulus={:.8g}", value));
             else if (name == "softening_ratio") ov.push_back(fmt::format("bonds.softening_ratio={:.8g}", value));
             else if (name == "rate_sensitivity") ov.push_back(fmt::format("bonds.rate_sensitivity={:.8g}", value));
             else if (name == "reference_speed_mm_min") ov.push_back(fmt::format("bonds.reference_rate_per_s={:.8g}", value / 60000.0 / diameter_m));
-            else if (name != "strength_scale" && !params.count(name)) throw diagnose::RecordingError("dem_core simulator: unknown physics '" + name + "'");
+            else if (name == "specimen") {
+                // another specimen: the config's packing seed key (noise.seed_key) at a seed of its own
+                if (seed_key.empty()) throw diagnose::RecordingError("dem_core simulator: the config has no noise.seed_key: one specimen only");
+                ov.push_back(fmt::format("{}={}", seed_key, 1000 + static_cast<long>(value)));
+            } else if (name != "strength_scale" && !params.count(name)) throw diagnose::RecordingError("dem_core simulator: unknown physics '" + name + "'");
         }
         return ov;
     };
     diagnose::Simulator sim;
     sim.name = "dem_core: " + cfg.scenario.string();
     sim.sensitivities = sens;
+    // other specimens: other packings through the config's seed key, when the packing is seeded
+    // (a random packing, or a lattice with jitter); a plain lattice makes one specimen only
+    const bool seeded = s0.particles.packing == "random" || s0.particles.jitter_fraction > 0;
+    sim.specimens = !seed_key.empty() && seeded ? 1000 : 0;
     sim.run = [=](double speed, double a, double b, const diagnose::Physics& physics) {
         std::vector<std::string> ov = base;
         for (const auto& [k, v] : scaled(a, b, physics)) ov.push_back(k + "=" + v);
@@ -192,6 +202,9 @@ void register_diagnose(CLI::App& app) {
     sub->add_option("--candidates", a->candidates, "Candidates to test (default: all)")->delimiter(',');
     sub->add_option("--threads", a->threads, "DEM threads (0: the scenario's)");
     sub->add_flag("--no-rerun", a->no_rerun, "Skip the full after-simulation");
+    sub->add_option("--specimens", a->specimens, "Other specimens (packings, through the config's noise.seed_key) simulated per speed; their scatter is added to the noise (0: none; see docs/DIAGNOSE.md)")
+        ->capture_default_str()
+        ->check(CLI::NonNegativeNumber);
     sub->callback([a]() {
         const calibrate::Config cfg = calibrate::load_config(a->config);
         const auto params = load_params(a->params, cfg);
@@ -204,6 +217,7 @@ void register_diagnose(CLI::App& app) {
         diagnose::Options o;
         o.candidates = a->candidates;
         o.rerun = !a->no_rerun;
+        o.specimens = a->specimens;
         const diagnose::Diagnosis d = diagnose::diagnose(o, in);
         d.write(a->out);
         fmt::print("{}", d.report());

@@ -219,7 +219,7 @@ std::string Window::describe() const {
 }
 
 std::vector<Window> residual_windows(const std::vector<double>& x, const std::vector<double>& r, const Noise& noise, const Phases& ph,
-                                     const AlignOptions& o) {
+                                     const AlignOptions& o, const std::vector<double>* model_var) {
     o.validate();
     const std::size_t n = r.size();
     std::vector<Window> out;
@@ -251,7 +251,10 @@ std::vector<Window> residual_windows(const std::vector<double>& x, const std::ve
         const std::size_t m = run.b - run.a;
         if (m < static_cast<std::size_t>(o.min_window_samples)) continue;
         const double mean = std::accumulate(r.begin() + run.a, r.begin() + run.b, 0.0) / m;
-        const double se = noise.sigma_N / std::sqrt(std::max(1.0, m * eff));
+        double se2 = noise.sigma_N * noise.sigma_N / std::max(1.0, m * eff);
+        if (model_var && model_var->size() == n)
+            se2 += std::accumulate(model_var->begin() + run.a, model_var->begin() + run.b, 0.0) / m;
+        const double se = std::sqrt(se2);
         const double z = std::abs(mean) / se;
         if (z <= zc) continue;
         Window w;

@@ -34,6 +34,7 @@ struct Data {
     std::vector<std::vector<double>> dF;  // per sensitivity: F(parameter x 1.1) - F on sim.x_mm
     double level_N = 0, x_at_level = 0;   // the recording crosses level_N (30 % of its peak) on its rise at x_at_level
     double baseline_se_N = 1;             // standard error of the recording's baseline (median of its pre-contact samples)
+    std::vector<double> vm;               // N^2 per compared sample: the model's specimen-to-specimen variance (empty: none)
 };
 
 /// Where a curve first reaches `level` (linear between samples); the last x when it never does.
@@ -143,9 +144,16 @@ double wchi2(const Model& m, const std::vector<Data>& ds, const std::vector<std:
     double s = 0;
     for (std::size_t r : use) {
         const auto p = m.predict(ds[r], r, th);
-        double t = 0;
-        for (std::size_t i = 0; i < p.size(); ++i) t += (ds[r].y[i] - p[i]) * (ds[r].y[i] - p[i]);
-        s += t * ds[r].w;
+        const Data& d = ds[r];
+        if (d.vm.empty()) {
+            double t = 0;
+            for (std::size_t i = 0; i < p.size(); ++i) t += (d.y[i] - p[i]) * (d.y[i] - p[i]);
+            s += t * d.w;
+        } else {
+            // each sample against the noise's variance (per effective sample) plus the specimen variance
+            const double noise_var = 1.0 / d.w;
+            for (std::size_t i = 0; i < p.size(); ++i) s += (d.y[i] - p[i]) * (d.y[i] - p[i]) / (noise_var + d.vm[i]);
+        }
         // the baseline correction against what the pre-contact samples know of the baseline: their
         // median is uncertain by ~1.25 sigma / sqrt(n) (a Gaussian prior, so a correction the data do
         // not ask for costs chi-square, and a constant offset is not free to mimic friction)
@@ -326,6 +334,41 @@ CurveXY to_xy(const dem::Curve& c) {
 
 }  // namespace
 
+/// The model's specimen-to-specimen variance on a recording's samples (N^2). The simulated specimen
+/// and `others` (other packings, a = b = 1) give a pointwise sample variance on the simulation's
+/// displacement axis, smoothed over +-5 % of the peak travel (K + 1 curves alone scatter by
+/// sqrt(2/K)). A recording is a further specimen and the model one of them, so their difference
+/// varies by twice that. Placed on the recording's samples with the as-given alignment (the curves
+/// put on one another where they cross 30 % of the recorded peak).
+///
+/// This is conservative on purpose: the refit's scales absorb the smooth part of a specimen's
+/// difference (its peak force and travel), and the variance keeps it. The variance left after a
+/// refit of each other specimen is about 40 % of this one, but with it the bond-law candidates
+/// won on specimen differences alone: each grid simulation breaks its bonds in its own order, and
+/// choosing the grid value whose fine structure happens to match the recording's specimen gains
+/// chi-square (seen on recordings made from other packings: a softening taken for compliance).
+std::vector<double> specimen_variance(const Data& d, const std::vector<CurveXY>& others) {
+    const std::vector<double>& x = d.sim.x_mm;
+    const std::size_t n = x.size(), K = others.size();
+    std::vector<std::vector<double>> f{d.sim.force_N};
+    for (const auto& c : others) f.push_back(interpolate(c.x_mm, c.force_N, x));
+    std::vector<double> var(n, 0.0);
+    for (std::size_t i = 0; i < n; ++i) {
+        double mean = 0;
+        for (const auto& fk : f) mean += fk[i];
+        mean /= static_cast<double>(K + 1);
+        double ss = 0;
+        for (const auto& fk : f) ss += (fk[i] - mean) * (fk[i] - mean);
+        var[i] = 2.0 * ss / static_cast<double>(K);
+    }
+    const std::size_t ip = std::max_element(d.sim.force_N.begin(), d.sim.force_N.end()) - d.sim.force_N.begin();
+    var = smoothed(x, var, 0.05 * std::max(1e-6, x[ip]));
+    const double anchor = first_crossing(x, d.sim.force_N, d.level_N) - d.x_at_level;
+    std::vector<double> q(d.grid.size());
+    for (std::size_t i = 0; i < q.size(); ++i) q[i] = d.grid[i] + anchor;
+    return interpolate(x, var, q);
+}
+
 void Options::validate() const {
     align.validate();
     for (const auto& c : candidates) candidate(c);
@@ -333,6 +376,7 @@ void Options::validate() const {
     if (!(explained_area >= 0 && explained_area < 1))
         throw RecordingError(fmt::format("diagnose options: explained_area must be in [0, 1) (got {})", explained_area));
     if (profile_points < 1) throw RecordingError(fmt::format("diagnose options: profile_points must be >= 1 (got {})", profile_points));
+    if (specimens < 0) throw RecordingError(fmt::format("diagnose options: specimens must be >= 0 (got {})", specimens));
     if (starts < 1) throw RecordingError(fmt::format("diagnose options: starts must be >= 1 (got {})", starts));
     if (max_evaluations < 10) throw RecordingError(fmt::format("diagnose options: max_evaluations must be >= 10 (got {})", max_evaluations));
     if (!(scale_tolerance > 1)) throw RecordingError(fmt::format("diagnose options: scale_tolerance must be > 1 (got {})", scale_tolerance));
@@ -393,6 +437,13 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
     std::map<double, dem::Curve> sims;
     for (double v : speeds)
         if (!sims.count(v)) sims[v] = in.simulator.run(v, 1.0, 1.0, {});
+    // other specimens at each speed: the model's specimen-to-specimen scatter
+    const int n_specimens = std::min(o.specimens, in.simulator.specimens);
+    std::map<double, std::vector<CurveXY>> specimens;
+    if (n_specimens > 0)
+        for (double v : speeds)
+            if (!specimens.count(v))
+                for (int k = 1; k <= n_specimens; ++k) specimens[v].push_back(to_xy(in.simulator.run(v, 1.0, 1.0, {{"specimen", k}})));
     std::vector<Data> ds(R);
     D.recordings.resize(R);
     for (std::size_t r = 0; r < R; ++r) {
@@ -432,14 +483,20 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
         d.baseline_se_N = 1.2533 * a.noise.sigma_N / std::sqrt(std::max<double>(1, static_cast<double>(a.baseline_samples) * d.eff));
         d.w = d.eff / (a.noise.sigma_N * a.noise.sigma_N);
         RecordingResult& rr = D.recordings[r];
+
         rr.aligned = a;
         rr.sim_before_N = interpolate(d.sim.x_mm, d.sim.force_N, d.grid);
         rr.residual_before_N.resize(d.grid.size());
         for (std::size_t i = 0; i < d.grid.size(); ++i) rr.residual_before_N[i] = d.y[i] - rr.sim_before_N[i];
-        std::vector<double> xg = d.grid;
-        rr.windows = residual_windows(xg, rr.residual_before_N, a.noise, phases_of(xg, d.y), o.align);
         rr.nrmse_before = nrmse(d.y, rr.sim_before_N, a.peak_N);
     }
+    if (o.specimens > 0 && n_specimens == 0)
+        D.notes.push_back(fmt::format("specimen scatter: {} other specimen(s) asked for, but {} makes one specimen only (a packing without a seed "
+                                      "key, or an unseeded lattice): the noise alone", o.specimens, in.simulator.name));
+    if (n_specimens > 0)
+        D.notes.push_back(fmt::format("specimen scatter: {} other specimen(s) simulated per speed; their pointwise variance (x 2: the recording "
+                                      "is another specimen than the model) is added to the noise's in every chi-square and window test",
+                                      n_specimens));
     // sensitivities: one simulation per further calibrated parameter (+10 %) and speed
     {
         std::map<std::pair<double, std::size_t>, CurveXY> pert;
@@ -451,6 +508,22 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
                 for (std::size_t i = 0; i < f.size(); ++i) f[i] -= ds[r].sim.force_N[i];
                 ds[r].dF.push_back(std::move(f));
             }
+    }
+    // the baseline correction's range: 4 SD of the noise (the median of even 5 samples is within that)
+    double base_range = 0;
+    for (const auto& d : ds) base_range = std::max(base_range, 4.0 * d.a->noise.sigma_N);
+    // the specimen scatter, then the windows of the as-given simulation against noise and scatter
+    for (std::size_t r = 0; r < R; ++r) {
+        Data& d = ds[r];
+        RecordingResult& rr = D.recordings[r];
+        if (n_specimens > 0) {
+            d.vm = specimen_variance(d, specimens.at(speeds[r]));
+            double s2 = 0, mx = 0;
+            for (double v : d.vm) s2 += v, mx = std::max(mx, v);
+            rr.specimen_scatter_rms_N = std::sqrt(s2 / d.vm.size());
+            rr.specimen_scatter_max_N = std::sqrt(mx);
+        }
+        rr.windows = residual_windows(d.grid, rr.residual_before_N, d.a->noise, phases_of(d.grid, d.y), o.align, d.vm.empty() ? nullptr : &d.vm);
     }
     double n_eff = 0;
     for (const auto& d : ds) n_eff += d.grid.size() * d.eff;
@@ -476,7 +549,8 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
             const auto p = m.predict(ds[r], r, th);
             std::vector<double> res(p.size());
             for (std::size_t i = 0; i < p.size(); ++i) res[i] = ds[r].y[i] - p[i];
-            const auto w = residual_windows(ds[r].grid, res, ds[r].a->noise, phases_of(ds[r].grid, ds[r].y), o.align);
+            const auto w = residual_windows(ds[r].grid, res, ds[r].a->noise, phases_of(ds[r].grid, ds[r].y), o.align,
+                                            ds[r].vm.empty() ? nullptr : &ds[r].vm);
             count += static_cast<int>(w.size());
             last_area += area_of(w, ds[r].a->peak_N);
             if (store) {
@@ -496,9 +570,6 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
     };
 
     // the unaugmented refit
-    // the baseline correction's range: 4 SD of the noise (the median of even 5 samples is within that)
-    double base_range = 0;
-    for (const auto& d : ds) base_range = std::max(base_range, 4.0 * d.a->noise.sigma_N);
     Model base;
     base.R = R;
     base.base_range = base_range;

@@ -56,6 +56,8 @@ json Diagnosis::to_json() const {
                    {"noise_lag1_autocorrelation", r.aligned.noise.rho1}, {"noise_source", r.aligned.noise.source}, {"peak_N", r.aligned.peak_N},
                    {"nrmse_before", r.nrmse_before}, {"nrmse_after", r.nrmse_after}, {"notes", r.aligned.notes}};
         if (r.nrmse_rerun >= 0) rr["nrmse_after_full_simulation"] = r.nrmse_rerun;
+        rr["specimen_scatter_rms_N"] = r.specimen_scatter_rms_N;
+        rr["specimen_scatter_max_N"] = r.specimen_scatter_max_N;
         rr["windows_after_unaugmented_refit"] = json::array();
         for (const auto& w : r.windows_refit) rr["windows_after_unaugmented_refit"].push_back(w.describe());
         j["recordings"].push_back(rr);
@@ -86,6 +88,8 @@ std::string Diagnosis::report() const {
         s += fmt::format("{}: speed {:.4g} mm/min, {:.4g} Hz, onset {:.3g} mm, baseline {:.3g} N, noise SD {:.3g} N ({})\n", r.aligned.source,
                          r.aligned.speed_mm_min, r.aligned.sampling_hz, r.aligned.onset_mm, r.aligned.baseline_N, r.aligned.noise.sigma_N,
                          r.aligned.noise.source);
+        if (r.specimen_scatter_rms_N > 0)
+            s += fmt::format("  specimen scatter of the model: RMS {:.3g} N, up to {:.3g} N\n", r.specimen_scatter_rms_N, r.specimen_scatter_max_N);
         for (const auto& w : r.windows) s += "  " + w.describe() + "\n";
         if (r.windows.empty()) s += "  no significant residual window against the as-given simulation\n";
     }

@@ -79,8 +79,12 @@ struct Window {
 };
 
 /// Runs of one sign of the smoothed residual, split at phase boundaries, kept when |mean| / SE
-/// exceeds max(min_z, the Bonferroni z for family_alpha over the runs tested).
+/// exceeds max(min_z, the Bonferroni z for family_alpha over the runs tested). `model_variance_N2`
+/// (per sample, optional): the model's specimen-to-specimen variance. It is correlated over a
+/// window (one specimen's breaks shift a stretch of the curve), so a window's SE^2 is the noise's
+/// sigma^2 / n_eff plus the window's mean model variance, which does not shrink with the samples.
 std::vector<Window> residual_windows(const std::vector<double>& x_mm, const std::vector<double>& residual_N, const Noise& noise,
-                                     const Phases& phases, const AlignOptions& o = {});
+                                     const Phases& phases, const AlignOptions& o = {},
+                                     const std::vector<double>* model_variance_N2 = nullptr);
 
 }  // namespace diagnose

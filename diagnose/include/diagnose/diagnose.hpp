@@ -53,6 +53,9 @@ struct Simulator {
     /// simulator takes Physics {name, d} as "this parameter x (1 + d)". The unaugmented refit and
     /// every candidate's move along each, linearised from one simulation at +10 %.
     std::vector<std::string> sensitivities;
+    /// Other specimens the simulator can make (another packing of the same material): Physics
+    /// {"specimen", k} for k = 1 .. specimens. 0: every run is the same specimen (no scatter term).
+    int specimens = 0;
 };
 
 struct Options {
@@ -67,6 +70,11 @@ struct Options {
     double speed_tolerance = 0.05;         ///< a recording's speed vs the config's nominal speed (when not declared)
     double scale_tolerance = 5.0;          ///< recording peak / simulated peak outside [1/x, x]: units or material
     bool rerun = true;                     ///< the after comparison as a full simulation
+    /// Other specimens simulated per speed (where the simulator can make them): their pointwise
+    /// scatter is the model's specimen-to-specimen variance, added to the noise's (a recording is
+    /// another specimen than the simulated one). 0 (the default): the noise alone. See
+    /// docs/DIAGNOSE.md for what it gains and risks (measured on recordings of other packings).
+    int specimens = 0;
     void validate() const;
 };
 
@@ -105,6 +113,9 @@ struct RecordingResult {
     std::vector<Window> windows;        ///< on the as-given simulation
     std::vector<Window> windows_refit;  ///< after the unaugmented refit
     double nrmse_before = 0, nrmse_after = 0, nrmse_rerun = -1;
+    /// The specimen scatter on this recording's samples (SD of recording-vs-model differences between
+    /// specimens, N): its RMS and maximum; 0 without the scatter term.
+    double specimen_scatter_rms_N = 0, specimen_scatter_max_N = 0;
 };
 
 struct Diagnosis {
