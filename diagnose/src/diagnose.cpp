@@ -376,6 +376,7 @@ void Options::validate() const {
     if (!(explained_area >= 0 && explained_area < 1))
         throw RecordingError(fmt::format("diagnose options: explained_area must be in [0, 1) (got {})", explained_area));
     if (profile_points < 1) throw RecordingError(fmt::format("diagnose options: profile_points must be >= 1 (got {})", profile_points));
+    if (grid_refinements < 0) throw RecordingError(fmt::format("diagnose options: grid_refinements must be >= 0 (got {})", grid_refinements));
     if (specimens < 0) throw RecordingError(fmt::format("diagnose options: specimens must be >= 0 (got {})", specimens));
     if (starts < 1) throw RecordingError(fmt::format("diagnose options: starts must be >= 1 (got {})", starts));
     if (max_evaluations < 10) throw RecordingError(fmt::format("diagnose options: max_evaluations must be >= 10 (got {})", max_evaluations));
@@ -626,6 +627,7 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
         for (const auto& c : registry()) names.push_back(c.name);
     std::vector<Fit> fits;
     std::vector<EngineGrid> grids(names.size());
+    std::vector<double> xi_reach;  // per recording: how far (x / x_peak) an engine grid's shapes reach
     for (std::size_t ci = 0; ci < names.size(); ++ci) {
         const std::string& name = names[ci];
         const Candidate& cand = candidate(name);
@@ -670,11 +672,13 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
                 }
             }
             g.shapes.resize(R);
+            xi_reach.assign(R, 0.0);
             for (std::size_t r = 0; r < R; ++r) {
                 // the shapes reach as far as the comparison can look: the simulated travel over the smallest peak travel, x 1.7
                 double xi_max = 0;
                 for (const CurveXY& c : by_speed.at(speeds[r])) xi_max = std::max(xi_max, c.x_mm.back() / std::max(1e-6, EngineGrid::shape_of(c, 0).x_peak));
-                for (const CurveXY& c : by_speed.at(speeds[r])) g.shapes[r].push_back(EngineGrid::shape_of(c, 1.7 * xi_max));
+                xi_reach[r] = 1.7 * xi_max;
+                for (const CurveXY& c : by_speed.at(speeds[r])) g.shapes[r].push_back(EngineGrid::shape_of(c, xi_reach[r]));
             }
             m.grid = &g;
         }
@@ -718,7 +722,41 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
             }
             if (!best.th.empty()) starts.push_back(best.th);
         }
-        const Fit f = minimise(m, ds, all, anchor, std::vector<bool>(m.specs().size(), true), starts, o.max_evaluations);
+        Fit f = minimise(m, ds, all, anchor, std::vector<bool>(m.specs().size(), true), starts, o.max_evaluations);
+        if (cand.acts_in_engine()) {
+            // grid refinement: simulations at the fitted value and half-way to its neighbours join the
+            // grid, and the fit restarts from its optimum. Between grid values the surrogate is
+            // piecewise linear in the parameter; with low noise and fast sampling its error is
+            // significant, and the optimum sticks to grid values (its kinks)
+            EngineGrid& g = grids[ci];
+            const double span = cand.parameters[0].high - cand.parameters[0].low;
+            for (int it = 0; it < o.grid_refinements; ++it) {
+                const double p = f.th[m.off()];
+                const std::size_t k = std::upper_bound(g.values.begin(), g.values.end(), p) - g.values.begin();
+                std::vector<double> add{p};
+                if (k > 0) add.push_back(0.5 * (p + g.values[k - 1]));
+                if (k < g.values.size()) add.push_back(0.5 * (p + g.values[k]));
+                bool added = false;
+                for (double value : add) {
+                    const auto at = std::lower_bound(g.values.begin(), g.values.end(), value);
+                    if ((at != g.values.end() && std::abs(*at - value) < 1e-4 * span) ||
+                        (at != g.values.begin() && std::abs(*(at - 1) - value) < 1e-4 * span))
+                        continue;
+                    const std::size_t pos = at - g.values.begin();
+                    std::map<double, CurveXY> by_speed;
+                    for (double v : speeds)
+                        if (!by_speed.count(v)) by_speed[v] = to_xy(in.simulator.run(v, 1.0, 1.0, cand.engine(&value, vmin, calibrated_speed)));
+                    g.values.insert(g.values.begin() + pos, value);
+                    for (std::size_t r = 0; r < R; ++r)
+                        g.shapes[r].insert(g.shapes[r].begin() + pos, EngineGrid::shape_of(by_speed.at(speeds[r]), xi_reach[r]));
+                    added = true;
+                }
+                if (!added) break;
+                const Fit refined = minimise(m, ds, all, f.th, std::vector<bool>(m.specs().size(), true), {f.th}, o.max_evaluations);
+                // the surrogate changed near the optimum, so the chi-square there did too: keep the refit
+                f = refined;
+            }
+        }
         fits.push_back(f);
         cr.chi2 = f.chi2;
         ic(f.chi2, m.specs().size(), cr.bic, cr.aicc);
