@@ -1,0 +1,35 @@
+#!/usr/bin/env bash
+# Diagnoses of recordings made from other specimens (other packings) than the simulated one: the
+# quick.toml model with the parameter set tests/data/quick_params.toml, one concealed effect each,
+# diagnosed without and with the specimen scatter term (--specimens 4). The figures are in
+# docs/DIAGNOSE.md ("Recordings of other specimens"). About 6 minutes on 2 cores.
+#   scripts/diagnose-other-specimens.sh [BUILD_DIR] [OUT_DIR]
+set -euo pipefail
+root=$(cd "$(dirname "$0")/.." && pwd)
+C=${1:-$root/build}/calibrate/calibrate
+D=${2:-$root/out/other-specimens}
+mkdir -p "$D"
+cd "$root"
+M="--set particles.length_mm=16 --set walls.blade.center_mm=[4.0,0.0,8.0] --set simulation.speed_scale=2000
+   --set output.vtk_every_steps=0 --set particles.jitter_fraction=0.05 --set stop.force_drop_fraction=0
+   --set bonds.normal_stiffness_N_m3=3.092e10 --set bonds.tangential_stiffness_N_m3=4.452e10
+   --set bonds.critical_normal_stress_Pa=2e6 --set bonds.critical_tangential_stress_Pa=2e6 --set bonds.radius_mm=0.496"
+sim() { "$C" simulate examples/rice_straw/shear.toml $M "$@" > /dev/null; }
+sim --set particles.seed=7 --out "$D/s7"
+sim --set particles.seed=11 --out "$D/s11"
+sim --set particles.seed=21 --out "$D/s21"
+sim --set particles.seed=22 --set bonds.softening_ratio=1.0 --out "$D/s22_softening"
+sim --set particles.seed=23 --set bonds.strength_weibull_modulus=3 --out "$D/s23_weibull"
+rec() { "$C" synthesize-recording --speed 240 "$@" > /dev/null; }
+rec --curve "$D/s7/curve.csv" --noise-percent 2 --hz 100 --seed 4 --out "$D/null.csv"
+rec --curve "$D/s11/curve.csv" --effect machine_compliance=0.03 --noise-percent 2 --hz 100 --baseline-N 0.5 --seed 5 --out "$D/compliance.csv"
+rec --curve "$D/s21/curve.csv" --effect blade_friction=0.12 --noise-percent 2 --hz 300 --seed 8 --out "$D/friction.csv"
+rec --curve "$D/s21/curve.csv" --effect seating_offset=0.5,2 --noise-percent 2 --hz 200 --seed 9 --out "$D/seating.csv"
+rec --curve "$D/s22_softening/curve.csv" --noise-percent 1.5 --hz 200 --baseline-N -0.4 --seed 10 --out "$D/softening.csv"
+rec --curve "$D/s23_weibull/curve.csv" --noise-percent 2 --hz 150 --seed 11 --out "$D/weibull.csv"
+for r in null compliance friction seating softening weibull; do
+  for n in 0 4; do
+    "$C" diagnose --config examples/rice_straw/quick.toml --params tests/data/quick_params.toml --recording "$D/$r.csv" \
+        --specimens $n --no-rerun --out "$D/diag_${r}_$n" | grep '^verdict' | sed "s|^|$r, --specimens $n: |"
+  done
+done
