@@ -18,11 +18,11 @@
 #include <functional>
 #include <limits>
 #include <memory>
-#include <tuple>
 #include <numbers>
 #include <random>
 #include <set>
 #include <string_view>
+#include <tuple>
 
 namespace dem {
 
@@ -391,8 +391,8 @@ BondRange bonds_kernel() {
 // a consecutive share (its cache keeps the same particles and bonds from step to step), split into
 // blocks it takes in order; a thread that finishes its share takes the remaining blocks of the
 // others. A thread descheduled by a busy machine, or a share with more contacts, no longer holds the
-// team at the barrier: on this 2-core VM static shares left the faster thread waiting 30 % of the
-// step (perf). Each block's result (counts, maxima) is kept and they are combined in block order, so
+// team at the barrier: on this 2-core VM static shares left the faster thread spinning 35 % of a
+// 2-thread step in libgomp, blocks 7.5 % (perf). Each block's result (counts, maxima) is kept and they are combined in block order, so
 // the result does not depend on which thread ran which block.
 template <class T, class Op, class Body>
 struct RangeLoop {
@@ -432,7 +432,7 @@ struct RangeLoop {
 };
 template <class T, class Op, class Body>
 RangeLoop<T, Op, Body> range_loop(long n, T init, Op op, Body body) {
-  return {n, init, op, std::move(body)};
+  return {n, init, op, std::move(body), 1, nullptr, {}};
 }
 
 // Independent loops run by one team in one parallel region: a thread that has no blocks left in one

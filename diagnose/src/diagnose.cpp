@@ -484,7 +484,6 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
         d.baseline_se_N = 1.2533 * a.noise.sigma_N / std::sqrt(std::max<double>(1, static_cast<double>(a.baseline_samples) * d.eff));
         d.w = d.eff / (a.noise.sigma_N * a.noise.sigma_N);
         RecordingResult& rr = D.recordings[r];
-
         rr.aligned = a;
         rr.sim_before_N = interpolate(d.sim.x_mm, d.sim.force_N, d.grid);
         rr.residual_before_N.resize(d.grid.size());
