@@ -213,7 +213,11 @@ BenchResult run_bench(const BenchOptions& o) {
         bc.verdict = d.verdict;
         bc.magnitude_true = mag;
         for (const auto& c : d.candidates)
-            if (c.name == kind && !c.parameters.empty()) bc.magnitude_found = c.parameters[0].value;
+            if (c.name == kind && !c.parameters.empty()) {
+                bc.magnitude_found = c.parameters[0].value;
+                bc.magnitude_ci_low = c.parameters[0].ci_low;
+                bc.magnitude_ci_high = c.parameters[0].ci_high;
+            }
         for (const auto& rr : d.recordings) {
             bc.nrmse_before += rr.nrmse_before / d.recordings.size();
             bc.nrmse_after += (rr.nrmse_rerun >= 0 ? rr.nrmse_rerun : rr.nrmse_after) / d.recordings.size();
@@ -244,7 +248,7 @@ std::string BenchResult::report() const {
         for (const auto& v : verdicts) s += fmt::format("{:>8}", m[t][v]);
         s += "\n";
     }
-    int conc = 0, right = 0, null = 0, null_ok = 0, out = 0, out_ok = 0, halved = 0, mags = 0, mag_ok = 0;
+    int conc = 0, right = 0, wrong = 0, null = 0, null_ok = 0, null_named = 0, out = 0, out_ok = 0, halved = 0, mags = 0, mag_ok = 0, in_ci = 0;
     s += "\ncase  truth                   verdict                 noise%   Hz  rec  NRMSE before  after   magnitude true  found  error%\n";
     int i = 0;
     for (const auto& c : cases) {
@@ -255,10 +259,16 @@ std::string BenchResult::report() const {
             right += c.verdict == c.truth;
             halved += c.nrmse_after <= 0.5 * c.nrmse_before;
             err = 100 * (c.magnitude_found - c.magnitude_true) / c.magnitude_true;
-            if (c.verdict == c.truth) ++mags, mag_ok += std::abs(err) <= 20;
+            wrong += c.verdict != c.truth && c.verdict != "none" && c.verdict != "unexplained";
+            if (c.verdict == c.truth) {
+                ++mags;
+                mag_ok += std::abs(err) <= 20;
+                in_ci += c.magnitude_true >= c.magnitude_ci_low && c.magnitude_true <= c.magnitude_ci_high;
+            }
         } else if (c.truth == "none") {
             ++null;
             null_ok += c.verdict == "none";
+            null_named += c.verdict != "none" && c.verdict != "unexplained";
         } else {
             ++out;
             out_ok += c.verdict == "unexplained" || c.verdict == "none";
@@ -267,10 +277,12 @@ std::string BenchResult::report() const {
                          c.noise_percent, c.sampling_hz, c.recordings, c.nrmse_before, c.nrmse_after, c.magnitude_true, c.magnitude_found, err);
     }
     s += fmt::format("\nright name on concealed cases: {}/{} (target >= 90 %)\n", right, conc);
-    s += fmt::format("no name on null cases: {}/{} (target all)\n", null_ok, null);
+    s += fmt::format("wrong name on concealed cases: {}/{} (a wrong name is worse than none)\n", wrong, conc);
+    s += fmt::format("verdict none on null cases: {}/{}, a candidate named on {} (target: no name)\n", null_ok, null, null_named);
     s += fmt::format("no wrong name on out-of-library cases (unexplained or none): {}/{} (target all)\n", out_ok, out);
     s += fmt::format("NRMSE at least halved on concealed cases: {}/{}\n", halved, conc);
     s += fmt::format("magnitude within 20 % (where named right): {}/{}\n", mag_ok, mags);
+    s += fmt::format("true magnitude inside the fit's 95 % interval (where named right): {}/{}\n", in_ci, mags);
     s += fmt::format("wall time {:.1f} s\n", wall_s);
     return s;
 }

@@ -50,6 +50,7 @@ struct BenchOptions {
 struct BenchCase {
     std::string truth, verdict;
     double magnitude_true = 0, magnitude_found = 0;
+    double magnitude_ci_low = 0, magnitude_ci_high = 0;  ///< its 95 % interval from the fit
     double nrmse_before = 0, nrmse_after = 0;
     double noise_percent = 0, sampling_hz = 0;
     int recordings = 1;
