@@ -145,6 +145,12 @@ TEST_CASE("diagnose options: out-of-range rules are refused, naming the option")
     o = Options{};
     o.profile_points = 0;
     CHECK_THROWS_WITH_AS(o.validate(), doctest::Contains("profile_points must be >= 1"), RecordingError);
+    o = Options{};
+    o.specimens = -1;
+    CHECK_THROWS_WITH_AS(o.validate(), doctest::Contains("specimens must be >= 0"), RecordingError);
+    o = Options{};
+    o.grid_refinements = -1;
+    CHECK_THROWS_WITH_AS(o.validate(), doctest::Contains("grid_refinements must be >= 0"), RecordingError);
 }
 
 namespace {
@@ -191,6 +197,15 @@ TEST_CASE("specimen scatter: a recording of another specimen is no mismatch once
         CHECK(!d.recordings[0].windows_refit.empty());
         CHECK(d.verdict != "none");
         CHECK(d.recordings[0].specimen_scatter_rms_N == 0.0);
+    }
+    SUBCASE("a simulator that makes one specimen only says so, and the noise alone is used") {
+        in.simulator.specimens = 0;
+        o.specimens = 4;
+        const Diagnosis d = diagnose::diagnose(o, in);
+        CHECK(d.recordings[0].specimen_scatter_rms_N == 0.0);
+        bool noted = false;
+        for (const auto& n : d.notes) noted = noted || n.find("makes one specimen only") != std::string::npos;
+        CHECK(noted);
     }
     SUBCASE("with four other specimens it is scatter: verdict none, no window after the refit") {
         o.specimens = 4;
