@@ -82,27 +82,22 @@ TEST_CASE("synthesize-recording: bad input is one line naming the cause, and no 
     std::ofstream(dir / "curve.csv") << "time_s,displacement_mm,force_N\n0,0,0\n0.25,1,10\n0.5,2,4\n";
     std::ofstream(dir / "nocol.csv") << "time_s,travel_mm,force_N\n0,0,0\n";
     const std::string out = " --out " + (dir / "r.csv").string();
-    auto o = cli("synthesize-recording --curve " + (dir / "nocol.csv").string() + " --speed 240" + out);
-    CHECK(o.exit_code != 0);
-    CHECK(o.err.find("no column 'displacement_mm'") != std::string::npos);
-    o = cli("synthesize-recording --curve " + (dir / "curve.csv").string() + " --speed 240 --effect bond_softening=1" + out);
-    CHECK(o.exit_code != 0);
-    CHECK(o.err.find("a bond-law effect; simulate it instead") != std::string::npos);
-    o = cli("synthesize-recording --curve " + (dir / "curve.csv").string() + " --speed 240 --effect seating_offset=0.2" + out);
-    CHECK(o.exit_code != 0);
-    CHECK(o.err.find("2 parameter(s) expected, got 1") != std::string::npos);
-    o = cli("synthesize-recording --curve " + (dir / "curve.csv").string() + " --speed 240 --effect gravity=1" + out);
-    CHECK(o.exit_code != 0);
-    CHECK(o.err.find("unknown candidate 'gravity'") != std::string::npos);
-    o = cli("synthesize-recording --curve " + (dir / "curve.csv").string() + " --speed 240 --effect machine_compliance=abc" + out);
-    CHECK(o.exit_code != 0);
-    CHECK(o.err.find("'abc' is not a number") != std::string::npos);
-    o = cli("synthesize-recording --curve " + (dir / "curve.csv").string() + " --speed 240 --effect machine_compliance" + out);
-    CHECK(o.exit_code != 0);
-    CHECK(o.err.find("expected NAME=P1[,P2]") != std::string::npos);
+    // each bad input: a non-zero exit and the cause named
+    auto refused = [&](const std::string& curve, const std::string& args, const std::string& message) {
+        CAPTURE(args);
+        const auto r = cli("synthesize-recording --curve " + (dir / curve).string() + args + out);
+        CHECK(r.exit_code != 0);
+        CHECK(r.err.find(message) != std::string::npos);
+    };
+    refused("nocol.csv", " --speed 240", "no column 'displacement_mm'");
+    refused("curve.csv", " --speed 240 --effect bond_softening=1", "a bond-law effect; simulate it instead");
+    refused("curve.csv", " --speed 240 --effect seating_offset=0.2", "2 parameter(s) expected, got 1");
+    refused("curve.csv", " --speed 240 --effect gravity=1", "unknown candidate 'gravity'");
+    refused("curve.csv", " --speed 240 --effect machine_compliance=abc", "'abc' is not a number");
+    refused("curve.csv", " --speed 240 --effect machine_compliance", "expected NAME=P1[,P2]");
     CHECK_FALSE(fs::exists(dir / "r.csv"));
     // and a good one: labelled, with the declared speed, the effect named in its header
-    o = cli("synthesize-recording --curve " + (dir / "curve.csv").string() + " --speed 240 --effect blade_friction=0.1 --seed 2" + out);
+    auto o = cli("synthesize-recording --curve " + (dir / "curve.csv").string() + " --speed 240 --effect blade_friction=0.1 --seed 2" + out);
     REQUIRE_MESSAGE(o.exit_code == 0, o.err);
     const std::string r = slurp(dir / "r.csv");
     CHECK(r.find("SYNTHETIC") != std::string::npos);
