@@ -111,6 +111,28 @@ TEST_CASE("a clean recording of the model itself: verdict none, NRMSE at the noi
     CHECK(j["candidates"].size() == 6);
 }
 
+TEST_CASE("seating: the toe closes before the peak, so it cannot stand in for a compliance") {
+    // A compliance concealed; the seating candidate alone fitted. Its toe force scale is bounded by
+    // a quarter of the recorded peak (the layer is >= 98 % closed at the peak: e^-4). Unbounded, its
+    // best fit to a compliance has F_t near the peak (a layer still closing there: a compliance).
+    BundleParams truth;
+    truth.compliance_mm_per_N = 0.025;
+    Options o;
+    o.starts = 2;
+    o.max_evaluations = 600;
+    o.rerun = false;
+    o.candidates = {"seating_offset"};
+    const Inputs in = stand_in(truth, 240);
+    const Diagnosis d = diagnose::diagnose(o, in);
+    REQUIRE(d.candidates.size() == 1);
+    const auto& p = d.candidates[0].parameters;
+    REQUIRE(p.size() >= 2);
+    CHECK(p[1].name == "toe_force_N");
+    const double peak = d.recordings[0].aligned.peak_N;
+    CHECK(p[1].value <= 0.25 * peak * (1 + 1e-9));  // the bound itself, exact
+    CHECK(p[1].value > 0.05);
+}
+
 TEST_CASE("bad input at diagnosis: kN taken for N, another material, speed against the config") {
     Options o;
     o.starts = 1;

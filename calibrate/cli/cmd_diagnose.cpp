@@ -290,5 +290,7 @@ void register_diagnose(CLI::App& app) {
     bd->add_option("--only", b->only, "One candidate only");
     bd->add_flag("--quick", b->quick, "Fewer fit starts");
     bd->add_flag("--verbose", b->verbose, "Each case's verdict, evidence and candidate table on stderr");
+    bd->add_option("--case", b->only_case, "Diagnose this case alone, as in the full run of the seed (with --verbose: to look into one)")
+        ->check(CLI::PositiveNumber);
     bd->callback([b]() { fmt::print("{}", diagnose::run_bench(*b).report()); });
 }

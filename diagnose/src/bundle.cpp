@@ -189,6 +189,14 @@ BenchResult run_bench(const BenchOptions& o) {
         else if (kind == "out:stick_slip") t.stick_slip_N = uni(0.04, 0.08) * P;
         const double noise = uni(1, 3), hz = std::exp(uni(std::log(20.0), std::log(500.0)));
         const int nrec = kind == "rate_dependence" ? 2 : (U(g) < 0.5 ? 2 : 1);
+        if (o.only_case > 0 && case_no != o.only_case) {
+            // the draws this case's recordings would take, so the cases after it are the full run's
+            for (int r = 0; r < nrec; ++r) {
+                if (kind != "rate_dependence" && nrec == 2) U(g);
+                uni(-2, 2), uni(0.2, 0.6);
+            }
+            continue;
+        }
         Inputs in;
         in.simulator = bundle_simulator(nominal);
         in.nominal_speed_mm_min = 240.0;  // the speed the nominal parameters stand for
@@ -204,6 +212,9 @@ BenchResult run_bench(const BenchOptions& o) {
         const Diagnosis d = diagnose(opt, in);
         if (o.verbose) {
             fmt::print(stderr, "case {} {}: {} — {}\n", case_no, kind, d.verdict, d.evidence);
+            fmt::print(stderr, "    truth: magnitude {:.4g}, stiffness {:.4g} N/mm, break {:.4g} mm, contact {:.4g} N/mm^1.5, toe force {:.3g} N; "
+                               "{} recording(s), {:.2f} % noise, {:.0f} Hz\n",
+                       mag, t.stiffness_N_mm, t.break_mm, t.contact_N_mm15, t.toe_force_N, nrec, noise, hz);
             for (const auto& c : d.candidates)
                 fmt::print(stderr, "    {:<24} dBIC {:>9.1f} windows {} expl {:.3f} area {:.3f} cv {:.1f}/{:.1f} p0 {}\n", c.name, c.delta_bic, c.remaining_windows, c.explained_fraction, c.remaining_area, c.cv_error,
                            c.cv_error_base, c.parameters.empty() ? 0.0 : c.parameters[0].value);

@@ -74,7 +74,7 @@ std::vector<Candidate> make_registry() {
         c.acts_on = "measurement chain";
         c.signature = "recording below the simulation in seating/toe and early elastic rise (a toe), the same slope afterwards shifted by the slack";
         c.parameters = {{"toe_mm", "mm", "travel taken up by the seating layer", 0.0, 3.0, 0.2},
-                        {"toe_force_N", "N", "force scale over which it closes", 0.05, 20.0, 2.0}};
+                        {"toe_force_N", "N", "force scale over which it closes", 0.05, 20.0, 2.0, 0.25}};
         c.stage = 2;
         c.apply = [](CurveXY& cv, const double* p, double) {
             const double s = p[0], ft = p[1];

@@ -100,6 +100,7 @@ struct Model {
     std::size_t R = 0;
     const std::vector<std::string>* sensitivities = nullptr;  // further calibrated parameters, linearised
     double base_range = 1.0;  // N, the baseline correction's range
+    double peak_N = 0;        // the smallest recorded peak (N), for bounds tied to the curve's scale
     std::size_t S() const { return sensitivities ? sensitivities->size() : 0; }
     std::size_t sens0() const { return 2 + 2 * R; }  // the first relative change
     std::size_t off() const { return 2 + 2 * R + S(); }  // the candidate's first parameter
@@ -110,7 +111,10 @@ struct Model {
         for (std::size_t r = 0; r < R; ++r) s.push_back({fmt::format("baseline_shift_{}_N", r), "N", -base_range, base_range, 0.0});
         for (std::size_t j = 0; j < S(); ++j) s.push_back({"relative_change:" + (*sensitivities)[j], "-", -0.3, 0.3, 0.0});
         if (cand)
-            for (const auto& p : cand->parameters) s.push_back({p.name, p.unit, p.low, p.high, p.default_value});
+            for (const auto& p : cand->parameters) {
+                const double high = p.high_per_peak > 0 && peak_N > 0 ? std::max(p.low, std::min(p.high, p.high_per_peak * peak_N)) : p.high;
+                s.push_back({p.name, p.unit, p.low, high, std::min(p.default_value, high)});
+            }
         return s;
     }
     std::vector<double> predict(const Data& d, std::size_t r, const std::vector<double>& th) const {
@@ -512,6 +516,8 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
     // the baseline correction's range: 4 SD of the noise (the median of even 5 samples is within that)
     double base_range = 0;
     for (const auto& d : ds) base_range = std::max(base_range, 4.0 * d.a->noise.sigma_N);
+    double min_peak = 1e300;
+    for (const auto& d : ds) min_peak = std::min(min_peak, d.a->peak_N);
     // the specimen scatter, then the windows of the as-given simulation against noise and scatter
     for (std::size_t r = 0; r < R; ++r) {
         Data& d = ds[r];
@@ -573,6 +579,7 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
     Model base;
     base.R = R;
     base.base_range = base_range;
+    base.peak_N = min_peak;
     base.sensitivities = &in.simulator.sensitivities;
     const std::vector<bool> free_base(base.specs().size(), true);
     // starts: the calibrated parameters as given, and the scales 15 % off them each way (the fit is
@@ -634,6 +641,7 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
         m.cand = &cand;
         m.R = R;
         m.base_range = base_range;
+        m.peak_N = min_peak;
         m.sensitivities = &in.simulator.sensitivities;
         CandidateResult cr;
         cr.name = name;
@@ -682,7 +690,9 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
             m.grid = &g;
         }
         std::vector<double> anchor = bf.th;
-        for (const auto& p : cand.parameters) anchor.push_back(p.default_value);
+        const std::vector<Spec> model_specs = m.specs();
+        const std::vector<Spec> cand_specs(model_specs.begin() + m.off(), model_specs.end());  // its bounds on these recordings
+        for (const auto& p : cand_specs) anchor.push_back(p.start);
         // signature score: the change its default magnitude predicts against the base residual
         {
             double dot = 0, n1 = 0, n2 = 0;
@@ -706,7 +716,7 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
         // best as a further start (the candidate's parameter and the scales trade off, and a local
         // search from one magnitude can stall at zero)
         {
-            const ParameterSpec& ps = cand.parameters[0];
+            const Spec& ps = cand_specs[0];
             std::vector<bool> rest(m.specs().size(), true);
             rest[m.off()] = false;
             Fit best;
@@ -820,6 +830,7 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
     Model fin;
     fin.R = R;
     fin.base_range = base_range;
+    fin.peak_N = min_peak;
     fin.sensitivities = &in.simulator.sensitivities;
     std::vector<double> th = bf.th;
     Physics physics;  // the winner's, when it acts in the engine

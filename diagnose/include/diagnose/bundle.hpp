@@ -46,6 +46,7 @@ struct BenchOptions {
     bool quick = false;  ///< fewer fit starts (tests)
     std::string only;    ///< one candidate (empty: all)
     bool verbose = false; ///< each case's verdict, evidence and candidate table on stderr
+    int only_case = 0;    ///< > 0: diagnose this case alone (its recordings as in the full run of the seed)
 };
 struct BenchCase {
     std::string truth, verdict;

@@ -27,6 +27,9 @@ using Physics = std::vector<std::pair<std::string, double>>;
 struct ParameterSpec {
     std::string name, unit, description;
     double low = 0, high = 1, default_value = 0;
+    /// > 0: the upper bound is at most this x the smallest recorded peak force (for a force-valued
+    /// parameter whose meaning is tied to the curve's scale, e.g. a toe that closes before the peak).
+    double high_per_peak = 0;
 };
 
 /// A curve on its own displacement grid (mm, N), the state a candidate acts on.
