@@ -78,11 +78,12 @@ Simulator bundle_simulator(const BundleParams& nominal) {
     Simulator s;
     s.name = "fibre-bundle stand-in";
     auto with = [nominal](double a, double b, const Physics& physics) {
+        // a and b act on the bond parameters only, as the DEM simulator's do (strengths x a, stiffnesses
+        // x a/b): the geometry (the engagement travel) and the blade contact stay, so the curve is not
+        // a similarity transform of the nominal one
         BundleParams p = nominal;
         p.break_mm *= b;
-        p.engagement_mm *= b;
         p.stiffness_N_mm *= a / b;
-        p.contact_N_mm15 *= a / std::pow(b, 1.5);
         for (const auto& [name, value] : physics) {
             if (name == "strength_weibull_modulus") p.strength_cv = value > 0 ? weibull_cv(value) : 0.0;
             else if (name == "softening_ratio") p.softening_ratio = value;

@@ -14,6 +14,7 @@
 #include <numeric>
 #include <random>
 #include <set>
+#include <tuple>
 
 namespace diagnose {
 namespace {
@@ -111,9 +112,12 @@ struct Model {
         for (std::size_t r = 0; r < R; ++r) s.push_back({fmt::format("baseline_shift_{}_N", r), "N", -base_range, base_range, 0.0});
         for (std::size_t j = 0; j < S(); ++j) s.push_back({"relative_change:" + (*sensitivities)[j], "-", -0.3, 0.3, 0.0});
         if (cand)
-            for (const auto& p : cand->parameters) {
-                const double high = p.high_per_peak > 0 && peak_N > 0 ? std::max(p.low, std::min(p.high, p.high_per_peak * peak_N)) : p.high;
-                s.push_back({p.name, p.unit, p.low, high, std::min(p.default_value, high)});
+            for (std::size_t j = 0; j < cand->parameters.size(); ++j) {
+                const ParameterSpec& p = cand->parameters[j];
+                double low = p.low, high = p.high_per_peak > 0 && peak_N > 0 ? std::max(p.low, std::min(p.high, p.high_per_peak * peak_N)) : p.high;
+                // an engine candidate's surrogate holds between its grid's ends (a local grid: a bracket)
+                if (grid && j == 0 && !grid->values.empty()) low = std::max(low, grid->values.front()), high = std::min(high, grid->values.back());
+                s.push_back({p.name, p.unit, low, high, std::clamp(p.default_value, low, high)});
             }
         return s;
     }
@@ -240,6 +244,19 @@ std::vector<std::vector<double>> make_starts(const Model& m, const std::vector<d
     }
     return out;
 }
+
+/// Starts for a refit at a new centre (a, b) (the scales now relative to it): the previous optimum
+/// (scales 1), and the calibrated parameters as given (scales 1/a, 1/b).
+std::vector<std::vector<double>> recentred_starts(std::vector<double> th, double a, double b) {
+    th[0] = th[1] = 1.0;
+    auto given = th;
+    given[0] = std::clamp(1 / a, 0.6, 1.6);
+    given[1] = std::clamp(1 / b, 0.6, 1.6);
+    return {th, given};
+}
+
+/// A refit's scales within 5 % of its centre: the similarity trusted (see the re-centring).
+bool small_move(const std::vector<double>& th) { return std::abs(th[0] - 1) <= 0.05 && std::abs(th[1] - 1) <= 0.05; }
 
 std::vector<double> default_theta(const Model& m) {
     std::vector<double> th;
@@ -381,6 +398,7 @@ void Options::validate() const {
         throw RecordingError(fmt::format("diagnose options: explained_area must be in [0, 1) (got {})", explained_area));
     if (profile_points < 1) throw RecordingError(fmt::format("diagnose options: profile_points must be >= 1 (got {})", profile_points));
     if (grid_refinements < 0) throw RecordingError(fmt::format("diagnose options: grid_refinements must be >= 0 (got {})", grid_refinements));
+    if (recentre_rounds < 0) throw RecordingError(fmt::format("diagnose options: recentre_rounds must be >= 0 (got {})", recentre_rounds));
     if (specimens < 0) throw RecordingError(fmt::format("diagnose options: specimens must be >= 0 (got {})", specimens));
     if (starts < 1) throw RecordingError(fmt::format("diagnose options: starts must be >= 1 (got {})", starts));
     if (max_evaluations < 10) throw RecordingError(fmt::format("diagnose options: max_evaluations must be >= 10 (got {})", max_evaluations));
@@ -501,18 +519,31 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
         D.notes.push_back(fmt::format("specimen scatter: {} other specimen(s) simulated per speed; their pointwise variance (x 2: the recording "
                                       "is another specimen than the model) is added to the noise's in every chi-square and window test",
                                       n_specimens));
-    // sensitivities: one simulation per further calibrated parameter (+10 %) and speed
-    {
+    // The model a refit moves from: the simulation at scales (a, b) of the calibrated parameters and,
+    // per further calibrated parameter, the change for +10 % of it there (one simulation per parameter
+    // and speed). First (1, 1): the parameters as given.
+    auto centred_data = [&](double a, double b) {
+        std::vector<Data> out = ds;
+        std::map<double, CurveXY> curve;
         std::map<std::pair<double, std::size_t>, CurveXY> pert;
-        for (std::size_t r = 0; r < R; ++r)
+        for (std::size_t r = 0; r < R; ++r) {
+            const double v = speeds[r];
+            if (!curve.count(v)) curve[v] = a == 1.0 && b == 1.0 ? to_xy(sims.at(v)) : to_xy(in.simulator.run(v, a, b, {}));
+            out[r].sim = curve.at(v);
+            out[r].dF.clear();
             for (std::size_t j = 0; j < in.simulator.sensitivities.size(); ++j) {
-                const auto key = std::make_pair(speeds[r], j);
-                if (!pert.count(key)) pert[key] = to_xy(in.simulator.run(speeds[r], 1.0, 1.0, {{in.simulator.sensitivities[j], kSensitivityStep}}));
-                std::vector<double> f = interpolate(pert[key].x_mm, pert[key].force_N, ds[r].sim.x_mm);
-                for (std::size_t i = 0; i < f.size(); ++i) f[i] -= ds[r].sim.force_N[i];
-                ds[r].dF.push_back(std::move(f));
+                const auto key = std::make_pair(v, j);
+                if (!pert.count(key)) pert[key] = to_xy(in.simulator.run(v, a, b, {{in.simulator.sensitivities[j], kSensitivityStep}}));
+                std::vector<double> f = interpolate(pert[key].x_mm, pert[key].force_N, out[r].sim.x_mm);
+                for (std::size_t i = 0; i < f.size(); ++i) f[i] -= out[r].sim.force_N[i];
+                out[r].dF.push_back(std::move(f));
             }
-    }
+        }
+        return out;
+    };
+    ds = centred_data(1.0, 1.0);
+    const std::vector<Data> ds_given = ds;  // at the calibrated parameters as given
+    double a0 = 1.0, b0 = 1.0;  // the unaugmented refit's centre
     // the baseline correction's range: 4 SD of the noise (the median of even 5 samples is within that)
     double base_range = 0;
     for (const auto& d : ds) base_range = std::max(base_range, 4.0 * d.a->noise.sigma_N);
@@ -593,10 +624,37 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
         }
     for (auto& st : peak_starts(base, ds, default_theta(base))) base_starts.push_back(st);
     Fit bf = minimise(base, ds, all, default_theta(base), free_base, base_starts, o.max_evaluations);
+    // Re-centring. The fit moves the simulated curve by similarity (x b, F a), which is exact only for
+    // a self-similar model: the DEM's geometry (the straw wall the blade crosses) does not scale with
+    // its bond parameters, so a 10 % change of them is not a 10 % stretch of the curve. Simulating again
+    // at the fitted scales and refitting from there leaves the similarity only the small change that
+    // remains (second order), so a candidate no longer absorbs the calibrated parameters' error.
+    // After a small move (both scales within 5 %: the similarity's error is then of second order, a
+    // few tenths of a per cent of the curve, below the noise) the new centre is kept only where it
+    // fits better: for a recording of the model itself (the same packing) the as-given simulation
+    // carries the recording's fine structure, single bond breaks, and a new simulation at other
+    // scales breaks its bonds in its own order. After a larger move the similarity fit is not trusted.
+    for (int it = 0; it < o.recentre_rounds; ++it) {
+        if (std::abs(bf.th[0] - 1) < 1e-3 && std::abs(bf.th[1] - 1) < 1e-3) break;
+        const double na = a0 * bf.th[0], nb = b0 * bf.th[1];
+        std::vector<Data> nd = centred_data(na, nb);
+        const auto st = recentred_starts(bf.th, na, nb);
+        Fit nf = minimise(base, nd, all, st[0], free_base, st, o.max_evaluations);
+        if (small_move(bf.th) && !(nf.chi2 < bf.chi2)) break;
+        a0 = na, b0 = nb, ds = std::move(nd), bf = std::move(nf);
+    }
+    // scales reported against the calibrated parameters as given
+    auto absolute_scales = [](std::vector<FittedParameter> ps, double a, double b) {
+        for (auto& p : ps) {
+            const double k = p.name == "scale_force" ? a : p.name == "scale_displacement" ? b : 1.0;
+            p.value *= k, p.ci_low *= k, p.ci_high *= k;
+        }
+        return ps;
+    };
     double base_aicc;
     ic(bf.chi2, base.specs().size(), D.base_bic, base_aicc);
     D.base_chi2 = bf.chi2;
-    D.base_parameters = intervals(base, ds, all, bf.th);
+    D.base_parameters = absolute_scales(intervals(base, ds, all, bf.th), a0, b0);
     const int base_windows = windows_after(base, bf.th, &D.recordings);
     const double base_area = last_area;
     // the noise expectation of chi-square is n_eff (weights eff / sigma^2)
@@ -627,12 +685,23 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
         return total;
     };
     const double base_cv = cv_error(base, bf.th);
+    // The candidates start from the calibrated parameters as given (their grids simulated there), with
+    // the unaugmented refit's scales as a start: that refit stretches the model to make up for the
+    // missing physics, and its centre can lie far off the one the candidate needs.
+    const double base_nrmse = pooled_nrmse(base, bf.th);
+    const std::vector<Data> ds_base = ds;
+    ds = ds_given;
+    std::vector<double> base_th_given = bf.th;
+    base_th_given[0] = std::clamp(a0 * bf.th[0], 0.6, 1.6);
+    base_th_given[1] = std::clamp(b0 * bf.th[1], 0.6, 1.6);
 
     std::vector<std::string> names = o.candidates;
     if (names.empty())
         for (const auto& c : registry()) names.push_back(c.name);
     std::vector<Fit> fits;
     std::vector<EngineGrid> grids(names.size());
+    std::vector<std::pair<double, double>> centres(names.size(), {1.0, 1.0});  // each candidate's (a, b) centre
+    std::vector<std::vector<Data>> cand_data(names.size());                // and its data there (empty: the unaugmented's)
     std::vector<double> xi_reach;  // per recording: how far (x / x_peak) an engine grid's shapes reach
     for (std::size_t ci = 0; ci < names.size(); ++ci) {
         const std::string& name = names[ci];
@@ -654,7 +723,7 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
             cr.bic = D.base_bic;
             cr.aicc = base_aicc;
             for (const auto& rr : D.recordings) cr.nrmse_before += rr.nrmse_before / R;
-            cr.nrmse_after = pooled_nrmse(base, bf.th);
+            cr.nrmse_after = base_nrmse;
             cr.remaining_windows = base_windows;
             fits.push_back(bf);
             D.candidates.push_back(cr);
@@ -674,7 +743,7 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
                 if (by_speed.count(v)) continue;
                 auto& curves = by_speed[v];
                 for (double value : g.values) {
-                    if (value == 0.0) curves.push_back(to_xy(sims.at(v)));  // the physics off: the base simulation
+                    if (value == 0.0) curves.push_back(ds[std::find(speeds.begin(), speeds.end(), v) - speeds.begin()].sim);  // the physics off: the base simulation
                     else curves.push_back(to_xy(in.simulator.run(v, 1.0, 1.0, cand.engine(&value, vmin, calibrated_speed))));
                 }
             }
@@ -689,7 +758,7 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
             }
             m.grid = &g;
         }
-        std::vector<double> anchor = bf.th;
+        std::vector<double> anchor = base_th_given;
         const std::vector<Spec> model_specs = m.specs();
         const std::vector<Spec> cand_specs(model_specs.begin() + m.off(), model_specs.end());  // its bounds on these recordings
         for (const auto& p : cand_specs) anchor.push_back(p.start);
@@ -712,6 +781,11 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
         for (std::size_t j = 0; j < cand.parameters.size(); ++j) zero_anchor[m.off() + j] = cand.parameters[j].low;
         auto starts = make_starts(m, anchor, o.starts, 100 + fits.size());
         starts.push_back(zero_anchor);
+        {
+            auto given = anchor;  // the calibrated parameters as given
+            given[0] = given[1] = 1.0;
+            starts.push_back(given);
+        }
         // a profile over the candidate's first parameter: the rest refitted at each of its values, the
         // best as a further start (the candidate's parameter and the scales trade off, and a local
         // search from one magnitude can stall at zero)
@@ -732,6 +806,39 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
             if (!best.th.empty()) starts.push_back(best.th);
         }
         Fit f = minimise(m, ds, all, anchor, std::vector<bool>(m.specs().size(), true), starts, o.max_evaluations);
+        // Re-centring on this candidate's own scales (see the unaugmented refit's): its scales can lie far
+        // from the unaugmented ones (a softening moves the peak), and there the similarity is no longer
+        // a small correction. Simulated again at them (an engine candidate: its whole grid), then
+        // refitted from there. An engine candidate's grid costs a simulation per value: one round.
+        double ac = 1.0, bc = 1.0;
+        std::vector<Data> own;  // this candidate's data at its centre (empty: the unaugmented refit's)
+        const int rounds = cand.acts_in_engine() ? std::min(1, o.recentre_rounds) : o.recentre_rounds;
+        for (int it = 0; it < rounds; ++it) {
+            if (std::abs(f.th[0] - 1) < 1e-3 && std::abs(f.th[1] - 1) < 1e-3) break;
+            const double na = ac * f.th[0], nb = bc * f.th[1];
+            std::vector<Data> nd = centred_data(na, nb);
+            EngineGrid saved;
+            if (cand.acts_in_engine()) {
+                EngineGrid& g = grids[ci];
+                saved = g;
+                std::map<double, std::vector<CurveXY>> by_speed;
+                for (std::size_t r = 0; r < R; ++r) {
+                    if (by_speed.count(speeds[r])) continue;
+                    auto& curves = by_speed[speeds[r]];
+                    for (double value : g.values)
+                        curves.push_back(value == 0.0 ? nd[r].sim : to_xy(in.simulator.run(speeds[r], na, nb, cand.engine(&value, vmin, calibrated_speed))));
+                }
+                for (std::size_t r = 0; r < R; ++r)
+                    for (std::size_t k = 0; k < g.values.size(); ++k) g.shapes[r][k] = EngineGrid::shape_of(by_speed.at(speeds[r])[k], xi_reach[r]);
+            }
+            const auto st = recentred_starts(f.th, na, nb);
+            Fit nf = minimise(m, nd, all, st[0], std::vector<bool>(m.specs().size(), true), st, o.max_evaluations);
+            if (small_move(f.th) && !(nf.chi2 < f.chi2)) {  // the similarity fit was better (see the unaugmented refit's)
+                if (cand.acts_in_engine()) grids[ci] = std::move(saved);
+                break;
+            }
+            ac = na, bc = nb, own = std::move(nd), f = std::move(nf);
+        }
         if (cand.acts_in_engine()) {
             // grid refinement: simulations at the fitted value and half-way to its neighbours join the
             // grid, and the fit restarts from its optimum. Between grid values the surrogate is
@@ -754,18 +861,21 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
                     const std::size_t pos = at - g.values.begin();
                     std::map<double, CurveXY> by_speed;
                     for (double v : speeds)
-                        if (!by_speed.count(v)) by_speed[v] = to_xy(in.simulator.run(v, 1.0, 1.0, cand.engine(&value, vmin, calibrated_speed)));
+                        if (!by_speed.count(v)) by_speed[v] = to_xy(in.simulator.run(v, ac, bc, cand.engine(&value, vmin, calibrated_speed)));
                     g.values.insert(g.values.begin() + pos, value);
                     for (std::size_t r = 0; r < R; ++r)
                         g.shapes[r].insert(g.shapes[r].begin() + pos, EngineGrid::shape_of(by_speed.at(speeds[r]), xi_reach[r]));
                     added = true;
                 }
                 if (!added) break;
-                const Fit refined = minimise(m, ds, all, f.th, std::vector<bool>(m.specs().size(), true), {f.th}, o.max_evaluations);
+                const Fit refined = minimise(m, own.empty() ? ds : own, all, f.th, std::vector<bool>(m.specs().size(), true), {f.th}, o.max_evaluations);
                 // the surrogate changed near the optimum, so the chi-square there did too: keep the refit
                 f = refined;
             }
         }
+        centres[ci] = {ac, bc};
+        cand_data[ci] = own.empty() ? ds : own;
+        if (!own.empty()) std::swap(ds, own);  // the statistics below on the candidate's own centre
         fits.push_back(f);
         cr.chi2 = f.chi2;
         ic(f.chi2, m.specs().size(), cr.bic, cr.aicc);
@@ -776,13 +886,15 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
         cr.remaining_windows = windows_after(m, f.th, nullptr);
         cr.remaining_area = base_area > 0 ? last_area / base_area : (last_area > 0 ? 1.0 : 0.0);
         cr.explained_fraction = explained(f.chi2);
-        cr.parameters = intervals(m, ds, all, f.th);
+        cr.parameters = absolute_scales(intervals(m, ds, all, f.th), ac, bc);
         if (R >= 2) {
             cr.cv_error = cv_error(m, f.th);
             cr.cv_error_base = base_cv;
         }
+        if (!own.empty()) std::swap(ds, own);
         D.candidates.push_back(cr);
     }
+    ds = ds_base;
     // verdict
     std::vector<std::size_t> order(D.candidates.size());
     std::iota(order.begin(), order.end(), 0);
@@ -834,8 +946,12 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
     fin.sensitivities = &in.simulator.sensitivities;
     std::vector<double> th = bf.th;
     Physics physics;  // the winner's, when it acts in the engine
+    double ca = a0, cb = b0;       // the centre the winner's (or the unaugmented) scales are relative to
+    const std::vector<Data>* wds = &ds;
     if (!winner.empty()) {
         const std::size_t wi = std::find(names.begin(), names.end(), winner) - names.begin();
+        std::tie(ca, cb) = centres[wi];
+        if (!cand_data[wi].empty()) wds = &cand_data[wi];
         fin.cand = &candidate(winner);
         fin.grid = fin.cand->acts_in_engine() ? &grids[wi] : nullptr;
         th = fits[wi].th;
@@ -844,7 +960,7 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
     for (std::size_t j = 0; j < fin.S(); ++j) physics.emplace_back(in.simulator.sensitivities[j], th[fin.sens0() + j]);
     for (std::size_t r = 0; r < R; ++r) {
         auto& rr = D.recordings[r];
-        rr.sim_after_N = fin.predict(ds[r], r, th);
+        rr.sim_after_N = fin.predict((*wds)[r], r, th);
         rr.residual_after_N.resize(rr.sim_after_N.size());
         for (std::size_t i = 0; i < rr.sim_after_N.size(); ++i) rr.residual_after_N[i] = ds[r].y[i] - rr.sim_after_N[i];
         rr.nrmse_after = nrmse(ds[r].y, rr.sim_after_N, rr.aligned.peak_N);
@@ -860,8 +976,8 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
         for (std::size_t j = 0; j < chain.S(); ++j) th2[chain.sens0() + j] = 0.0;
         std::map<double, dem::Curve> again;
         for (std::size_t r = 0; r < R; ++r) {
-            if (!again.count(speeds[r])) again[speeds[r]] = in.simulator.run(speeds[r], th[0], th[1], physics);
-            Data d2 = ds[r];
+            if (!again.count(speeds[r])) again[speeds[r]] = in.simulator.run(speeds[r], ca * th[0], cb * th[1], physics);
+            Data d2 = (*wds)[r];
             d2.sim = to_xy(again.at(speeds[r]));
             const auto p = chain.predict(d2, r, th2);
             D.recordings[r].nrmse_rerun = nrmse(ds[r].y, p, D.recordings[r].aligned.peak_N);
@@ -870,7 +986,7 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
         }
     }
     if (in.simulator.corrected_parameters) {
-        D.corrected_parameters = in.simulator.corrected_parameters(th[0], th[1], physics);
+        D.corrected_parameters = in.simulator.corrected_parameters(ca * th[0], cb * th[1], physics);
         D.corrected_parameters += fmt::format("# diagnose: missing physics = {}\n", D.verdict);
         for (const auto& p : D.parameters)
             D.corrected_parameters += fmt::format("# diagnose.{} = {:.6g}  # {}, 95 % CI [{:.4g}, {:.4g}]\n", p.name, p.value, p.unit, p.ci_low, p.ci_high);

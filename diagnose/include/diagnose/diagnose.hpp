@@ -66,6 +66,7 @@ struct Options {
     int starts = 4;                        ///< multi-start of each fit
     int profile_points = 8;                ///< values of a candidate's parameter profiled for a start
     int grid_refinements = 1;              ///< engine candidates: rounds of simulations added at the fitted value
+    int recentre_rounds = 2;               ///< simulations again at the unaugmented refit's scales, and a refit from there
     double explained_area = 0.2;           ///< a winner leaves at most this share of the located mismatch
     int max_evaluations = 1500;            ///< per start
     double speed_tolerance = 0.05;         ///< a recording's speed vs the config's nominal speed (when not declared)
