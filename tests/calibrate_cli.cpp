@@ -110,7 +110,7 @@ TEST_CASE("analyze -> solve on Table 11: JSON keys, and solutions that predict 3
         CHECK(j["fit"].contains(key));
     CHECK(j["terms"][0]["term"] == "Intercept");
     // Table 12: R² 0.9969 (printed to 4 decimals).
-    CHECK(j["fit"]["r2"].get<double>() == doctest::Approx(0.9969).epsilon(0.00006));
+    CHECK(j["fit"]["r2"].get<double>() == doctest::Approx(0.9969).epsilon(0.00006).scale(0));
 
     o = run("solve " + fit.string() + " --target 35.68 --json " + sol.string());
     REQUIRE_MESSAGE(o.exit_code == 0, o.err);

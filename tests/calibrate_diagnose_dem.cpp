@@ -40,7 +40,7 @@ TEST_CASE("diagnose with the DEM: a concealed machine compliance is named, its s
     const auto j = nlohmann::json::parse(slurp(dir / "diag" / "diagnosis.json"));
     CHECK(j["verdict"]["missing_physics"] == "machine_compliance");
     const double C = j["verdict"]["parameters"][0]["value"].get<double>();
-    CHECK(C == doctest::Approx(0.03).epsilon(0.20));  // issue: recovered magnitudes within 20 %
+    CHECK(C == doctest::Approx(0.03).epsilon(0.20).scale(0));  // issue: recovered magnitudes within 20 %
     CHECK(j["candidates"].size() == 6);
     CHECK(!j["mismatch"].empty());
     CHECK(fs::exists(dir / "diag" / "report" / "index.html"));

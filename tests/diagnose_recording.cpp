@@ -123,9 +123,9 @@ TEST_CASE("alignment: onset, baseline and noise of a synthetic ramp") {
     }
     const AlignedRecording a = align_recording(parse_recording(csv, "ramp"));
     // baseline: median of ~160 samples, SE ~ 0.1*1.25/sqrt(160) = 0.01 N; 4 SE
-    CHECK(a.baseline_N == doctest::Approx(2.5).epsilon(0.04 / 2.5));
+    CHECK(a.baseline_N == doctest::Approx(2.5).epsilon(0.04 / 2.5).scale(0));
     // noise SD from 160 samples: relative SE 1/sqrt(2*160) = 5.6 %; 4 SE
-    CHECK(a.noise.sigma_N == doctest::Approx(0.1).epsilon(0.23));
+    CHECK(a.noise.sigma_N == doctest::Approx(0.1).epsilon(0.23).scale(0));
     // onset: threshold 5 SD = 0.05 mm of ramp, backed up to 1 SD: within 0.06 mm of the true 1.0 mm
     CHECK(std::abs(a.onset_mm - 1.0) < 0.06);
     CHECK(a.noise.source.find("pre-contact baseline") != std::string::npos);

@@ -111,6 +111,36 @@ TEST_CASE("a clean recording of the model itself: verdict none, NRMSE at the noi
     CHECK(j["candidates"].size() == 6);
 }
 
+TEST_CASE("re-centring: calibrated parameters 20 % off and a softening, both recovered") {
+    // The recording's bonds are 20 % stiffer and break 20 % earlier than the calibrated ones, and
+    // soften (w = 1). The stand-in's scales act on its bond parameters only (strength x a, break
+    // travel x b), so the truth is a = 1.2 x 0.8 = 0.96, b = 0.8 exactly, within reach of a simulation
+    // but not of a similarity of the calibrated curve (the engagement travel does not scale).
+    // Measured: w 0.934, a 0.945, b 0.834 re-centred (one round for an engine candidate); by
+    // similarity alone (recentre_rounds = 0) w 0.890, a 0.925, b 0.874, which these bounds refuse.
+    BundleParams truth;
+    truth.stiffness_N_mm *= 1.2;
+    truth.break_mm *= 0.8;
+    truth.softening_ratio = 1.0;
+    Options o;
+    o.starts = 2;
+    o.max_evaluations = 600;
+    o.rerun = false;
+    o.candidates = {"bond_softening"};
+    const Diagnosis d = diagnose::diagnose(o, stand_in(truth, 240));
+    REQUIRE(d.candidates.size() == 1);
+    const auto& p = d.candidates[0].parameters;
+    REQUIRE(p.size() >= 3);
+    CHECK(p[0].name == "softening_ratio");
+    CHECK(p[0].value == doctest::Approx(1.0).epsilon(0.08).scale(0));  // the generator's w; 1 % noise at 100 Hz
+    CHECK(p[1].name == "scale_force");
+    CHECK(p[1].value == doctest::Approx(0.96).epsilon(0.03).scale(0));  // the truth's a, above
+    CHECK(p[2].name == "scale_displacement");
+    CHECK(p[2].value == doctest::Approx(0.8).epsilon(0.06).scale(0));   // the truth's b
+    // the fit ends at the noise: what it leaves is no located mismatch
+    CHECK(d.candidates[0].remaining_windows == 0);
+}
+
 TEST_CASE("seating: the toe closes before the peak, so it cannot stand in for a compliance") {
     // A compliance concealed; the seating candidate alone fitted. Its toe force scale is bounded by
     // a quarter of the recorded peak (the layer is >= 98 % closed at the peak: e^-4). Unbounded, its
@@ -173,6 +203,9 @@ TEST_CASE("diagnose options: out-of-range rules are refused, naming the option")
     o = Options{};
     o.grid_refinements = -1;
     CHECK_THROWS_WITH_AS(o.validate(), doctest::Contains("grid_refinements must be >= 0"), RecordingError);
+    o = Options{};
+    o.recentre_rounds = -1;
+    CHECK_THROWS_WITH_AS(o.validate(), doctest::Contains("recentre_rounds must be >= 0"), RecordingError);
 }
 
 namespace {
@@ -244,7 +277,7 @@ TEST_CASE("specimen scatter: a recording of another specimen is no mismatch once
         for (std::size_t i = 0; i < g.size() && d.recordings[0].aligned.x_mm[i] <= clean.displacement_mm.back(); ++i, ++n)
             s2 += g[i] * g[i] / (clean.peak_force_N() * clean.peak_force_N());
         const double expected = 3.0 * std::sqrt(5.0 / 4.0) * std::sqrt(s2 / n);
-        CHECK(d.recordings[0].specimen_scatter_rms_N == doctest::Approx(expected).epsilon(0.2));
+        CHECK(d.recordings[0].specimen_scatter_rms_N == doctest::Approx(expected).epsilon(0.2).scale(0));
         CHECK(d.to_json()["recordings"][0]["specimen_scatter_rms_N"].get<double>() > 0);
     }
 }
