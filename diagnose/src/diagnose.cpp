@@ -255,9 +255,6 @@ std::vector<std::vector<double>> recentred_starts(std::vector<double> th, double
     return {th, given};
 }
 
-/// A refit's scales within 5 % of its centre: the similarity trusted (see the re-centring).
-bool small_move(const std::vector<double>& th) { return std::abs(th[0] - 1) <= 0.05 && std::abs(th[1] - 1) <= 0.05; }
-
 std::vector<double> default_theta(const Model& m) {
     std::vector<double> th;
     for (const auto& s : m.specs()) th.push_back(s.start);
@@ -624,23 +621,23 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
         }
     for (auto& st : peak_starts(base, ds, default_theta(base))) base_starts.push_back(st);
     Fit bf = minimise(base, ds, all, default_theta(base), free_base, base_starts, o.max_evaluations);
+    const Fit bf_given = bf;  // the unaugmented refit on the as-given simulation
     // Re-centring. The fit moves the simulated curve by similarity (x b, F a), which is exact only for
     // a self-similar model: the DEM's geometry (the straw wall the blade crosses) does not scale with
     // its bond parameters, so a 10 % change of them is not a 10 % stretch of the curve. Simulating again
     // at the fitted scales and refitting from there leaves the similarity only the small change that
     // remains (second order), so a candidate no longer absorbs the calibrated parameters' error.
-    // After a small move (both scales within 5 %: the similarity's error is then of second order, a
-    // few tenths of a per cent of the curve, below the noise) the new centre is kept only where it
-    // fits better: for a recording of the model itself (the same packing) the as-given simulation
-    // carries the recording's fine structure, single bond breaks, and a new simulation at other
-    // scales breaks its bonds in its own order. After a larger move the similarity fit is not trusted.
+    // The new centre is kept only where it fits better: for a recording of the model itself (the same
+    // packing) the as-given simulation carries the recording's fine structure, single bond breaks, and
+    // a new simulation at other scales breaks its bonds in its own order (on the DEM a 7 % move raised
+    // chi-square fivefold for that alone); the similarity fit then stands.
     for (int it = 0; it < o.recentre_rounds; ++it) {
         if (std::abs(bf.th[0] - 1) < 1e-3 && std::abs(bf.th[1] - 1) < 1e-3) break;
         const double na = a0 * bf.th[0], nb = b0 * bf.th[1];
         std::vector<Data> nd = centred_data(na, nb);
         const auto st = recentred_starts(bf.th, na, nb);
         Fit nf = minimise(base, nd, all, st[0], free_base, st, o.max_evaluations);
-        if (small_move(bf.th) && !(nf.chi2 < bf.chi2)) break;
+        if (!(nf.chi2 < bf.chi2)) break;
         a0 = na, b0 = nb, ds = std::move(nd), bf = std::move(nf);
     }
     // scales reported against the calibrated parameters as given
@@ -686,14 +683,13 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
     };
     const double base_cv = cv_error(base, bf.th);
     // The candidates start from the calibrated parameters as given (their grids simulated there), with
-    // the unaugmented refit's scales as a start: that refit stretches the model to make up for the
-    // missing physics, and its centre can lie far off the one the candidate needs.
+    // the unaugmented refit's scales on that simulation as a start: re-centred, that refit stretches
+    // the model further to make up for the missing physics, and its centre can lie far off the one the
+    // candidate needs.
     const double base_nrmse = pooled_nrmse(base, bf.th);
     const std::vector<Data> ds_base = ds;
     ds = ds_given;
-    std::vector<double> base_th_given = bf.th;
-    base_th_given[0] = std::clamp(a0 * bf.th[0], 0.6, 1.6);
-    base_th_given[1] = std::clamp(b0 * bf.th[1], 0.6, 1.6);
+    const std::vector<double> base_th_given = bf_given.th;
 
     std::vector<std::string> names = o.candidates;
     if (names.empty())
@@ -833,7 +829,7 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
             }
             const auto st = recentred_starts(f.th, na, nb);
             Fit nf = minimise(m, nd, all, st[0], std::vector<bool>(m.specs().size(), true), st, o.max_evaluations);
-            if (small_move(f.th) && !(nf.chi2 < f.chi2)) {  // the similarity fit was better (see the unaugmented refit's)
+            if (!(nf.chi2 < f.chi2)) {  // the similarity fit stands (see the unaugmented refit's)
                 if (cand.acts_in_engine()) grids[ci] = std::move(saved);
                 break;
             }
