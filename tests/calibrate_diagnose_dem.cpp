@@ -121,4 +121,8 @@ TEST_CASE("diagnose --specimens: other packings through the config's seed key gi
     o = cli("diagnose --config " + quick + " --params " + params + " --recording " + rec + " --specimens -1 --out " + (dir / "bad").string());
     CHECK(o.exit_code != 0);
     CHECK_FALSE(fs::exists(dir / "bad" / "diagnosis.json"));
+    o = cli("diagnose --config " + quick + " --params " + params + " --recording " + rec + " --recentre-rounds -1 --out " + (dir / "bad2").string());
+    CHECK(o.exit_code != 0);
+    CHECK(o.err.find("--recentre-rounds") != std::string::npos);
+    CHECK_FALSE(fs::exists(dir / "bad2" / "diagnosis.json"));
 }

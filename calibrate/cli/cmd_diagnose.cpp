@@ -32,6 +32,7 @@ struct Args {
     bool no_rerun = false;
     int threads = 0;
     int specimens = 0;
+    int recentre_rounds = 2;
 };
 
 void flatten(const toml::table& t, const std::string& prefix, std::map<std::string, std::string>& out) {
@@ -205,6 +206,10 @@ void register_diagnose(CLI::App& app) {
     sub->add_option("--specimens", a->specimens, "Other specimens (packings, through the config's noise.seed_key) simulated per speed; their scatter is added to the noise (0: none; see docs/DIAGNOSE.md)")
         ->capture_default_str()
         ->check(CLI::NonNegativeNumber);
+    sub->add_option("--recentre-rounds", a->recentre_rounds,
+                    "Simulations again at the unaugmented refit's fitted scales, and a refit from there (0: similarity only; see docs/DIAGNOSE.md)")
+        ->check(CLI::NonNegativeNumber)
+        ->capture_default_str();
     sub->callback([a]() {
         const calibrate::Config cfg = calibrate::load_config(a->config);
         const auto params = load_params(a->params, cfg);
@@ -218,6 +223,7 @@ void register_diagnose(CLI::App& app) {
         o.candidates = a->candidates;
         o.rerun = !a->no_rerun;
         o.specimens = a->specimens;
+        o.recentre_rounds = a->recentre_rounds;
         const diagnose::Diagnosis d = diagnose::diagnose(o, in);
         d.write(a->out);
         fmt::print("{}", d.report());
