@@ -111,6 +111,16 @@ TEST_CASE("a clean recording of the model itself: verdict none, NRMSE at the noi
     CHECK(j["candidates"].size() == 6);
 }
 
+// Quick options fitting one candidate alone, without the full after-simulation.
+static Options one_candidate(const std::string& name) {
+    Options o;
+    o.starts = 2;
+    o.max_evaluations = 600;
+    o.rerun = false;
+    o.candidates = {name};
+    return o;
+}
+
 TEST_CASE("re-centring: calibrated parameters 20 % off and a softening, both recovered") {
     // The recording's bonds are 20 % stiffer and break 20 % earlier than the calibrated ones, and
     // soften (w = 1). The stand-in's scales act on its bond parameters only (strength x a, break
@@ -122,12 +132,7 @@ TEST_CASE("re-centring: calibrated parameters 20 % off and a softening, both rec
     truth.stiffness_N_mm *= 1.2;
     truth.break_mm *= 0.8;
     truth.softening_ratio = 1.0;
-    Options o;
-    o.starts = 2;
-    o.max_evaluations = 600;
-    o.rerun = false;
-    o.candidates = {"bond_softening"};
-    const Diagnosis d = diagnose::diagnose(o, stand_in(truth, 240));
+    const Diagnosis d = diagnose::diagnose(one_candidate("bond_softening"), stand_in(truth, 240));
     REQUIRE(d.candidates.size() == 1);
     const auto& p = d.candidates[0].parameters;
     REQUIRE(p.size() >= 3);
@@ -147,13 +152,7 @@ TEST_CASE("seating: the toe closes before the peak, so it cannot stand in for a 
     // best fit to a compliance has F_t near the peak (a layer still closing there: a compliance).
     BundleParams truth;
     truth.compliance_mm_per_N = 0.025;
-    Options o;
-    o.starts = 2;
-    o.max_evaluations = 600;
-    o.rerun = false;
-    o.candidates = {"seating_offset"};
-    const Inputs in = stand_in(truth, 240);
-    const Diagnosis d = diagnose::diagnose(o, in);
+    const Diagnosis d = diagnose::diagnose(one_candidate("seating_offset"), stand_in(truth, 240));
     REQUIRE(d.candidates.size() == 1);
     const auto& p = d.candidates[0].parameters;
     REQUIRE(p.size() >= 2);
