@@ -696,6 +696,18 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
         for (const auto& c : registry()) names.push_back(c.name);
     std::vector<Fit> fits;
     std::vector<EngineGrid> grids(names.size());
+    // An engine candidate's grid: per speed, the simulation at each of its values at scales (a, b);
+    // value 0 (the physics off) is the base simulation there, data[r].sim
+    auto grid_curves = [&](const Candidate& cand, const std::vector<double>& values, double a, double b, const std::vector<Data>& data) {
+        std::map<double, std::vector<CurveXY>> by_speed;
+        for (std::size_t r = 0; r < R; ++r) {
+            if (by_speed.count(speeds[r])) continue;
+            auto& curves = by_speed[speeds[r]];
+            for (double value : values)
+                curves.push_back(value == 0.0 ? data[r].sim : to_xy(in.simulator.run(speeds[r], a, b, cand.engine(&value, vmin, calibrated_speed))));
+        }
+        return by_speed;
+    };
     std::vector<std::pair<double, double>> centres(names.size(), {1.0, 1.0});  // each candidate's (a, b) centre
     std::vector<std::vector<Data>> cand_data(names.size());                // and its data there (empty: the unaugmented's)
     std::vector<double> xi_reach;  // per recording: how far (x / x_peak) an engine grid's shapes reach
@@ -734,15 +746,7 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
                 const double u = static_cast<double>(k) / (K - 1);
                 g.values.push_back(ps.low + (ps.high - ps.low) * u * u);  // denser at small magnitudes
             }
-            std::map<double, std::vector<CurveXY>> by_speed;
-            for (double v : speeds) {
-                if (by_speed.count(v)) continue;
-                auto& curves = by_speed[v];
-                for (double value : g.values) {
-                    if (value == 0.0) curves.push_back(ds[std::find(speeds.begin(), speeds.end(), v) - speeds.begin()].sim);  // the physics off: the base simulation
-                    else curves.push_back(to_xy(in.simulator.run(v, 1.0, 1.0, cand.engine(&value, vmin, calibrated_speed))));
-                }
-            }
+            const auto by_speed = grid_curves(cand, g.values, 1.0, 1.0, ds);
             g.shapes.resize(R);
             xi_reach.assign(R, 0.0);
             for (std::size_t r = 0; r < R; ++r) {
@@ -817,13 +821,7 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
             if (cand.acts_in_engine()) {
                 EngineGrid& g = grids[ci];
                 saved = g;
-                std::map<double, std::vector<CurveXY>> by_speed;
-                for (std::size_t r = 0; r < R; ++r) {
-                    if (by_speed.count(speeds[r])) continue;
-                    auto& curves = by_speed[speeds[r]];
-                    for (double value : g.values)
-                        curves.push_back(value == 0.0 ? nd[r].sim : to_xy(in.simulator.run(speeds[r], na, nb, cand.engine(&value, vmin, calibrated_speed))));
-                }
+                const auto by_speed = grid_curves(cand, g.values, na, nb, nd);
                 for (std::size_t r = 0; r < R; ++r)
                     for (std::size_t k = 0; k < g.values.size(); ++k) g.shapes[r][k] = EngineGrid::shape_of(by_speed.at(speeds[r])[k], xi_reach[r]);
             }
