@@ -13,6 +13,7 @@
 #include <algorithm>
 #include <cmath>
 #include <atomic>
+#include <chrono>
 #include <cstdlib>
 #include <cstring>
 #include <functional>
@@ -387,77 +388,139 @@ BondRange bonds_kernel() {
   return r;
 }
 
-// A loop over [0, n) whose iterations are independent, run by a team of threads. Each thread owns
-// a consecutive share (its cache keeps the same particles and bonds from step to step), split into
-// blocks it takes in order; a thread that finishes its share takes the remaining blocks of the
-// others. A thread descheduled by a busy machine, or a share with more contacts, no longer holds the
-// team at the barrier: on this 2-core VM static shares left the faster thread spinning 35 % of a
-// 2-thread step in libgomp, blocks 7.5 % (perf). Each block's result (counts, maxima) is kept and they are combined in block order, so
-// the result does not depend on which thread ran which block.
+// The share of each thread of a team in every loop of the step: thread k runs the stretch
+// [cut_k n, cut_(k+1) n) of each loop, the same fraction of the particles, the bonds and the contact
+// lists. All of them are in particle order, so a thread keeps the same stretch of the specimen in
+// its cache from loop to loop and step to step. On this 2-core VM a cache line that moves between
+// the cores costs about 0.7 us (an empty parallel region 3.1 us, a barrier 1.5 us), so data that
+// changes core is what a second thread loses. The shares follow the speed each thread measured:
+// the two CPUs of the VM differ by up to 30 % and swap which is slower within hours, so equal shares
+// left the faster thread spinning 35 % of a 2-thread step (perf), and blocks taken from a common
+// pool moved a stolen block's particles and bonds to the other core every step. Every loop's result
+// (counts, maxima) is partition-invariant and each element's arithmetic does not depend on its
+// thread, so the output does not depend on the shares.
+class TeamShares {
+ public:
+  // the busy time of every thread is summed over this many steps before the shares are moved
+  static constexpr int kStepsPerRebalance = 8;
+
+  void resize(int team) {
+    if (team == static_cast<int>(cut.size()) - 1) return;
+    cut.resize(static_cast<std::size_t>(team) + 1);
+    for (int k = 0; k <= team; ++k) cut[static_cast<std::size_t>(k)] = static_cast<double>(k) / team;
+    busy = std::make_unique<Busy[]>(static_cast<std::size_t>(team));
+  }
+  int team() const { return static_cast<int>(cut.size()) - 1; }
+  // where thread k's stretch of a loop of n iterations begins (k = team: its end)
+  long begin(long n, int k) const {
+    if (k <= 0) return 0;
+    if (k >= team()) return n;
+    return std::clamp(std::lround(cut[static_cast<std::size_t>(k)] * static_cast<double>(n)), 0L, n);
+  }
+  void add_busy(int k, double seconds) { busy[static_cast<std::size_t>(k)].seconds += seconds; }
+
+  // Called once per step by the master: every kStepsPerRebalance steps, each share moves halfway
+  // towards the share that would have made the threads' busy times equal (share over busy time is
+  // the thread's speed). Halfway, and over several steps, so that one step in which the host
+  // preempted a thread does not throw the balance the other way.
+  void end_step() {
+    if (team() < 2 || ++steps < kStepsPerRebalance) return;
+    steps = 0;
+    const std::size_t nt = static_cast<std::size_t>(team());
+    std::vector<double> speed(nt);
+    double total = 0;
+    for (std::size_t k = 0; k < nt; ++k) {
+      const double share = cut[k + 1] - cut[k];
+      if (!(busy[k].seconds > 0)) return reset_busy();  // a thread without work (tiny loops): keep
+      speed[k] = share / busy[k].seconds;
+      total += speed[k];
+    }
+    const double floor = 0.1 / static_cast<double>(nt);  // no thread is starved on one bad reading
+    double c = 0;
+    std::vector<double> next(nt + 1, 0.0);
+    for (std::size_t k = 0; k < nt; ++k) {
+      const double share = 0.5 * (cut[k + 1] - cut[k]) + 0.5 * speed[k] / total;
+      c += std::max(share, floor);
+      next[k + 1] = c;
+    }
+    for (std::size_t k = 1; k <= nt; ++k) cut[k] = next[k] / c;
+    cut[nt] = 1.0;
+    reset_busy();
+  }
+
+ private:
+  struct alignas(64) Busy {
+    double seconds = 0;  // each thread writes its own cache line
+  };
+  void reset_busy() {
+    for (int k = 0; k < team(); ++k) busy[static_cast<std::size_t>(k)].seconds = 0;
+  }
+  std::vector<double> cut{0.0, 1.0};
+  std::unique_ptr<Busy[]> busy = std::make_unique<Busy[]>(1);
+  int steps = 0;
+};
+
+// A loop over [0, n) whose iterations are independent: body(i0, i1) -> T, the results of the
+// threads' stretches combined in thread order by op.
 template <class T, class Op, class Body>
 struct RangeLoop {
-  static constexpr long kBlocksPerShare = 8;
-  struct alignas(64) Cursor {
-    std::atomic<long> next{0};  // the next block of this share to be taken
+  struct alignas(64) Part {
+    T value;  // each thread writes its own cache line
   };
   long n;
   T init;
   Op op;
-  Body body;  // body(i0, i1) -> T
+  Body body;
   int threads = 1;
-  std::unique_ptr<Cursor[]> share;
-  std::vector<T> part;
+  std::unique_ptr<Part[]> part;
 
   void prepare(int team) {
     threads = team;
-    share = std::make_unique<Cursor[]>(static_cast<std::size_t>(team));
-    part.assign(static_cast<std::size_t>(team * kBlocksPerShare), init);
+    part = std::make_unique<Part[]>(static_cast<std::size_t>(team));
   }
-  // every thread visits every share (its own first), so all blocks run even if the team is smaller
-  void run(long self) {
-    const long nblocks = threads * kBlocksPerShare;
-    for (long k = 0; k < threads; ++k) {
-      const long owner = (self + k) % threads;
-      for (long b; (b = share[owner].next.fetch_add(1, std::memory_order_relaxed)) < kBlocksPerShare;) {
-        const long blk = owner * kBlocksPerShare + b;
-        part[blk] = body(n * blk / nblocks, n * (blk + 1) / nblocks);
-      }
-    }
+  void run(const TeamShares& shares, int self) {
+    part[static_cast<std::size_t>(self)].value = body(shares.begin(n, self), shares.begin(n, self + 1));
   }
   T result() const {
     T r = init;
-    for (const T& x : part) r = op(r, x);
+    for (int k = 0; k < threads; ++k) r = op(r, part[static_cast<std::size_t>(k)].value);
     return r;
   }
 };
 template <class T, class Op, class Body>
 RangeLoop<T, Op, Body> range_loop(long n, T init, Op op, Body body) {
-  return {n, init, op, std::move(body), 1, nullptr, {}};
+  return {n, init, op, std::move(body), 1, nullptr};
 }
 
-// Independent loops run by one team in one parallel region: a thread that has no blocks left in one
-// loop goes on to the next without waiting (the loops write disjoint outputs), so the team meets at
-// one barrier instead of one per loop. With one thread each loop is one call (entering an OpenMP
-// region costs ~1.2 us even with one thread). Returns each loop's combined result.
+// Independent loops run by one team in one parallel region: a thread that is done with its stretch
+// of one loop goes on to its stretch of the next without waiting (the loops write disjoint
+// outputs), so the team meets at one barrier instead of one per loop. Each thread's busy time (to
+// the end of its last loop, not its wait at the barrier) goes to the shares. With one thread each
+// loop is one call (entering an OpenMP region costs ~1.2 us even with one thread). Returns each
+// loop's combined result.
 template <class... L>
-auto run_together(int threads, L&&... loops) {
+auto run_together(TeamShares& shares, int threads, L&&... loops) {
   if (threads <= 1) return std::tuple{loops.op(loops.init, loops.body(0L, loops.n))...};
+  shares.resize(threads);
   (loops.prepare(threads), ...);
 #pragma omp parallel num_threads(threads)
   {
-    const long self = omp_get_thread_num();
-    (loops.run(self), ...);
+    const int self = omp_get_thread_num(), got = omp_get_num_threads();
+    const auto t0 = std::chrono::steady_clock::now();
+    // a team smaller than asked for (OMP_THREAD_LIMIT, OMP_DYNAMIC) still runs every stretch
+    for (int k = self; k < threads; k += got) (loops.run(shares, k), ...);
+    if (got == threads) shares.add_busy(self, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
   }
   return std::tuple{loops.result()...};
 }
 
 template <class T, class Op, class Body>
-T over_ranges(long n, int threads, T init, Op op, Body&& body) {
-  return std::get<0>(run_together(threads, range_loop(n, init, op, std::ref(body))));
+T over_ranges(TeamShares& shares, long n, int threads, T init, Op op, Body&& body) {
+  return std::get<0>(run_together(shares, threads, range_loop(n, init, op, std::ref(body))));
 }
 template <class Body>
-void over_ranges(long n, int threads, Body&& body) {
-  over_ranges(n, threads, 0, [](int, int) { return 0; }, [&](long i0, long i1) {
+void over_ranges(TeamShares& shares, long n, int threads, Body&& body) {
+  over_ranges(shares, n, threads, 0, [](int, int) { return 0; }, [&](long i0, long i1) {
     body(i0, i1);
     return 0;
   });
@@ -656,6 +719,7 @@ struct Simulation::Impl {
   long rebuilds = 0;
 
   int threads_for(std::size_t n) const { return n > 512 ? nthreads : 1; }
+  TeamShares shares;  // each thread's stretch of every loop, adapted to the threads' speeds
 
   // Threads that migrate between cores lose their caches every few steps (measured here: 2 threads
   // 1.3x faster than 1 unbound, 1.65x bound). Unless the user chose a binding (OMP_PROC_BIND,
@@ -939,7 +1003,7 @@ struct Simulation::Impl {
     const double hdt = 0.5 * dt;
     const long n = static_cast<long>(x.size());
     auto max = [](double a, double b) { return std::max(a, b); };
-    const double maxd2 = over_ranges(n, threads_for(x.size()), 0.0, max, [&](long i0, long i1) {
+    const double maxd2 = over_ranges(shares, n, threads_for(x.size()), 0.0, max, [&](long i0, long i1) {
       double m = 0;
       for (long i = i0; i < i1; ++i) {
         if (!fixt[i]) v[i] += (minv[i] * hdt) * f[i];
@@ -1117,7 +1181,7 @@ struct Simulation::Impl {
   template <bool Extended>
   std::size_t interactions(double dt) {
     const BondPass k = bond_pass<Extended>(dt);
-    const auto [touching, bonded, walled] = run_together(threads_for(pi.size() + bi.size() + cp.size()), particle_contact_loop(dt),
+    const auto [touching, bonded, walled] = run_together(shares, threads_for(pi.size() + bi.size() + cp.size()), particle_contact_loop(dt),
                                                          bond_loop<Extended>(k), wall_contact_loop(dt));
     (void)walled;
     record_breaks(bonded);
@@ -1131,7 +1195,7 @@ struct Simulation::Impl {
     const long n = static_cast<long>(x.size());
     const double alpha = opt.local_damping;
     const Vec3 g = opt.gravity;
-    over_ranges(n, threads_for(x.size()), [&](long i0, long i1) {
+    over_ranges(shares, n, threads_for(x.size()), [&](long i0, long i1) {
       for (long i = i0; i < i1; ++i) {
         Wrench ft = Wrench::of(fext[i] + mphys[i] * g, {});
         for (int k = boff[i]; k < boff[i + 1]; ++k) ft += Wrench::of(brow[k]);
@@ -1192,6 +1256,7 @@ struct Simulation::Impl {
     time += dt;
     ++nstep;
     sensors(dt);            // wall forces and torques, work input
+    shares.end_step();      // the threads' stretches follow their measured speeds
     if (opt.blowup_check_every > 0 && nstep % opt.blowup_check_every == 0) check_blowup();
     if (has_fext || dot(opt.gravity, opt.gravity) > 0) {
       double p = 0;
