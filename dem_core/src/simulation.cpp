@@ -23,6 +23,8 @@
 #include <random>
 #include <set>
 #include <string_view>
+#include <thread>
+#include <type_traits>
 #include <tuple>
 
 namespace dem {
@@ -492,24 +494,74 @@ RangeLoop<T, Op, Body> range_loop(long n, T init, Op op, Body body) {
   return {n, init, op, std::move(body), 1, nullptr};
 }
 
+// A meeting between two groups of loops in run_together: every thread arrives before any goes on
+// (the loops after it read what the loops before it wrote). It spins: on this VM a system call
+// costs 1.4 us and libgomp's barrier makes one (a futex wake) every time, so an OpenMP barrier
+// costs 1.5 us and a parallel region 3.1 us, and this meeting 0.6 us for two threads. A thread that
+// has spun long (more threads than free CPUs) yields its CPU between looks.
+class Meeting {
+ public:
+  void arrive(int team) {
+    const unsigned round = generation.load(std::memory_order_acquire);
+    if (arrived.fetch_add(1, std::memory_order_acq_rel) + 1 == team) {
+      arrived.store(0, std::memory_order_relaxed);  // before the release: the next round starts at 0
+      generation.store(round + 1, std::memory_order_release);
+      return;
+    }
+    for (long spins = 0; generation.load(std::memory_order_acquire) == round; ++spins) {
+      if (spins < 4096) pause();
+      else std::this_thread::yield();
+    }
+  }
+  // as a loop of run_together
+  static constexpr long n = 0;
+  int init = 0;
+  void prepare(int) {}
+  int result() const { return 0; }
+
+ private:
+  static void pause() {
+#if defined(__x86_64__) || defined(__i386__)
+    __builtin_ia32_pause();
+#endif
+  }
+  alignas(64) std::atomic<int> arrived{0};
+  alignas(64) std::atomic<unsigned> generation{0};
+};
+template <class L>
+constexpr bool is_meeting = std::is_same_v<std::remove_cvref_t<L>, Meeting>;
+
 // Independent loops run by one team in one parallel region: a thread that is done with its stretch
 // of one loop goes on to its stretch of the next without waiting (the loops write disjoint
-// outputs), so the team meets at one barrier instead of one per loop. Each thread's busy time (to
-// the end of its last loop, not its wait at the barrier) goes to the shares. With one thread each
-// loop is one call (entering an OpenMP region costs ~1.2 us even with one thread). Returns each
-// loop's combined result.
+// outputs), so the team meets at one barrier instead of one per loop; a Meeting among the loops
+// holds everyone until all are done with the loops before it. Each thread's busy time (its loops,
+// not its waits) goes to the shares. With one thread each loop is one call (entering an OpenMP
+// region costs ~1.2 us even with one thread). Returns each loop's combined result.
 template <class... L>
 auto run_together(TeamShares& shares, int threads, L&&... loops) {
-  if (threads <= 1) return std::tuple{loops.op(loops.init, loops.body(0L, loops.n))...};
+  auto alone = [](auto& loop) {
+    if constexpr (is_meeting<decltype(loop)>) return 0;
+    else return loop.op(loop.init, loop.body(0L, loop.n));
+  };
+  if (threads <= 1) return std::tuple{alone(loops)...};
   shares.resize(threads);
   (loops.prepare(threads), ...);
 #pragma omp parallel num_threads(threads)
   {
     const int self = omp_get_thread_num(), got = omp_get_num_threads();
-    const auto t0 = std::chrono::steady_clock::now();
-    // a team smaller than asked for (OMP_THREAD_LIMIT, OMP_DYNAMIC) still runs every stretch
-    for (int k = self; k < threads; k += got) (loops.run(shares, k), ...);
-    if (got == threads) shares.add_busy(self, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    double busy = 0;
+    auto run = [&](auto& loop) {
+      if constexpr (is_meeting<decltype(loop)>) {
+        loop.arrive(got);
+      } else {
+        const auto t0 = std::chrono::steady_clock::now();
+        // a team smaller than asked for (OMP_THREAD_LIMIT, OMP_DYNAMIC) still runs every stretch
+        for (int k = self; k < threads; k += got) loop.run(shares, k);
+        busy += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      }
+    };
+    (run(loops), ...);
+    if (got == threads) shares.add_busy(self, busy);
   }
   return std::tuple{loops.result()...};
 }
@@ -795,7 +847,7 @@ struct Simulation::Impl {
     e0 = e.total();
     pe0 = potential();
     // forces of the initial state, so that the first half-kick uses them
-    compute_forces(0.0);
+    compute_forces();
   }
 
   void form_bonds() {
@@ -1177,25 +1229,29 @@ struct Simulation::Impl {
   // (strength factors, softening, rate-dependent strength) is a separate instantiation, one bond at
   // a time. Both run the same per-bond operations (BondPass::pair), so with neutral extensions they
   // agree bit for bit.
-  std::size_t interactions(double dt) { return bext ? interactions<true>(dt) : interactions<false>(dt); }
+  std::size_t interactions_and_kick(double dt) {
+    return bext ? interactions_and_kick<true>(dt) : interactions_and_kick<false>(dt);
+  }
   template <bool Extended>
-  std::size_t interactions(double dt) {
+  std::size_t interactions_and_kick(double dt) {
     const BondPass k = bond_pass<Extended>(dt);
-    const auto [touching, bonded, walled] = run_together(shares, threads_for(pi.size() + bi.size() + cp.size()), particle_contact_loop(dt),
-                                                         bond_loop<Extended>(k), wall_contact_loop(dt));
-    (void)walled;
+    Meeting all_slots_written;
+    const auto [touching, bonded, walled, met, kicked] =
+        run_together(shares, threads_for(pi.size() + bi.size() + cp.size()), particle_contact_loop(dt), bond_loop<Extended>(k),
+                     wall_contact_loop(dt), all_slots_written, gather_and_kick_loop(dt));
+    (void)walled, (void)met, (void)kicked;
     record_breaks(bonded);
     return touching + bonded.touching;
   }
 
   // Sum the slot forces onto each particle in fixed order (clearing the previous step's forces),
-  // apply local damping, then the second half-kick.
-  void gather_and_kick(double dt) {
+  // apply local damping, then the second half-kick (none with dt = 0: the forces of the initial state).
+  auto gather_and_kick_loop(double dt) {
     const double hdt = 0.5 * dt;
     const long n = static_cast<long>(x.size());
-    const double alpha = opt.local_damping;
-    const Vec3 g = opt.gravity;
-    over_ranges(shares, n, threads_for(x.size()), [&](long i0, long i1) {
+    return range_loop(n, 0, [](int, int) { return 0; }, [this, hdt, dt](long i0, long i1) {
+      const double alpha = opt.local_damping;
+      const Vec3 g = opt.gravity;
       for (long i = i0; i < i1; ++i) {
         Wrench ft = Wrench::of(fext[i] + mphys[i] * g, {});
         for (int k = boff[i]; k < boff[i + 1]; ++k) ft += Wrench::of(brow[k]);
@@ -1213,6 +1269,7 @@ struct Simulation::Impl {
           if (!fixr[i]) w[i] += (iinv[i] * hdt) * T;
         }
       }
+      return 0;
     });
   }
 
@@ -1238,9 +1295,8 @@ struct Simulation::Impl {
     work += p * dt;
   }
 
-  void compute_forces(double dt) {
-    ncontacts = interactions(dt);
-    gather_and_kick(0.0);
+  void compute_forces() {
+    ncontacts = interactions_and_kick(0.0);
     sensors(0.0);
   }
 
@@ -1251,8 +1307,9 @@ struct Simulation::Impl {
     const double moved = integrate_first_half(dt);           // half-kick, drift
     const double wall_moved = move_walls(dt);                 // prescribed wall motion
     if (2 * moved > skin || moved + wall_moved > skin) build_neighbours();  // Verlet skin exceeded
-    ncontacts = interactions(dt);  // contacts, bonds (and their breakage), walls: into their slots
-    gather_and_kick(dt);    // clear + gather forces per particle, damping, second half-kick
+    // contacts, bonds (and their breakage), walls into their slots; then each particle gathers its
+    // row (clearing the last step's forces), damping, the second half-kick
+    ncontacts = interactions_and_kick(dt);
     time += dt;
     ++nstep;
     sensors(dt);            // wall forces and torques, work input
