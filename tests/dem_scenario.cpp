@@ -7,6 +7,8 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <string>
 
 namespace {
@@ -155,6 +157,20 @@ TEST_CASE("a run that blows up stops naming the time step and its mode, with no 
   CHECK(contains(e, "BLOWUP"));
   CHECK(contains(e, "dt = 2e-06 s"));
   CHECK(contains(e, "bond_bending"));
+}
+
+TEST_CASE("a blow-up that reaches a neighbour rebuild before the periodic check stops with the same message") {
+  // The example straw at 20x its stable time step: positions go non-finite within the 100 steps
+  // between energy checks and move past the Verlet skin; the rebuild used to index outside its
+  // cell grid with them (a segmentation fault).
+  std::ifstream in(std::string(DEMCAL_SOURCE_DIR) + "/examples/rice_straw/shear.toml");
+  REQUIRE(in.good());
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::string e = error_of(text, {"simulation.time_step_s=2e-6", "simulation.allow_unstable_time_step=true",
+                                        "bonds.critical_normal_stress_Pa=1e15", "bonds.critical_tangential_stress_Pa=1e15",
+                                        "simulation.threads=1"});
+  CHECK(contains(e, "BLOWUP"));
+  CHECK(contains(e, "dt = 2e-06 s"));
 }
 
 TEST_CASE("particles that do not fit are an error") {

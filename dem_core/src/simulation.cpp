@@ -593,15 +593,17 @@ void find_pairs(const std::vector<Vec3>& x, const std::vector<double>& cut, doub
     cmax = std::max(cmax, cut[i]);
   }
   double h = 2 * cmax + extra;
-  auto dims = [&](double hh, int k) { return std::max(1, static_cast<int>((hi[k] - lo[k]) / hh) + 1); };
+  // in double before the cast: an exploded (finite but huge) system must not overflow an int
+  auto dims = [&](double hh, int k) { return std::max(1, static_cast<int>(std::min((hi[k] - lo[k]) / hh, 1e9)) + 1); };
   // cap the number of cells (a scattered or exploded system must not allocate a huge grid)
   while (static_cast<double>(dims(h, 0)) * dims(h, 1) * dims(h, 2) > 8.0 * static_cast<double>(n) + 1000) h *= 1.5;
   const int nx = dims(h, 0), ny = dims(h, 1), nz = dims(h, 2);
   const std::size_t ncell = static_cast<std::size_t>(nx) * ny * nz;
   auto cell_of = [&](const Vec3& p, int& cx, int& cy, int& cz) {
-    cx = std::min(nx - 1, static_cast<int>((p.x - lo.x) / h));
-    cy = std::min(ny - 1, static_cast<int>((p.y - lo.y) / h));
-    cz = std::min(nz - 1, static_cast<int>((p.z - lo.z) / h));
+    auto along = [&](double d, int cells) { return static_cast<int>(std::clamp(d / h, 0.0, cells - 1.0)); };
+    cx = along(p.x - lo.x, nx);
+    cy = along(p.y - lo.y, ny);
+    cz = along(p.z - lo.z, nz);
   };
   std::vector<int> start(ncell + 1, 0), order(n);
   std::vector<std::size_t> pc(n);
@@ -981,6 +983,10 @@ struct Simulation::Impl {
   }
 
   void build_neighbours() {
+    // A blow-up between two checks moves particles past the skin and brings the rebuild here first;
+    // a non-finite position would index outside the cell grid.
+    if (prepared && !std::all_of(x.begin(), x.end(), [](const Vec3& p) { return std::isfinite(p.x + p.y + p.z); }))
+      blow_up("non-finite positions (NaN or infinity)");
     ++rebuilds;
     const std::size_t n = x.size();
     // particle pairs, keeping the tangential history of pairs that persist (both lists sorted)
@@ -1329,21 +1335,26 @@ struct Simulation::Impl {
     return pe;
   }
 
+  // The kinetic energy alone (one pass over the particles; the whole energy() took 1.3 % of a
+  // 2-thread straw step at one check in 100 steps, while the other thread waited): it is part of
+  // the total, so it never stops a run the total would not, and a blow-up grows it as fast.
   void check_blowup() {
-    const Energy e = energy();
-    const double now = e.total();
+    double now = 0;
+    for (std::size_t i = 0; i < x.size(); ++i) now += 0.5 * m[i] * dot(v[i], v[i]) + 0.5 * inertia[i] * dot(w[i], w[i]);
     std::string why;
     if (!std::isfinite(now)) {
-      why = "non-finite positions or velocities (NaN)";
+      why = "non-finite velocities (NaN)";
     } else {
       const double budget = std::abs(e0) + std::abs(work) + std::abs(potential() - pe0);
-      if (now > 100.0 * budget + 1e-9) why = fmt::format("energy grew to {:.4g} J from a budget of {:.4g} J", now, budget);
+      if (now > 100.0 * budget + 1e-9) why = fmt::format("kinetic energy grew to {:.4g} J from a budget of {:.4g} J", now, budget);
     }
-    if (!why.empty())
-      throw BlowUpError(fmt::format(
-          "simulation blew up at t = {:.6g} s (step {}): {}; time step dt = {:.6g} s, limited by mode {} "
-          "(stable limit {:.6g} s) -- lower the time step or its safety factor",
-          time, nstep, why, ts.dt, ts.mode, ts.stable_limit));
+    if (!why.empty()) blow_up(why);
+  }
+  [[noreturn]] void blow_up(const std::string& why) const {
+    throw BlowUpError(fmt::format(
+        "simulation blew up at t = {:.6g} s (step {}): {}; time step dt = {:.6g} s, limited by mode {} "
+        "(stable limit {:.6g} s) -- lower the time step or its safety factor",
+        time, nstep, why, ts.dt, ts.mode, ts.stable_limit));
   }
 
   Energy energy() const {
