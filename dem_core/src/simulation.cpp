@@ -514,8 +514,6 @@ class Meeting {
     }
   }
   // as a loop of run_together
-  static constexpr long n = 0;
-  int init = 0;
   void prepare(int) {}
   int result() const { return 0; }
 
