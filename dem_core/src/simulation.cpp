@@ -20,6 +20,7 @@
 #include <limits>
 #include <memory>
 #include <numbers>
+#include <optional>
 #include <random>
 #include <set>
 #include <string_view>
@@ -483,6 +484,7 @@ struct RangeLoop {
   void run(const TeamShares& shares, int self) {
     part[static_cast<std::size_t>(self)].value = body(shares.begin(n, self), shares.begin(n, self + 1));
   }
+  void run_alone() { part[0].value = body(0L, n); }
   T result() const {
     T r = init;
     for (int k = 0; k < threads; ++k) r = op(r, part[static_cast<std::size_t>(k)].value);
@@ -529,6 +531,26 @@ class Meeting {
 template <class L>
 constexpr bool is_meeting = std::is_same_v<std::remove_cvref_t<L>, Meeting>;
 
+// A meeting after which the team goes on with the loops that follow only if pass() holds. Every
+// thread evaluates pass() itself, from what the loops before the meeting wrote, so all take the same
+// way without meeting again; pass() must only read.
+template <class Pass>
+struct Gate {
+  static constexpr bool is_gate = true;
+  Pass pass;
+  Meeting meeting;
+  bool open = true;  // after run_together: whether the loops after the gate ran
+  void prepare(int) {}
+  int result() const { return 0; }
+};
+template <class L>
+constexpr bool is_gate = requires { std::remove_cvref_t<L>::is_gate; };
+template <class L>
+bool gate_open(const L& loop) {
+  if constexpr (is_gate<L>) return loop.open;
+  else return true;
+}
+
 // Independent loops run by one team in one parallel region: a thread that is done with its stretch
 // of one loop goes on to its stretch of the next without waiting (the loops write disjoint
 // outputs), so the team meets at one barrier instead of one per loop; a Meeting among the loops
@@ -537,20 +559,30 @@ constexpr bool is_meeting = std::is_same_v<std::remove_cvref_t<L>, Meeting>;
 // region costs ~1.2 us even with one thread). Returns each loop's combined result.
 template <class... L>
 auto run_together(TeamShares& shares, int threads, L&&... loops) {
-  auto alone = [](auto& loop) {
-    if constexpr (is_meeting<decltype(loop)>) return 0;
-    else return loop.op(loop.init, loop.body(0L, loop.n));
-  };
-  if (threads <= 1) return std::tuple{alone(loops)...};
+  (loops.prepare(std::max(threads, 1)), ...);
+  bool go = true;  // false after a gate that did not pass
+  if (threads <= 1) {
+    auto alone = [&go](auto& loop) {
+      if (!go) return;
+      if constexpr (is_gate<decltype(loop)>) go = loop.open = loop.pass();
+      else if constexpr (!is_meeting<decltype(loop)>) loop.run_alone();
+    };
+    (alone(loops), ...);
+    return std::tuple{loops.result()...};
+  }
   shares.resize(threads);
-  (loops.prepare(threads), ...);
-#pragma omp parallel num_threads(threads)
+#pragma omp parallel num_threads(threads) firstprivate(go)
   {
     const int self = omp_get_thread_num(), got = omp_get_num_threads();
     double busy = 0;
     auto run = [&](auto& loop) {
+      if (!go) return;
       if constexpr (is_meeting<decltype(loop)>) {
         loop.arrive(got);
+      } else if constexpr (is_gate<decltype(loop)>) {
+        loop.meeting.arrive(got);
+        go = loop.pass();
+        if (self == 0) loop.open = go;
       } else {
         const auto t0 = std::chrono::steady_clock::now();
         // a team smaller than asked for (OMP_THREAD_LIMIT, OMP_DYNAMIC) still runs every stretch
@@ -1055,11 +1087,12 @@ struct Simulation::Impl {
   }
 
   // --- the step, in the order of the physics ----------------------------------------------------
-  double integrate_first_half(double dt) {
+  // The first half-kick and the drift; its result is the largest squared displacement since the
+  // neighbour lists were built.
+  auto drift_loop(double dt) {
     const double hdt = 0.5 * dt;
     const long n = static_cast<long>(x.size());
-    auto max = [](double a, double b) { return std::max(a, b); };
-    const double maxd2 = over_ranges(shares, n, threads_for(x.size()), 0.0, max, [&](long i0, long i1) {
+    return range_loop(n, 0.0, [](double a, double b) { return std::max(a, b); }, [this, hdt, dt](long i0, long i1) {
       double m = 0;
       for (long i = i0; i < i1; ++i) {
         if (!fixt[i]) v[i] += (minv[i] * hdt) * f[i];
@@ -1070,7 +1103,6 @@ struct Simulation::Impl {
       }
       return m;
     });
-    return std::sqrt(maxd2);
   }
 
   double move_walls(double dt) {
@@ -1233,17 +1265,24 @@ struct Simulation::Impl {
   // (strength factors, softening, rate-dependent strength) is a separate instantiation, one bond at
   // a time. Both run the same per-bond operations (BondPass::pair), so with neutral extensions they
   // agree bit for bit.
-  std::size_t interactions_and_kick(double dt) {
-    return bext ? interactions_and_kick<true>(dt) : interactions_and_kick<false>(dt);
+  // The step's loops after the drift, with the loops and gates `before` (if any) in front of them,
+  // in one team: contacts, bonds (and their breakage) and walls into their slots; once all are
+  // written, each particle's gather, damping and second half-kick. Returns the particle-particle
+  // contacts, or nothing if a gate in `before` did not pass (then nothing after it ran).
+  template <class... Before>
+  std::optional<std::size_t> interactions_and_kick(double dt, Before&... before) {
+    return bext ? interactions_and_kick_as<true>(dt, before...) : interactions_and_kick_as<false>(dt, before...);
   }
-  template <bool Extended>
-  std::size_t interactions_and_kick(double dt) {
+  template <bool Extended, class... Before>
+  std::optional<std::size_t> interactions_and_kick_as(double dt, Before&... before) {
     const BondPass k = bond_pass<Extended>(dt);
     Meeting all_slots_written;
-    const auto [touching, bonded, walled, met, kicked] =
-        run_together(shares, threads_for(pi.size() + bi.size() + cp.size()), particle_contact_loop(dt), bond_loop<Extended>(k),
-                     wall_contact_loop(dt), all_slots_written, gather_and_kick_loop(dt));
-    (void)walled, (void)met, (void)kicked;
+    const auto results = run_together(shares, threads_for(pi.size() + bi.size() + cp.size()), before..., particle_contact_loop(dt),
+                                      bond_loop<Extended>(k), wall_contact_loop(dt), all_slots_written, gather_and_kick_loop(dt));
+    if (!(gate_open(before) && ...)) return std::nullopt;
+    constexpr std::size_t first = sizeof...(Before);
+    const std::size_t touching = std::get<first>(results);
+    const BondCounts& bonded = std::get<first + 1>(results);
     record_breaks(bonded);
     return touching + bonded.touching;
   }
@@ -1300,7 +1339,7 @@ struct Simulation::Impl {
   }
 
   void compute_forces() {
-    ncontacts = interactions_and_kick(0.0);
+    ncontacts = *interactions_and_kick(0.0);
     sensors(0.0);
   }
 
@@ -1308,12 +1347,20 @@ struct Simulation::Impl {
     if (!prepared) prepare();
     if (bonds_pending && time >= bond_time) form_bonds();
     const double dt = ts.dt;
-    const double moved = integrate_first_half(dt);           // half-kick, drift
-    const double wall_moved = move_walls(dt);                 // prescribed wall motion
-    if (2 * moved > skin || moved + wall_moved > skin) build_neighbours();  // Verlet skin exceeded
-    // contacts, bonds (and their breakage), walls into their slots; then each particle gathers its
-    // row (clearing the last step's forces), damping, the second half-kick
-    ncontacts = interactions_and_kick(dt);
+    const double wall_moved = move_walls(dt);  // prescribed wall motion
+    // half-kick and drift; then, while the Verlet skin holds, the contacts, bonds (and their
+    // breakage) and walls, and each particle's gather, damping and second half-kick: one team
+    auto drift = drift_loop(dt);
+    Gate skin_holds{[&] {
+      const double moved = std::sqrt(drift.result());
+      return !(2 * moved > skin || moved + wall_moved > skin);
+    }};
+    if (const auto touching = interactions_and_kick(dt, drift, skin_holds)) {
+      ncontacts = *touching;
+    } else {
+      build_neighbours();  // the Verlet skin was exceeded: new lists, then the rest of the step
+      ncontacts = *interactions_and_kick(dt);
+    }
     time += dt;
     ++nstep;
     sensors(dt);            // wall forces and torques, work input
