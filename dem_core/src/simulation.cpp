@@ -391,74 +391,79 @@ BondRange bonds_kernel() {
   return r;
 }
 
-// The share of each thread of a team in every loop of the step: thread k runs the stretch
-// [cut_k n, cut_(k+1) n) of each loop, the same fraction of the particles, the bonds and the contact
-// lists. All of them are in particle order, so a thread keeps the same stretch of the specimen in
-// its cache from loop to loop and step to step. On this 2-core VM a cache line that moves between
-// the cores costs about 0.7 us (an empty parallel region 3.1 us, a barrier 1.5 us), so data that
-// changes core is what a second thread loses. The shares follow the speed each thread measured:
-// the two CPUs of the VM differ by up to 30 % and swap which is slower within hours, so equal shares
-// left the faster thread spinning 35 % of a 2-thread step (perf), and blocks taken from a common
-// pool moved a stolen block's particles and bonds to the other core every step. Every loop's result
-// (counts, maxima) is partition-invariant and each element's arithmetic does not depend on its
-// thread, so the output does not depend on the shares.
+// The share of each thread of a team in every loop of the step: in phase p (the loops between two
+// meetings) thread k runs the stretch [cut_pk n, cut_p(k+1) n) of each loop, the same fraction of
+// the particles, the bonds and the contact lists. All of them are in particle order, so a thread
+// keeps the same stretch of the specimen in its cache from loop to loop and step to step. On this
+// 2-core VM a cache line that moves between the cores costs about 0.7 us (an empty parallel region
+// 3.1 us, a barrier 1.5 us), so data that changes core is what a second thread loses. The cuts of
+// each phase follow the speed each thread measured in it: the two CPUs of the VM differ by up to
+// 30 % and swap which is slower within hours, so equal shares left the faster thread spinning 35 %
+// of a 2-thread step (perf), and blocks taken from a common pool moved a stolen block's particles
+// and bonds to the other core every step. One cut for all phases left the threads waiting for each
+// other at every meeting (the drift and the gather 15-28 % apart one way, the interactions 3 % the
+// other: 5 % of a step). Every loop's result (counts, maxima) is partition-invariant and each
+// element's arithmetic does not depend on its thread, so the output does not depend on the cuts.
 class TeamShares {
  public:
-  // the busy time of every thread is summed over this many steps before the shares are moved
+  static constexpr int kPhases = 3;  // the drift; the interactions; the gather and kick
+  // the busy time of every thread is summed over this many steps before the cuts are moved
   static constexpr int kStepsPerRebalance = 8;
 
   void resize(int team) {
-    if (team == static_cast<int>(cut.size()) - 1) return;
-    cut.resize(static_cast<std::size_t>(team) + 1);
-    for (int k = 0; k <= team; ++k) cut[static_cast<std::size_t>(k)] = static_cast<double>(k) / team;
+    if (team == this->team()) return;
+    nt = team;
+    cut.assign(static_cast<std::size_t>(kPhases * (team + 1)), 0.0);
+    for (int p = 0; p < kPhases; ++p)
+      for (int k = 0; k <= team; ++k) cut_of(p, k) = static_cast<double>(k) / team;
     busy = std::make_unique<Busy[]>(static_cast<std::size_t>(team));
   }
-  int team() const { return static_cast<int>(cut.size()) - 1; }
-  // where thread k's stretch of a loop of n iterations begins (k = team: its end)
-  long begin(long n, int k) const {
+  int team() const { return nt; }
+  // where thread k's stretch of a loop of n iterations in phase p begins (k = team: its end)
+  long begin(int phase, long n, int k) const {
     if (k <= 0) return 0;
     if (k >= team()) return n;
-    return std::clamp(std::lround(cut[static_cast<std::size_t>(k)] * static_cast<double>(n)), 0L, n);
+    return std::clamp(std::lround(cut[index(phase, k)] * static_cast<double>(n)), 0L, n);
   }
-  void add_busy(int k, double seconds) { busy[static_cast<std::size_t>(k)].seconds += seconds; }
+  void add_busy(int k, int phase, double seconds) { busy[static_cast<std::size_t>(k)].seconds[phase] += seconds; }
 
-  // Called once per step by the master: every kStepsPerRebalance steps, each share moves halfway
-  // towards the share that would have made the threads' busy times equal (share over busy time is
-  // the thread's speed). Halfway, and over several steps, so that one step in which the host
-  // preempted a thread does not throw the balance the other way.
+  // Called once per step by the master: every kStepsPerRebalance steps, in each phase each share
+  // moves halfway towards the share that would have made the threads' busy times equal (share over
+  // busy time is the thread's speed). Halfway, and over several steps, so that one step in which
+  // the host preempted a thread does not throw the balance the other way.
   void end_step() {
     if (team() < 2 || ++steps < kStepsPerRebalance) return;
     steps = 0;
-    const std::size_t nt = static_cast<std::size_t>(team());
-    std::vector<double> speed(nt);
-    double total = 0;
-    for (std::size_t k = 0; k < nt; ++k) {
-      const double share = cut[k + 1] - cut[k];
-      if (!(busy[k].seconds > 0)) return reset_busy();  // a thread without work (tiny loops): keep
-      speed[k] = share / busy[k].seconds;
-      total += speed[k];
-    }
-    const double floor = 0.1 / static_cast<double>(nt);  // no thread is starved on one bad reading
-    double c = 0;
-    std::vector<double> next(nt + 1, 0.0);
-    for (std::size_t k = 0; k < nt; ++k) {
-      const double share = 0.5 * (cut[k + 1] - cut[k]) + 0.5 * speed[k] / total;
-      c += std::max(share, floor);
-      next[k + 1] = c;
-    }
-    for (std::size_t k = 1; k <= nt; ++k) cut[k] = next[k] / c;
-    cut[nt] = 1.0;
-    reset_busy();
+    for (int p = 0; p < kPhases; ++p) rebalance(p);
+    for (int k = 0; k < team(); ++k) busy[static_cast<std::size_t>(k)] = {};
   }
 
  private:
   struct alignas(64) Busy {
-    double seconds = 0;  // each thread writes its own cache line
+    double seconds[kPhases] = {};  // each thread writes its own cache line
   };
-  void reset_busy() {
-    for (int k = 0; k < team(); ++k) busy[static_cast<std::size_t>(k)].seconds = 0;
+  std::size_t index(int phase, int k) const { return static_cast<std::size_t>(phase * (nt + 1) + k); }
+  double& cut_of(int phase, int k) { return cut[index(phase, k)]; }
+  void rebalance(int p) {
+    double total = 0;
+    for (int k = 0; k < nt; ++k) {
+      const double secs = busy[static_cast<std::size_t>(k)].seconds[p];
+      if (!(secs > 0)) return;  // a thread without work in this phase (tiny loops): keep the cuts
+      total += (cut_of(p, k + 1) - cut_of(p, k)) / secs;
+    }
+    const double floor = 0.1 / nt;  // no thread is starved on one bad reading
+    double c = 0;
+    std::vector<double> next(static_cast<std::size_t>(nt) + 1, 0.0);
+    for (int k = 0; k < nt; ++k) {
+      const double share = cut_of(p, k + 1) - cut_of(p, k);
+      const double speed = share / busy[static_cast<std::size_t>(k)].seconds[p];
+      c += std::max(0.5 * share + 0.5 * speed / total, floor);
+      next[static_cast<std::size_t>(k) + 1] = c;
+    }
+    for (int k = 1; k < nt; ++k) cut_of(p, k) = next[static_cast<std::size_t>(k)] / c;
   }
-  std::vector<double> cut{0.0, 1.0};
+  int nt = 1;
+  std::vector<double> cut = std::vector<double>(2 * kPhases, 0.0);
   std::unique_ptr<Busy[]> busy = std::make_unique<Busy[]>(1);
   int steps = 0;
 };
@@ -481,8 +486,8 @@ struct RangeLoop {
     threads = team;
     part = std::make_unique<Part[]>(static_cast<std::size_t>(team));
   }
-  void run(const TeamShares& shares, int self) {
-    part[static_cast<std::size_t>(self)].value = body(shares.begin(n, self), shares.begin(n, self + 1));
+  void run(const TeamShares& shares, int phase, int self) {
+    part[static_cast<std::size_t>(self)].value = body(shares.begin(phase, n, self), shares.begin(phase, n, self + 1));
   }
   void run_alone() { part[0].value = body(0L, n); }
   T result() const {
@@ -558,7 +563,7 @@ bool gate_open(const L& loop) {
 // not its waits) goes to the shares. With one thread each loop is one call (entering an OpenMP
 // region costs ~1.2 us even with one thread). Returns each loop's combined result.
 template <class... L>
-auto run_together(TeamShares& shares, int threads, L&&... loops) {
+auto run_together(TeamShares& shares, int first_phase, int threads, L&&... loops) {
   (loops.prepare(std::max(threads, 1)), ...);
   bool go = true;  // false after a gate that did not pass
   if (threads <= 1) {
@@ -574,38 +579,27 @@ auto run_together(TeamShares& shares, int threads, L&&... loops) {
 #pragma omp parallel num_threads(threads) firstprivate(go)
   {
     const int self = omp_get_thread_num(), got = omp_get_num_threads();
-    double busy = 0;
+    int phase = first_phase;
     auto run = [&](auto& loop) {
       if (!go) return;
       if constexpr (is_meeting<decltype(loop)>) {
         loop.arrive(got);
+        ++phase;
       } else if constexpr (is_gate<decltype(loop)>) {
         loop.meeting.arrive(got);
         go = loop.pass();
         if (self == 0) loop.open = go;
+        ++phase;
       } else {
         const auto t0 = std::chrono::steady_clock::now();
         // a team smaller than asked for (OMP_THREAD_LIMIT, OMP_DYNAMIC) still runs every stretch
-        for (int k = self; k < threads; k += got) loop.run(shares, k);
-        busy += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        for (int k = self; k < threads; k += got) loop.run(shares, phase, k);
+        if (got == threads) shares.add_busy(self, phase, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
       }
     };
     (run(loops), ...);
-    if (got == threads) shares.add_busy(self, busy);
   }
   return std::tuple{loops.result()...};
-}
-
-template <class T, class Op, class Body>
-T over_ranges(TeamShares& shares, long n, int threads, T init, Op op, Body&& body) {
-  return std::get<0>(run_together(shares, threads, range_loop(n, init, op, std::ref(body))));
-}
-template <class Body>
-void over_ranges(TeamShares& shares, long n, int threads, Body&& body) {
-  over_ranges(shares, n, threads, 0, [](int, int) { return 0; }, [&](long i0, long i1) {
-    body(i0, i1);
-    return 0;
-  });
 }
 
 // All pairs i<j with |x_i - x_j| < cut_i + cut_j + extra, by a cell list; sorted by (i, j).
@@ -1277,7 +1271,9 @@ struct Simulation::Impl {
   std::optional<std::size_t> interactions_and_kick_as(double dt, Before&... before) {
     const BondPass k = bond_pass<Extended>(dt);
     Meeting all_slots_written;
-    const auto results = run_together(shares, threads_for(pi.size() + bi.size() + cp.size()), before..., particle_contact_loop(dt),
+    // the phases: the drift (when it is in `before`) 0, the interactions 1, the gather and kick 2
+    constexpr int first_phase = 1 - (0 + ... + (is_meeting<Before> || is_gate<Before> ? 1 : 0));
+    const auto results = run_together(shares, first_phase, threads_for(pi.size() + bi.size() + cp.size()), before..., particle_contact_loop(dt),
                                       bond_loop<Extended>(k), wall_contact_loop(dt), all_slots_written, gather_and_kick_loop(dt));
     if (!(gate_open(before) && ...)) return std::nullopt;
     constexpr std::size_t first = sizeof...(Before);
