@@ -542,6 +542,7 @@ constexpr bool is_meeting = std::is_same_v<std::remove_cvref_t<L>, Meeting>;
 template <class Pass>
 struct Gate {
   static constexpr bool is_gate = true;
+  explicit Gate(Pass p) : pass(std::move(p)) {}
   Pass pass;
   Meeting meeting;
   bool open = true;  // after run_together: whether the loops after the gate ran
