@@ -475,16 +475,27 @@ struct RangeLoop {
   struct alignas(64) Part {
     T value;  // each thread writes its own cache line
   };
+  RangeLoop(long n_, T init_, Op op_, Body body_) : n(n_), init(init_), op(op_), body(std::move(body_)) {}
+  RangeLoop(const RangeLoop&) = delete;  // `part` may point into the object itself
+  RangeLoop& operator=(const RangeLoop&) = delete;
+
   long n;
   T init;
   Op op;
   Body body;
   int threads = 1;
-  std::unique_ptr<Part[]> part;
+  std::unique_ptr<Part[]> team_parts;
+  Part solo{};             // one thread's part: no allocation in a 1-thread step
+  Part* part = nullptr;    // set by prepare()
 
   void prepare(int team) {
     threads = team;
-    part = std::make_unique<Part[]>(static_cast<std::size_t>(team));
+    if (team > 1) {
+      team_parts = std::make_unique<Part[]>(static_cast<std::size_t>(team));
+      part = team_parts.get();
+    } else {
+      part = &solo;
+    }
   }
   void run(const TeamShares& shares, int phase, int self) {
     part[static_cast<std::size_t>(self)].value = body(shares.begin(phase, n, self), shares.begin(phase, n, self + 1));
@@ -498,7 +509,7 @@ struct RangeLoop {
 };
 template <class T, class Op, class Body>
 RangeLoop<T, Op, Body> range_loop(long n, T init, Op op, Body body) {
-  return {n, init, op, std::move(body), 1, nullptr};
+  return RangeLoop<T, Op, Body>(n, init, op, std::move(body));
 }
 
 // A meeting between two groups of loops in run_together: every thread arrives before any goes on
