@@ -250,6 +250,7 @@ Result run_once(const Scenario& s, const RunOptions& ro) {
   sm.particles = sim.particle_count();
   for (std::size_t i = 0; i < sim.particle_count(); ++i) sm.fixed_particles += sim.is_fixed(static_cast<int>(i));
   sm.steps = sim.steps();
+  sm.neighbour_rebuilds = sim.neighbour_rebuilds();
   sm.dt_s = ts.dt;
   sm.dt_stable_limit_s = ts.stable_limit;
   sm.dt_mode = ts.mode;
@@ -317,6 +318,7 @@ std::string Summary::to_json() const {
   j["particles"] = particles;
   j["fixed_particles"] = fixed_particles;
   j["steps"] = steps;
+  j["neighbour_rebuilds"] = neighbour_rebuilds;
   j["dt_s"] = dt_s;
   j["dt_stable_limit_s"] = dt_stable_limit_s;
   j["dt_mode"] = dt_mode;

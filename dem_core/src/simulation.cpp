@@ -513,23 +513,29 @@ RangeLoop<T, Op, Body> range_loop(long n, T init, Op op, Body body) {
 }
 
 // A meeting between two groups of loops in run_together: every thread arrives before any goes on
-// (the loops after it read what the loops before it wrote). It spins: on this VM a system call
-// costs 1.4 us and libgomp's barrier makes one (a futex wake) every time, so an OpenMP barrier
-// costs 1.5 us and a parallel region 3.1 us, and this meeting 0.6 us for two threads. A thread that
-// has spun long (more threads than free CPUs) yields its CPU between looks.
+// (the loops after it read what the loops before it wrote). It spins first: on this VM a system
+// call costs 1.4 us and libgomp's barrier makes one (a futex wake) every time, so an OpenMP barrier
+// costs 1.5 us and a parallel region 3.1 us, and this meeting 0.6 us for two threads. After kSpins
+// looks (about 4.5 ms here, as libgomp spins before it sleeps) a waiting thread sleeps until the
+// round changes (a futex, woken only if someone sleeps). On a busy machine a short spin is worse:
+// the sleeper loses its CPU to other processes, and the straw shear on 2 threads took 21-30 s
+// (spinning 45 us, or yielding) against 11-13 s (this) and 12-17 s (libgomp's barriers).
 class Meeting {
  public:
+  static constexpr int kSpins = 100000;
   void arrive(int team) {
     const unsigned round = generation.load(std::memory_order_acquire);
     if (arrived.fetch_add(1, std::memory_order_acq_rel) + 1 == team) {
       arrived.store(0, std::memory_order_relaxed);  // before the release: the next round starts at 0
       generation.store(round + 1, std::memory_order_release);
+      generation.notify_all();
       return;
     }
-    for (long spins = 0; generation.load(std::memory_order_acquire) == round; ++spins) {
-      if (spins < 4096) pause();
-      else std::this_thread::yield();
+    for (int spins = 0; spins < kSpins; ++spins) {
+      if (generation.load(std::memory_order_acquire) != round) return;
+      pause();
     }
+    generation.wait(round, std::memory_order_acquire);
   }
   // as a loop of run_together
   void prepare(int) {}
@@ -614,19 +620,30 @@ auto run_together(TeamShares& shares, int first_phase, int threads, L&&... loops
   return std::tuple{loops.result()...};
 }
 
-// All pairs i<j with |x_i - x_j| < cut_i + cut_j + extra, by a cell list; sorted by (i, j).
+// All pairs i<j with |x_i - x_j| < cut_i + cut_j + extra, by a cell list; sorted by (i, j). The
+// grid spans the particles not marked in `outside` (debris far off would otherwise stretch it, and
+// the cap on its size would coarsen it for all); the marked ones fall into its boundary cells.
+// Clamping to the grid never moves two points farther apart, so neighbours stay in adjacent cells.
 void find_pairs(const std::vector<Vec3>& x, const std::vector<double>& cut, double extra, std::vector<int>& pi,
-                std::vector<int>& pj) {
+                std::vector<int>& pj, const std::vector<uint8_t>* outside = nullptr) {
   pi.clear();
   pj.clear();
   const std::size_t n = x.size();
   if (n < 2) return;
-  Vec3 lo = x[0], hi = x[0];
+  auto spans = [&](std::size_t i) { return !outside || outside->size() != n || !(*outside)[i]; };
+  std::size_t first = 0;
+  while (first < n && !spans(first)) ++first;
+  if (first == n) {  // every particle marked: the grid spans them all
+    outside = nullptr;
+    first = 0;
+  }
+  Vec3 lo = x[first], hi = x[first];
   double cmax = 0;
   for (std::size_t i = 0; i < n; ++i) {
+    cmax = std::max(cmax, cut[i]);
+    if (!spans(i)) continue;
     lo = {std::min(lo.x, x[i].x), std::min(lo.y, x[i].y), std::min(lo.z, x[i].z)};
     hi = {std::max(hi.x, x[i].x), std::max(hi.y, x[i].y), std::max(hi.z, x[i].z)};
-    cmax = std::max(cmax, cut[i]);
   }
   double h = 2 * cmax + extra;
   // in double before the cast: an exploded (finite but huge) system must not overflow an int
@@ -799,6 +816,10 @@ struct Simulation::Impl {
   std::vector<Vec3> cxi, cF, cT, cpt;
   std::vector<uint8_t> cact;
   std::vector<int> coff, cidx;
+  // lone particles (see find_lone): each with its gap to everything else at the last rebuild
+  std::vector<int> lone;
+  std::vector<double> lone_gap;
+  std::vector<uint8_t> is_lone;
   // run state
   double skin = 0;
   bool prepared = false;
@@ -1018,6 +1039,71 @@ struct Simulation::Impl {
     }
   }
 
+  // Whether the neighbour and wall lists still hold every pair and wall contact that can touch
+  // (Verlet): no two particles that were not listed can have closed their gap. For the particles
+  // in general the gap is the skin (pairs farther apart than their radii and the skin at the rebuild
+  // are not listed): 2 x the largest displacement must stay below it, and the largest displacement
+  // plus the walls' motion. A lone particle p has its own gap G_p to everything (find_lone): it and
+  // any partner have moved at most |d_p| + max(D, wall motion), which must stay below G_p. Debris
+  // thrown off the straw at 130 m/s (scaled) rebuilt the lists every 2-4 steps before, 38 % of the
+  // straw shear's time; with its own gap, which grows as it flies, a few times in all.
+  bool lists_hold(double moved_regular, double wall_moved) const {
+    if (2 * moved_regular > skin || moved_regular + wall_moved > skin) return false;
+    double moved_all = moved_regular, room = std::numeric_limits<double>::max();
+    for (std::size_t k = 0; k < lone.size(); ++k) {
+      const double d = norm(x[lone[k]] - xref[lone[k]]);
+      moved_all = std::max(moved_all, d);
+      room = std::min(room, lone_gap[k] - d);
+    }
+    return std::max(moved_all, wall_moved) < room;
+  }
+
+  // A lone particle: listed with no particle and no wall, without intact bonds (debris; a particle
+  // of the bonded body moves with it), not fixed, and with a gap G_p to every other particle and
+  // wall larger than the skin. G_p is a lower bound of its distance to the others' surfaces (the box
+  // around the other particles' spheres, each other lone particle, each wall) minus its radius.
+  // Above kMaxLone candidates (a loose granular flow) every particle counts as regular.
+  static constexpr std::size_t kMaxLone = 64;
+  void find_lone() {
+    const std::size_t n = x.size();
+    lone.clear();
+    lone_gap.clear();
+    is_lone.assign(n, 0);
+    std::vector<int> cand;
+    for (std::size_t i = 0; i < n; ++i)
+      if (!fixt[i] && poff[i + 1] == poff[i] && coff[i + 1] == coff[i] && !has_intact_bond(i)) cand.push_back(static_cast<int>(i));
+    if (cand.empty() || cand.size() > kMaxLone) return;
+    std::vector<uint8_t> is_cand(n, 0);
+    for (int p : cand) is_cand[p] = 1;
+    Vec3 lo{std::numeric_limits<double>::max(), std::numeric_limits<double>::max(), std::numeric_limits<double>::max()};
+    Vec3 hi = -1.0 * lo;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (is_cand[i]) continue;
+      const Vec3 r{rad[i], rad[i], rad[i]};
+      lo = {std::min(lo.x, x[i].x - r.x), std::min(lo.y, x[i].y - r.y), std::min(lo.z, x[i].z - r.z)};
+      hi = {std::max(hi.x, x[i].x + r.x), std::max(hi.y, x[i].y + r.y), std::max(hi.z, x[i].z + r.z)};
+    }
+    for (int p : cand) {
+      const Vec3 q = x[p];
+      const Vec3 out{std::max({lo.x - q.x, 0.0, q.x - hi.x}), std::max({lo.y - q.y, 0.0, q.y - hi.y}),
+                     std::max({lo.z - q.z, 0.0, q.z - hi.z})};
+      double gap = lo.x <= hi.x ? norm(out) - rad[p] : std::numeric_limits<double>::max();  // no regular particle
+      for (int o : cand)
+        if (o != p) gap = std::min(gap, norm(x[o] - q) - rad[o] - rad[p]);
+      for (std::size_t k = 0; k < walls.size(); ++k) gap = std::min(gap, -laws::wall_hit(walls[k], q - woff[k], rad[p]).overlap);
+      if (!(gap > skin)) continue;
+      lone.push_back(p);
+      lone_gap.push_back(gap);
+      is_lone[p] = 1;
+    }
+  }
+
+  bool has_intact_bond(std::size_t i) const {
+    for (int k = boff[i]; k < boff[i + 1]; ++k)
+      if (!broken[static_cast<std::size_t>(bidx[k] >> 1)]) return true;
+    return false;
+  }
+
   void build_neighbours() {
     // A blow-up between two checks moves particles past the skin and brings the rebuild here first;
     // a non-finite position would index outside the cell grid.
@@ -1027,7 +1113,7 @@ struct Simulation::Impl {
     const std::size_t n = x.size();
     // particle pairs, keeping the tangential history of pairs that persist (both lists sorted)
     std::vector<int> ni, nj;
-    find_pairs(x, rad, skin, ni, nj);
+    find_pairs(x, rad, skin, ni, nj, &is_lone);
     // bonded pairs (intact or broken) are handled by the bond kernel, contact included
     if (!bi.empty()) {
       std::size_t keep = 0;
@@ -1089,12 +1175,13 @@ struct Simulation::Impl {
     cF.assign(cp.size(), {}); cT.assign(cp.size(), {}); cpt.assign(cp.size(), {});
     build_csr(n, cp, nullptr, coff, cidx);
     xref = x;
+    find_lone();
     woff_ref = woff;
   }
 
   // --- the step, in the order of the physics ----------------------------------------------------
   // The first half-kick and the drift; its result is the largest squared displacement since the
-  // neighbour lists were built.
+  // neighbour lists were built, of the particles that are not lone.
   auto drift_loop(double dt) {
     const double hdt = 0.5 * dt;
     const long n = static_cast<long>(x.size());
@@ -1104,6 +1191,7 @@ struct Simulation::Impl {
         if (!fixt[i]) v[i] += (minv[i] * hdt) * f[i];
         if (!fixr[i]) w[i] += (iinv[i] * hdt) * t[i];
         x[i] += dt * v[i];
+        if (is_lone[i]) continue;  // the gate checks the few lone particles one by one
         const Vec3 d = x[i] - xref[i];
         m = std::max(m, dot(d, d));
       }
@@ -1359,10 +1447,7 @@ struct Simulation::Impl {
     // half-kick and drift; then, while the Verlet skin holds, the contacts, bonds (and their
     // breakage) and walls, and each particle's gather, damping and second half-kick: one team
     auto drift = drift_loop(dt);
-    Gate skin_holds{[&] {
-      const double moved = std::sqrt(drift.result());
-      return !(2 * moved > skin || moved + wall_moved > skin);
-    }};
+    Gate skin_holds{[&] { return lists_hold(std::sqrt(drift.result()), wall_moved); }};
     if (const auto touching = interactions_and_kick(dt, drift, skin_holds)) {
       ncontacts = *touching;
     } else {
@@ -1606,6 +1691,7 @@ double Simulation::bond_deformation_rate(int b) const {
 }
 const std::vector<BondBreak>& Simulation::breaks() const { return p_->breaks; }
 std::size_t Simulation::contact_count() const { return p_->ncontacts; }
+long Simulation::neighbour_rebuilds() const { return p_->rebuilds; }
 const WallState& Simulation::wall_state(int w) const { return p_->wstate.at(w); }
 std::size_t Simulation::wall_count() const { return p_->walls.size(); }
 const WallSpec& Simulation::wall_spec(int w) const { return p_->walls.at(w); }

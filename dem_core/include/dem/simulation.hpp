@@ -104,6 +104,7 @@ class Simulation {
   double bond_deformation_rate(int b) const;
   const std::vector<BondBreak>& breaks() const;
   std::size_t contact_count() const;  // touching particle pairs of the last step
+  long neighbour_rebuilds() const;    // Verlet list rebuilds so far
   const WallState& wall_state(int w) const;
   std::size_t wall_count() const;
   const WallSpec& wall_spec(int w) const;
@@ -136,6 +137,7 @@ struct Summary {
   std::size_t bonds = 0, broken_bonds = 0, tensile_breaks = 0, shear_breaks = 0;
   std::size_t particles = 0, fixed_particles = 0;
   long steps = 0;
+  long neighbour_rebuilds = 0;  // Verlet list rebuilds of the main run
   double dt_s = 0, dt_stable_limit_s = 0;
   std::string dt_mode;
   double simulated_time_s = 0, wall_time_s = 0;
