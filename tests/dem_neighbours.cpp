@@ -18,6 +18,19 @@ dem::Simulation one_thread() {
   o.threads = 1;
   return dem::Simulation(o);
 }
+// a cube of side x side x side particles bonded to their neighbours, from the origin
+void bonded_cube(dem::Simulation& sim, int mat, int side, double critical_stress) {
+  for (int i = 0; i < side; ++i)
+    for (int j = 0; j < side; ++j)
+      for (int k = 0; k < side; ++k) sim.add_particle({2 * kR * i, 2 * kR * j, 2 * kR * k}, kR, 1.05 * kR, mat);
+  dem::BondParameters b;
+  b.normal_stiffness = 1e13;
+  b.tangential_stiffness = 5e12;
+  b.radius = 0.5 * kR;
+  b.critical_normal_stress = critical_stress;
+  b.critical_tangential_stress = critical_stress;
+  sim.set_bonds(b, 0.0);
+}
 }  // namespace
 
 TEST_CASE("a particle thrown off a bonded body rebuilds the lists a few times, not every few steps") {
@@ -25,17 +38,8 @@ TEST_CASE("a particle thrown off a bonded body rebuilds the lists a few times, n
   dem::Simulation sim = one_thread();
   const int mat = sim.add_material({"m", kRho, kG, kNu});
   sim.set_pair(mat, mat, {0.5, 0.5, 0.0});
-  for (int i = 0; i < 4; ++i)
-    for (int j = 0; j < 4; ++j)
-      for (int k = 0; k < 4; ++k) sim.add_particle({2 * kR * i, 2 * kR * j, 2 * kR * k}, kR, 1.05 * kR, mat);
+  bonded_cube(sim, mat, 4, 1e12);
   const int debris = sim.add_particle({-5 * kR, 3 * kR, 3 * kR}, kR, kR, mat, {-20.0, 0, 0});
-  dem::BondParameters b;
-  b.normal_stiffness = 1e13;
-  b.tangential_stiffness = 5e12;
-  b.radius = 0.5 * kR;
-  b.critical_normal_stress = 1e12;
-  b.critical_tangential_stress = 1e12;
-  sim.set_bonds(b, 0.0);
   const double dt = sim.time_step().dt;
   const long steps = static_cast<long>(std::ceil(8e-3 / (20.0 * dt)));  // 8 mm of flight
   sim.run(steps);
@@ -71,17 +75,8 @@ TEST_CASE("a lone particle flying at a bonded body hits it and bounces back") {
   dem::Simulation sim = one_thread();
   const int mat = sim.add_material({"m", kRho, kG, kNu});
   sim.set_pair(mat, mat, {1.0, 0.0, 0.0});
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j)
-      for (int k = 0; k < 3; ++k) sim.add_particle({2 * kR * i, 2 * kR * j, 2 * kR * k}, kR, 1.05 * kR, mat);
+  bonded_cube(sim, mat, 3, 1e15);
   const int projectile = sim.add_particle({-60 * kR, 2 * kR, 2 * kR}, kR, kR, mat, {v0, 0, 0});
-  dem::BondParameters b;
-  b.normal_stiffness = 1e13;
-  b.tangential_stiffness = 5e12;
-  b.radius = 0.5 * kR;
-  b.critical_normal_stress = 1e15;
-  b.critical_tangential_stress = 1e15;
-  sim.set_bonds(b, 0.0);
   const double flight = (58 * kR) / v0;
   sim.run(static_cast<long>(1.3 * flight / sim.time_step().dt));
   // it hit the body's face (x = -R) and came back; the body was pushed forward
