@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <numbers>
+#include <string>
 
 using dem::Vec3;
 
@@ -82,4 +83,26 @@ TEST_CASE("a lone particle flying at a bonded body hits it and bounces back") {
   // it hit the body's face (x = -R) and came back; the body was pushed forward
   CHECK(sim.velocity(projectile).x < -0.1 * v0);
   CHECK(sim.linear_momentum().x == doctest::Approx(sim.mass(projectile) * v0).epsilon(1e-6).scale(0));
+}
+
+TEST_CASE("non-finite positions at a rebuild stop the run with the blow-up message, naming the time step") {
+  // A NaN velocity makes the drift's displacement NaN, which no skin holds: the rebuild is where
+  // it is caught (the cell grid cannot index a NaN). Particles 4 radii apart are lone (each with
+  // its own gap); 2.1 radii apart, their pair is listed (regular).
+  for (const double apart : {4.0, 2.1}) {
+    CAPTURE(apart);
+    dem::Simulation sim = one_thread();
+    const int mat = sim.add_material({"m", kRho, kG, kNu});
+    sim.set_pair(mat, mat, {0.5, 0.5, 0.0});
+    sim.add_particle({0, 0, 0}, kR, kR, mat, {std::nan(""), 0, 0});
+    sim.add_particle({apart * kR, 0, 0}, kR, kR, mat);
+    std::string message;
+    try {
+      sim.run(10);  // the periodic energy check comes at step 100
+    } catch (const dem::BlowUpError& e) {
+      message = e.what();
+    }
+    CHECK(message.find("non-finite positions") != std::string::npos);
+    CHECK(message.find("time step dt = ") != std::string::npos);
+  }
 }

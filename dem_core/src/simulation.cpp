@@ -1052,6 +1052,7 @@ struct Simulation::Impl {
     double moved_all = moved_regular, room = std::numeric_limits<double>::max();
     for (std::size_t k = 0; k < lone.size(); ++k) {
       const double d = norm(x[lone[k]] - xref[lone[k]]);
+      if (std::isnan(d)) return false;  // the rebuild stops the run
       moved_all = std::max(moved_all, d);
       room = std::min(room, lone_gap[k] - d);
     }
@@ -1193,7 +1194,9 @@ struct Simulation::Impl {
         x[i] += dt * v[i];
         if (is_lone[i]) continue;  // the gate checks the few lone particles one by one
         const Vec3 d = x[i] - xref[i];
-        m = std::max(m, dot(d, d));
+        const double d2 = dot(d, d);
+        // a NaN must not be lost to the maximum: it brings the rebuild, which stops the run
+        if (!(d2 <= m)) m = std::isnan(d2) ? std::numeric_limits<double>::infinity() : d2;
       }
       return m;
     });
