@@ -41,6 +41,10 @@ TEST_CASE("diagnose with the DEM: a concealed machine compliance is named, its s
     CHECK(j["verdict"]["missing_physics"] == "machine_compliance");
     const double C = j["verdict"]["parameters"][0]["value"].get<double>();
     CHECK(C == doctest::Approx(0.03).epsilon(0.20).scale(0));  // issue: recovered magnitudes within 20 %
+    // the winner's interval: the profile on simulated curves (DIAGNOSE.md), holding its own estimate
+    CHECK(j["verdict"]["parameters"][0]["ci95_method"] == "profile");
+    CHECK(j["verdict"]["parameters"][0]["ci95"][0].get<double>() <= C);
+    CHECK(j["verdict"]["parameters"][0]["ci95"][1].get<double>() >= C);
     CHECK(j["candidates"].size() == 6);
     CHECK(!j["mismatch"].empty());
     CHECK(fs::exists(dir / "diag" / "report" / "index.html"));

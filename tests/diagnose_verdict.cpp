@@ -90,6 +90,49 @@ TEST_CASE("small concealed-effect benchmark (seed 5): never a wrong name, never 
     check_small_benchmark(5);
 }
 
+// Case 1 of the benchmark's seed 1: a small compliance (0.0111 mm/N) with the base parameters 7 %
+// off, two recordings at 376 Hz. The compliance trades off against the displacement scale along a
+// narrow valley, and subplex used to spend its evaluations before it converged there: 0.00762 mm/N
+// (-32 %), 2 windows left. With the polish (restarts from the optimum) the fit reaches 0.0105
+// (-6 %), no window left. The bound of 15 % sits between the two.
+TEST_CASE("the fit converges along the compliance / displacement-scale valley (benchmark seed 1, case 1)") {
+    BenchOptions o;
+    o.seed = 1;
+    o.only_case = 1;
+    const BenchResult r = run_bench(o);
+    REQUIRE(r.cases.size() == 1);
+    const BenchCase& c = r.cases[0];
+    REQUIRE(c.truth == "machine_compliance");
+    CHECK(c.verdict == "machine_compliance");
+    CHECK(c.magnitude_true == doctest::Approx(0.01113).epsilon(0.001).scale(0));  // the case as the full run draws it
+    CHECK(c.magnitude_found == doctest::Approx(c.magnitude_true).epsilon(0.15).scale(0));
+}
+
+// Case 2 of the benchmark's seed 3: a compliance of 0.0283 mm/N, two recordings at 46 Hz. The fit's
+// similarity around its centre puts the optimum at 0.0215 mm/N (-24 %), with a curvature interval of
+// [0.0209, 0.0222] that misses the truth. Simulated again along the profile, the minimum lies at
+// 0.0296 (+5 %) and the profile's interval [0.0256, 0.0339] holds the truth. Both are checked, the
+// first with the profile off, so the test fails if the profile stops moving the estimate.
+TEST_CASE("the winner's magnitude and interval from the profile on simulated curves (benchmark seed 3, case 2)") {
+    BenchOptions o;
+    o.seed = 3;
+    o.only_case = 2;
+    const BenchCase with = run_bench(o).cases.at(0);
+    o.curvature_intervals = true;
+    const BenchCase without = run_bench(o).cases.at(0);
+    for (const BenchCase* c : {&with, &without}) {
+        REQUIRE(c->truth == "machine_compliance");
+        CHECK(c->verdict == "machine_compliance");
+        CHECK(c->magnitude_true == doctest::Approx(0.02831).epsilon(0.001).scale(0));  // the case as the full run draws it
+    }
+    CHECK(with.magnitude_found == doctest::Approx(with.magnitude_true).epsilon(0.10).scale(0));
+    CHECK(with.magnitude_ci_low <= with.magnitude_true);
+    CHECK(with.magnitude_ci_high >= with.magnitude_true);
+    CHECK(with.magnitude_ci_low <= with.magnitude_found);
+    CHECK(with.magnitude_ci_high >= with.magnitude_found);
+    CHECK(std::abs(without.magnitude_found / without.magnitude_true - 1) > 0.15);  // the similarity's optimum, measured at -24 %
+}
+
 static Inputs stand_in(const BundleParams& truth, double speed, const std::string& extra_header = "") {
     Inputs in;
     in.simulator = bundle_simulator(BundleParams{});

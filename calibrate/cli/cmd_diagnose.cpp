@@ -33,6 +33,7 @@ struct Args {
     int threads = 0;
     int specimens = 0;
     int recentre_rounds = 2;
+    bool curvature_intervals = false;
 };
 
 void flatten(const toml::table& t, const std::string& prefix, std::map<std::string, std::string>& out) {
@@ -159,6 +160,7 @@ diagnose::Simulator dem_simulator(const calibrate::Config& cfg, const std::map<s
     // (a random packing, or a lattice with jitter); a plain lattice makes one specimen only
     const bool seeded = s0.particles.packing == "random" || s0.particles.jitter_fraction > 0;
     sim.specimens = !seed_key.empty() && seeded ? 1000 : 0;
+    sim.fine_structure = true;  // bonds break one by one, in an order a run at other parameters changes
     sim.run = [=](double speed, double a, double b, const diagnose::Physics& physics) {
         std::vector<std::string> ov = base;
         for (const auto& [k, v] : scaled(a, b, physics)) ov.push_back(k + "=" + v);
@@ -210,6 +212,9 @@ void register_diagnose(CLI::App& app) {
                     "Simulations again at the unaugmented refit's fitted scales, and a refit from there (0: similarity only; see docs/DIAGNOSE.md)")
         ->check(CLI::NonNegativeNumber)
         ->capture_default_str();
+    sub->add_flag("--curvature-intervals", a->curvature_intervals,
+                  "The winner's interval from the curvature of chi-square alone, without simulations again along its profile "
+                  "(faster; the estimate stays the similarity fit's; see docs/DIAGNOSE.md)");
     sub->callback([a]() {
         const calibrate::Config cfg = calibrate::load_config(a->config);
         const auto params = load_params(a->params, cfg);
@@ -224,6 +229,7 @@ void register_diagnose(CLI::App& app) {
         o.rerun = !a->no_rerun;
         o.specimens = a->specimens;
         o.recentre_rounds = a->recentre_rounds;
+        o.profile_interval = !a->curvature_intervals;
         const diagnose::Diagnosis d = diagnose::diagnose(o, in);
         d.write(a->out);
         fmt::print("{}", d.report());
@@ -296,6 +302,7 @@ void register_diagnose(CLI::App& app) {
     bd->add_option("--only", b->only, "One candidate only");
     bd->add_flag("--quick", b->quick, "Fewer fit starts");
     bd->add_flag("--verbose", b->verbose, "Each case's verdict, evidence and candidate table on stderr");
+    bd->add_flag("--curvature-intervals", b->curvature_intervals, "As calibrate diagnose --curvature-intervals (to measure what the profile gains)");
     bd->add_option("--case", b->only_case, "Diagnose this case alone, as in the full run of the seed (with --verbose: to look into one)")
         ->check(CLI::PositiveNumber);
     bd->callback([b]() { fmt::print("{}", diagnose::run_bench(*b).report()); });

@@ -210,15 +210,22 @@ BenchResult run_bench(const BenchOptions& o) {
         Options opt;
         opt.starts = o.quick ? 2 : 4;
         opt.max_evaluations = o.quick ? 600 : 1500;
+        opt.profile_interval = !o.curvature_intervals;
         const Diagnosis d = diagnose(opt, in);
         if (o.verbose) {
             fmt::print(stderr, "case {} {}: {} — {}\n", case_no, kind, d.verdict, d.evidence);
+            for (const auto& n : d.notes) fmt::print(stderr, "    note: {}\n", n);
             fmt::print(stderr, "    truth: magnitude {:.4g}, stiffness {:.4g} N/mm, break {:.4g} mm, contact {:.4g} N/mm^1.5, toe force {:.3g} N; "
                                "{} recording(s), {:.2f} % noise, {:.0f} Hz\n",
                        mag, t.stiffness_N_mm, t.break_mm, t.contact_N_mm15, t.toe_force_N, nrec, noise, hz);
             for (const auto& c : d.candidates)
                 fmt::print(stderr, "    {:<24} dBIC {:>9.1f} windows {} expl {:.3f} area {:.3f} cv {:.1f}/{:.1f} p0 {}\n", c.name, c.delta_bic, c.remaining_windows, c.explained_fraction, c.remaining_area, c.cv_error,
                            c.cv_error_base, c.parameters.empty() ? 0.0 : c.parameters[0].value);
+            for (const auto& c : d.candidates) {
+                std::string ps;
+                for (const auto& p : c.parameters) ps += fmt::format(" {}={:.4g} [{:.4g}, {:.4g}]", p.name, p.value, p.ci_low, p.ci_high);
+                fmt::print(stderr, "    {:<24}{}\n", c.name, ps);
+            }
         }
         BenchCase bc;
         bc.truth = kind;

@@ -48,6 +48,9 @@ double first_crossing(const std::vector<double>& x, const std::vector<double>& f
     return x.empty() ? 0.0 : x.back();
 }
 
+/// The profile on simulated curves leaves moves of the scales up to this to the similarity (see there).
+constexpr double kSimilarityTrusted = 0.05;
+
 /// Relative step of the sensitivity runs: the curve's change for +10 % of a calibrated parameter.
 constexpr double kSensitivityStep = 0.1;
 
@@ -178,7 +181,7 @@ struct Fit {
 
 /// Minimises the weighted chi-square over the free parameters (the others held at `th0`).
 Fit minimise(const Model& m, const std::vector<Data>& ds, const std::vector<std::size_t>& use, std::vector<double> th0,
-             const std::vector<bool>& free, const std::vector<std::vector<double>>& starts, int max_eval) {
+             const std::vector<bool>& free, const std::vector<std::vector<double>>& starts, int max_eval, int max_polish_rounds = 8) {
     const auto sp = m.specs();
     std::vector<std::size_t> idx;
     for (std::size_t j = 0; j < sp.size(); ++j)
@@ -203,7 +206,7 @@ Fit minimise(const Model& m, const std::vector<Data>& ds, const std::vector<std:
         }
         return wchi2(*c->m, *c->ds, *c->use, c->th);
     };
-    for (const auto& st : starts) {
+    auto run_from = [&](const std::vector<double>& st, double step) {
         std::vector<double> u(idx.size());
         for (std::size_t k = 0; k < idx.size(); ++k) {
             const Spec& s = sp[idx[k]];
@@ -216,7 +219,7 @@ Fit minimise(const Model& m, const std::vector<Data>& ds, const std::vector<std:
         opt.set_xtol_rel(1e-7);
         opt.set_ftol_abs(1e-6);
         opt.set_maxeval(max_eval);
-        opt.set_initial_step(std::vector<double>(idx.size(), 0.05));
+        opt.set_initial_step(std::vector<double>(idx.size(), step));
         double val = 0;
         try {
             opt.optimize(u, val);
@@ -226,7 +229,18 @@ Fit minimise(const Model& m, const std::vector<Data>& ds, const std::vector<std:
         if (val < best.chi2) {
             best.chi2 = val;
             for (std::size_t k = 0; k < idx.size(); ++k) best.th[idx[k]] = sp[idx[k]].low + u[k] * (sp[idx[k]].high - sp[idx[k]].low);
+            return true;
         }
+        return false;
+    };
+    for (const auto& st : starts) run_from(st, 0.05);
+    // Polish the best: the scales, the onsets and a measurement-chain magnitude trade off along narrow
+    // valleys (a compliance against the displacement scale), where subplex spends its budget before it
+    // converges. Restarted from its optimum with a fresh simplex it goes on down the valley; stopped
+    // when a restart gains less than 0.01 of chi-square (the noise's scale is 1 per effective sample).
+    for (int round = 0; round < max_polish_rounds; ++round) {
+        const double before = best.chi2;
+        if (!run_from(best.th, 0.02) || before - best.chi2 < 0.01) break;
     }
     return best;
 }
@@ -800,7 +814,7 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
                 s[m.off()] = ps.low + (ps.high - ps.low) * u * u;
                 auto pst = peak_starts(m, ds, s);
                 pst.push_back(s);
-                const Fit pf = minimise(m, ds, all, s, rest, pst, o.max_evaluations / 4);
+                const Fit pf = minimise(m, ds, all, s, rest, pst, o.max_evaluations / 4, 0);  // a start for the fit below, which polishes it
                 if (pf.chi2 < best.chi2) best = pf;
             }
             if (!best.th.empty()) starts.push_back(best.th);
@@ -889,6 +903,146 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
         D.candidates.push_back(cr);
     }
     ds = ds_base;
+    // The winner's magnitude: a 95 % interval from the profile likelihood on the simulator itself.
+    // The curvature of chi-square is taken on the fit's model, where the scales act by similarity
+    // around a centre; the similarity's error grows with the distance from it, so away from the
+    // optimum that model's chi-square rises faster than the simulator's along the valley where the
+    // magnitude trades off against the calibrated parameters (a compliance against the displacement
+    // scale), and its intervals held the true magnitude in 24 of 83 benchmark cases. Here each
+    // profiled value is fitted with the rest free (by similarity), simulated again at the fitted
+    // scales (an engine candidate: with the value in the bonds) and refitted there. The interval is
+    // where the profile stays within 3.84 (chi-square, 1 degree of freedom, 95 %) of its minimum,
+    // scaled by the reduced chi-square where that exceeds 1 (the Birge ratio: a fit above the noise
+    // carries model error the noise does not).
+    struct Interval {
+        double low = 0, high = 0, threshold = 3.84, curvature_low = 0, curvature_high = 0;
+        int evaluations = 0;
+        std::vector<double> best_th;  // the fit at the profile's minimum (scales relative to the candidate's centre)
+        double best_chi2 = 0, hat_chi2 = 0;  // chi-square there, and at the fit's value simulated again
+    };
+    auto profile_interval = [&](const Model& m, const std::vector<double>& th_hat, const std::vector<Data>& cds, std::pair<double, double> centre,
+                                double n_effective, const FittedParameter& curvature) {
+        const std::size_t j = m.off();
+        const Spec sj = m.specs()[j];
+        const bool engine = m.cand->acts_in_engine();
+        Interval iv;
+        iv.curvature_low = curvature.ci_low, iv.curvature_high = curvature.ci_high;
+        struct Point {
+            double p, chi2;
+            std::vector<double> th;  // the whole fit there, its scales relative to the candidate's centre
+        };
+        auto chi2_at = [&](double p) {
+            auto th = th_hat;
+            th[j] = p;
+            std::vector<bool> rest(th.size(), true);
+            rest[j] = false;
+            const Fit g = minimise(m, cds, all, th, rest, {th}, o.max_evaluations);
+            // With a simulator whose curves carry fine structure, a small move is left to the
+            // similarity: simulated again, a DEM curve breaks its bonds in another order, and for a
+            // recording of the same packing that alone outweighs the move (a 7 % move raised
+            // chi-square fivefold). A measurement-chain candidate's profile there is the fit's own; an
+            // engine candidate's value goes into the bonds at the centre's scales.
+            const bool near = in.simulator.fine_structure && std::max(std::abs(g.th[0] - 1), std::abs(g.th[1] - 1)) <= kSimilarityTrusted;
+            if (near && !engine) return Point{p, g.chi2, g.th};
+            const double na = centre.first * (near ? 1.0 : g.th[0]), nb = centre.second * (near ? 1.0 : g.th[1]);
+            const Physics physics = engine ? m.cand->engine(&p, vmin, calibrated_speed) : Physics{};
+            std::vector<Data> nd = cds;
+            std::map<double, CurveXY> by_speed;
+            for (std::size_t r = 0; r < R; ++r) {
+                if (!by_speed.count(speeds[r])) by_speed[speeds[r]] = to_xy(in.simulator.run(speeds[r], na, nb, physics));
+                nd[r].sim = by_speed.at(speeds[r]);
+                // the sensitivities stay those of the centre (first-order terms), on the new curve's samples
+                for (auto& df : nd[r].dF) df = interpolate(cds[r].sim.x_mm, df, nd[r].sim.x_mm);
+            }
+            Model mp = m;
+            mp.grid = nullptr;  // the value is in the simulation now
+            std::vector<double> t = g.th;
+            if (!near) t[0] = t[1] = 1.0;
+            std::vector<bool> fr(t.size(), true);
+            if (engine) {
+                mp.cand = nullptr;
+                t.resize(mp.specs().size());
+                fr.resize(t.size());
+            } else {
+                fr[j] = false;
+            }
+            ++iv.evaluations;
+            const Fit h = minimise(mp, nd, all, t, fr, {t}, o.max_evaluations);
+            Point pt{p, h.chi2, g.th};
+            pt.th[0] = na / centre.first * h.th[0], pt.th[1] = nb / centre.second * h.th[1];
+            for (std::size_t k = 2; k < h.th.size(); ++k)
+                if (k != j) pt.th[k] = h.th[k];
+            return pt;
+        };
+        const double p_hat = th_hat[j];
+        std::vector<Point> pts{chi2_at(p_hat)};
+        auto reference = [&] {
+            double c = 1e300;
+            for (const auto& q : pts) c = std::min(c, q.chi2);
+            return c;
+        };
+        auto threshold = [&] { return 3.84 * std::max(1.0, reference() / std::max(1.0, n_effective - static_cast<double>(th_hat.size()))); };
+        // steps out from the optimum, doubling, until the profile has risen past the threshold or the bound is reached
+        const double se = std::isfinite(curvature.ci_high - curvature.ci_low) ? (curvature.ci_high - curvature.ci_low) / 3.92 : 0.0;
+        const double h0 = std::max({se, 0.02 * std::abs(p_hat), 1e-3 * (sj.high - sj.low)});
+        for (int side : {-1, 1}) {
+            double step = 2 * h0;
+            for (int k = 0; k < 6; ++k) {
+                const double p = std::clamp(p_hat + side * step, sj.low, sj.high);
+                if (std::abs(p - pts.back().p) < 1e-12 || std::abs(p - p_hat) < 1e-12) break;
+                pts.push_back(chi2_at(p));
+                if (pts.back().chi2 - reference() >= threshold() || p == sj.low || p == sj.high) break;
+                step *= 2;
+            }
+        }
+        auto by_value = [](const Point& a, const Point& b) { return a.p < b.p; };
+        auto by_chi2 = [](const Point& a, const Point& b) { return a.chi2 < b.chi2; };
+        std::sort(pts.begin(), pts.end(), by_value);
+        {
+            // the profile's minimum, from a parabola through the lowest value and its neighbours: the
+            // estimate on the simulator itself, where the similarity's optimum can lie off it
+            const std::size_t k = std::min_element(pts.begin(), pts.end(), by_chi2) - pts.begin();
+            if (k > 0 && k + 1 < pts.size()) {
+                const double x0 = pts[k - 1].p, x1 = pts[k].p, x2 = pts[k + 1].p;
+                const double y0 = pts[k - 1].chi2, y1 = pts[k].chi2, y2 = pts[k + 1].chi2;
+                const double den = (x0 - x1) * (x0 - x2) * (x1 - x2);
+                const double A = (x2 * (y1 - y0) + x1 * (y0 - y2) + x0 * (y2 - y1)) / den;
+                const double B = (x2 * x2 * (y0 - y1) + x1 * x1 * (y2 - y0) + x0 * x0 * (y1 - y2)) / den;
+                if (A > 0) {
+                    const double pv = std::clamp(-B / (2 * A), x0, x2);
+                    if (std::abs(pv - x1) > 1e-6 * (sj.high - sj.low)) {
+                        pts.push_back(chi2_at(pv));
+                        std::sort(pts.begin(), pts.end(), by_value);
+                    }
+                }
+            }
+        }
+        const double ref = reference(), thr = threshold();
+        iv.threshold = thr;
+        const std::size_t im = std::min_element(pts.begin(), pts.end(), by_chi2) - pts.begin();
+        iv.best_th = pts[im].th;
+        iv.best_chi2 = pts[im].chi2;
+        iv.hat_chi2 = std::find_if(pts.begin(), pts.end(), [&](const Point& q) { return q.p == p_hat; })->chi2;
+        // where the profile crosses the threshold between two values: linear in sqrt(rise) (a quadratic profile's is linear)
+        auto crossing = [&](std::size_t in_side, std::size_t out_side) {
+            const double r0 = std::sqrt(std::max(0.0, pts[in_side].chi2 - ref)), r1 = std::sqrt(std::max(0.0, pts[out_side].chi2 - ref));
+            const double t = r1 > r0 ? std::clamp((std::sqrt(thr) - r0) / (r1 - r0), 0.0, 1.0) : 1.0;
+            return pts[in_side].p + t * (pts[out_side].p - pts[in_side].p);
+        };
+        iv.low = pts.front().p;
+        for (std::size_t k = im; k-- > 0;)
+            if (pts[k].chi2 - ref >= thr) {
+                iv.low = crossing(k + 1, k);
+                break;
+            }
+        iv.high = pts.back().p;
+        for (std::size_t k = im + 1; k < pts.size(); ++k)
+            if (pts[k].chi2 - ref >= thr) {
+                iv.high = crossing(k - 1, k);
+                break;
+            }
+        return iv;
+    };
     // verdict
     std::vector<std::size_t> order(D.candidates.size());
     std::iota(order.begin(), order.end(), 0);
@@ -919,6 +1073,48 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
             winner = b.name;
             D.parameters = b.parameters;
         }
+    }
+    if (!winner.empty() && o.profile_interval) {
+        const std::size_t wi = std::find(names.begin(), names.end(), winner) - names.begin();
+        Model m;
+        m.cand = &candidate(winner);
+        m.grid = m.cand->acts_in_engine() ? &grids[wi] : nullptr;
+        m.R = R;
+        m.base_range = base_range;
+        m.peak_N = min_peak;
+        m.sensitivities = &in.simulator.sensitivities;
+        const Interval iv = profile_interval(m, fits[wi].th, cand_data[wi], centres[wi], n_eff, D.parameters.front());
+        const double moved_from = fits[wi].th[m.off()];
+        // Both simulated again. Where the fit's value lies outside the profile's interval the simulator
+        // contradicts it, and the profile's minimum is the estimate. Within it the data do not tell them
+        // apart, and the fit's value stands: the profile is coarse (a few values and a parabola), the
+        // fit's surrogate is dense, and on a flat profile its minimum wanders with the noise (a 22 Hz
+        // seating's toe moved from +11 % to +64 % on a chi-square 0.5 lower).
+        const bool moved = iv.hat_chi2 - iv.best_chi2 > iv.threshold;
+        if (moved) fits[wi].th = iv.best_th;
+        const std::vector<Spec> sp = m.specs();
+        for (auto* ps : {&D.parameters, &D.candidates[wi].parameters}) {
+            for (FittedParameter& p : *ps) {
+                const std::size_t k = std::find_if(sp.begin(), sp.end(), [&](const Spec& q) { return q.name == p.name; }) - sp.begin();
+                if (!moved || k == sp.size()) continue;
+                const double scale = k == 0 ? centres[wi].first : k == 1 ? centres[wi].second : 1.0;
+                const double shift = scale * fits[wi].th[k] - p.value;  // the curvature intervals of the rest move with their values
+                p.value += shift, p.ci_low += shift, p.ci_high += shift;
+            }
+            FittedParameter& p = ps->front();
+            p.value = fits[wi].th[m.off()];
+            p.ci_low = std::min(iv.low, p.value), p.ci_high = std::max(iv.high, p.value), p.interval = "profile";
+        }
+        if (moved)
+            D.notes.push_back(fmt::format("{}: the profile on simulated curves has its minimum at {:.4g} (chi-square {:.1f}), not at the fit's {:.4g} "
+                                          "(simulated again: {:.1f}); the estimate and the corrected parameters are taken there",
+                                          D.parameters.front().name, fits[wi].th[m.off()], iv.best_chi2, moved_from, iv.hat_chi2));
+        D.notes.push_back(fmt::format("{}: 95 % interval [{:.4g}, {:.4g}] from the profile likelihood, each value simulated again with the rest "
+                                      "refitted ({} values, chi-square rise {:.3g}: 3.84 x the reduced chi-square {:.3g}); from the curvature "
+                                      "alone it was [{:.4g}, {:.4g}]",
+                                      D.parameters.front().name, D.parameters.front().ci_low, D.parameters.front().ci_high, iv.evaluations,
+                                      iv.threshold, iv.threshold / 3.84,
+                                      iv.curvature_low, iv.curvature_high));
     }
     if (!winner.empty()) {
         D.verdict = winner;

@@ -17,7 +17,7 @@ using nlohmann::json;
 namespace {
 json params_json(const std::vector<FittedParameter>& ps) {
     json a = json::array();
-    for (const auto& p : ps) a.push_back({{"name", p.name}, {"unit", p.unit}, {"value", p.value}, {"ci95", {p.ci_low, p.ci_high}}});
+    for (const auto& p : ps) a.push_back({{"name", p.name}, {"unit", p.unit}, {"value", p.value}, {"ci95", {p.ci_low, p.ci_high}}, {"ci95_method", p.interval}});
     return a;
 }
 void write_atomic(const fs::path& f, const std::string& text) {

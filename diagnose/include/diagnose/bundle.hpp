@@ -47,6 +47,7 @@ struct BenchOptions {
     std::string only;    ///< one candidate (empty: all)
     bool verbose = false; ///< each case's verdict, evidence and candidate table on stderr
     int only_case = 0;    ///< > 0: diagnose this case alone (its recordings as in the full run of the seed)
+    bool curvature_intervals = false;  ///< Options::profile_interval off: the estimate and interval of the similarity fit
 };
 struct BenchCase {
     std::string truth, verdict;

@@ -56,6 +56,10 @@ struct Simulator {
     /// Other specimens the simulator can make (another packing of the same material): Physics
     /// {"specimen", k} for k = 1 .. specimens. 0: every run is the same specimen (no scatter term).
     int specimens = 0;
+    /// Its curves carry the fine structure of single bond breaks, which a run at other parameters
+    /// reorders (a DEM packing; not the fibre-bundle stand-in, whose breaks follow its strengths).
+    /// The profile on simulated curves then leaves small moves to the similarity (docs/DIAGNOSE.md).
+    bool fine_structure = false;
 };
 
 struct Options {
@@ -72,6 +76,9 @@ struct Options {
     double speed_tolerance = 0.05;         ///< a recording's speed vs the config's nominal speed (when not declared)
     double scale_tolerance = 5.0;          ///< recording peak / simulated peak outside [1/x, x]: units or material
     bool rerun = true;                     ///< the after comparison as a full simulation
+    /// The winner's magnitude gets a profile-likelihood interval on curves simulated again at each
+    /// profiled value (a few simulations per speed); false: the curvature of chi-square alone.
+    bool profile_interval = true;
     /// Other specimens simulated per speed (where the simulator can make them): their pointwise
     /// scatter is the model's specimen-to-specimen variance, added to the noise's (a recording is
     /// another specimen than the simulated one). 0 (the default): the noise alone. See
@@ -88,7 +95,8 @@ struct Inputs {
 
 struct FittedParameter {
     std::string name, unit;
-    double value = 0, ci_low = 0, ci_high = 0;  ///< 95 % from the curvature of chi-square
+    double value = 0, ci_low = 0, ci_high = 0;  ///< 95 %
+    std::string interval = "curvature";          ///< how: "curvature" of chi-square, or "profile" (simulated again)
 };
 
 struct CandidateResult {
