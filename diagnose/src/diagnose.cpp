@@ -914,6 +914,34 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
     // where the profile stays within 3.84 (chi-square, 1 degree of freedom, 95 %) of its minimum,
     // scaled by the reduced chi-square where that exceeds 1 (the Birge ratio: a fit above the noise
     // carries model error the noise does not).
+    // The full simulation at a fit th of candidate `cand` (nullptr: the unaugmented; scales relative to
+    // `centre`): per recording the curve as compared, with a bond-law candidate's physics in the engine
+    // and a measurement-chain candidate on the simulated curve; its chi-square into *chi2.
+    auto full_run = [&](const Candidate* cand, const std::vector<double>& th, std::pair<double, double> centre, const std::vector<Data>& wd,
+                        double* chi2) {
+        Model chain;
+        chain.R = R;
+        chain.base_range = base_range;
+        chain.peak_N = min_peak;
+        chain.sensitivities = &in.simulator.sensitivities;
+        chain.cand = cand && !cand->acts_in_engine() ? cand : nullptr;
+        Physics physics;
+        if (cand && cand->acts_in_engine()) physics = cand->engine(th.data() + chain.off(), vmin, calibrated_speed);
+        for (std::size_t j = 0; j < chain.S(); ++j) physics.emplace_back(in.simulator.sensitivities[j], th[chain.sens0() + j]);
+        std::vector<double> th2(th.begin(), th.begin() + chain.specs().size());
+        th2[0] = th2[1] = 1.0;  // the scales and the relative changes are in the simulation now
+        for (std::size_t j = 0; j < chain.S(); ++j) th2[chain.sens0() + j] = 0.0;
+        std::map<double, CurveXY> again;
+        std::vector<Data> d2 = wd;
+        std::vector<std::vector<double>> out(R);
+        for (std::size_t r = 0; r < R; ++r) {
+            if (!again.count(speeds[r])) again[speeds[r]] = to_xy(in.simulator.run(speeds[r], centre.first * th[0], centre.second * th[1], physics));
+            d2[r].sim = again.at(speeds[r]);
+            out[r] = chain.predict(d2[r], r, th2);
+        }
+        if (chi2) *chi2 = wchi2(chain, d2, all, th2);
+        return out;
+    };
     struct Interval {
         double low = 0, high = 0, threshold = 3.84, curvature_low = 0, curvature_high = 0;
         int evaluations = 0;
@@ -1090,7 +1118,25 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
         // apart, and the fit's value stands: the profile is coarse (a few values and a parabola), the
         // fit's surrogate is dense, and on a flat profile its minimum wanders with the noise (a 22 Hz
         // seating's toe moved from +11 % to +64 % on a chi-square 0.5 lower).
-        const bool moved = iv.hat_chi2 - iv.best_chi2 > iv.threshold;
+        bool moved = iv.hat_chi2 - iv.best_chi2 > iv.threshold;
+        if (moved && o.rerun) {
+            // Verified by the full simulation: the profile's refit moves its scales by similarity once
+            // more, and with the DEM a run there breaks its bonds in yet another order. The move
+            // stands only where the full run at it fits better than the full run at the fit's value
+            // (a same-packing softening moved from w = 1.000 to 1.043 and its after-NRMSE rose from
+            // 0.016 to 0.042 before this check).
+            double chi2_moved = 0, chi2_fit = 0;
+            full_run(m.cand, iv.best_th, centres[wi], cand_data[wi], &chi2_moved);
+            full_run(m.cand, fits[wi].th, centres[wi], cand_data[wi], &chi2_fit);
+            D.notes.push_back(fmt::format("{}: full simulations at the profile's minimum and at the fit's value: chi-square {:.1f} and {:.1f}",
+                                          D.parameters.front().name, chi2_moved, chi2_fit));
+            if (!(chi2_moved < chi2_fit)) {
+                moved = false;
+                D.notes.push_back(fmt::format("{}: the profile's minimum {:.4g} was not kept: its full simulation fits worse (chi-square {:.1f}) than "
+                                              "the fit's value {:.4g} (chi-square {:.1f})",
+                                              D.parameters.front().name, iv.best_th[m.off()], chi2_moved, fits[wi].th[m.off()], chi2_fit));
+            }
+        }
         if (moved) fits[wi].th = iv.best_th;
         const std::vector<Spec> sp = m.specs();
         for (auto* ps : {&D.parameters, &D.candidates[wi].parameters}) {
@@ -1106,11 +1152,11 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
             p.ci_low = std::min(iv.low, p.value), p.ci_high = std::max(iv.high, p.value), p.interval = "profile";
         }
         if (moved)
-            D.notes.push_back(fmt::format("{}: the profile on simulated curves has its minimum at {:.4g} (chi-square {:.1f}), not at the fit's {:.4g} "
-                                          "(simulated again: {:.1f}); the estimate and the corrected parameters are taken there",
+            D.notes.push_back(fmt::format("{}: the profile has its minimum at {:.4g} (chi-square {:.1f}), outside the interval of the fit's {:.4g} "
+                                          "(profiled: {:.1f}); the estimate and the corrected parameters are taken there",
                                           D.parameters.front().name, fits[wi].th[m.off()], iv.best_chi2, moved_from, iv.hat_chi2));
-        D.notes.push_back(fmt::format("{}: 95 % interval [{:.4g}, {:.4g}] from the profile likelihood, each value simulated again with the rest "
-                                      "refitted ({} values, chi-square rise {:.3g}: 3.84 x the reduced chi-square {:.3g}); from the curvature "
+        D.notes.push_back(fmt::format("{}: 95 % interval [{:.4g}, {:.4g}] from the profile likelihood, the rest refitted at each value ({} "
+                                      "simulated again; chi-square rise {:.3g}: 3.84 x the reduced chi-square {:.3g}); from the curvature "
                                       "alone it was [{:.4g}, {:.4g}]",
                                       D.parameters.front().name, D.parameters.front().ci_low, D.parameters.front().ci_high, iv.evaluations,
                                       iv.threshold, iv.threshold / 3.84,
@@ -1158,18 +1204,9 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
     if (o.rerun) {
         // the full simulation with the corrected calibrated parameters and the winner's physics: in the
         // engine for a bond-law winner, on the simulated curve for a measurement-chain one
-        Model chain = fin;
-        chain.grid = nullptr;
-        if (chain.cand && chain.cand->acts_in_engine()) chain.cand = nullptr;
-        std::vector<double> th2(th.begin(), th.begin() + chain.specs().size());
-        th2[0] = th2[1] = 1.0;  // the scales and the relative changes are in the simulation now
-        for (std::size_t j = 0; j < chain.S(); ++j) th2[chain.sens0() + j] = 0.0;
-        std::map<double, dem::Curve> again;
+        const auto again = full_run(fin.cand, th, {ca, cb}, *wds, nullptr);
         for (std::size_t r = 0; r < R; ++r) {
-            if (!again.count(speeds[r])) again[speeds[r]] = in.simulator.run(speeds[r], ca * th[0], cb * th[1], physics);
-            Data d2 = (*wds)[r];
-            d2.sim = to_xy(again.at(speeds[r]));
-            const auto p = chain.predict(d2, r, th2);
+            const auto& p = again[r];
             D.recordings[r].nrmse_rerun = nrmse(ds[r].y, p, D.recordings[r].aligned.peak_N);
             D.recordings[r].sim_after_N = p;
             for (std::size_t i = 0; i < p.size(); ++i) D.recordings[r].residual_after_N[i] = ds[r].y[i] - p[i];
