@@ -617,12 +617,20 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
         aicc = chi2 + 2.0 * k + 2.0 * k * (k + 1) / std::max(1.0, n_eff - k - 1);
     };
 
+    // a model over these recordings: the unaugmented one (no candidate) or a candidate's (an engine
+    // candidate with its grid's surrogate)
+    auto model_of = [&](const Candidate* cand, const EngineGrid* grid) {
+        Model m;
+        m.cand = cand;
+        m.grid = grid;
+        m.R = R;
+        m.base_range = base_range;
+        m.peak_N = min_peak;
+        m.sensitivities = &in.simulator.sensitivities;
+        return m;
+    };
     // the unaugmented refit
-    Model base;
-    base.R = R;
-    base.base_range = base_range;
-    base.peak_N = min_peak;
-    base.sensitivities = &in.simulator.sensitivities;
+    const Model base = model_of(nullptr, nullptr);
     const std::vector<bool> free_base(base.specs().size(), true);
     // starts: the calibrated parameters as given, and the scales 15 % off them each way (the fit is
     // not convex in the displacement scale: the peak must slide onto the recorded one)
@@ -728,12 +736,7 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
     for (std::size_t ci = 0; ci < names.size(); ++ci) {
         const std::string& name = names[ci];
         const Candidate& cand = candidate(name);
-        Model m;
-        m.cand = &cand;
-        m.R = R;
-        m.base_range = base_range;
-        m.peak_N = min_peak;
-        m.sensitivities = &in.simulator.sensitivities;
+        Model m = model_of(&cand, nullptr);
         CandidateResult cr;
         cr.name = name;
         if (cand.needs_two_speeds && !two_speeds) {
@@ -919,12 +922,7 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
     // and a measurement-chain candidate on the simulated curve; its chi-square into *chi2.
     auto full_run = [&](const Candidate* cand, const std::vector<double>& th, std::pair<double, double> centre, const std::vector<Data>& wd,
                         double* chi2) {
-        Model chain;
-        chain.R = R;
-        chain.base_range = base_range;
-        chain.peak_N = min_peak;
-        chain.sensitivities = &in.simulator.sensitivities;
-        chain.cand = cand && !cand->acts_in_engine() ? cand : nullptr;
+        const Model chain = model_of(cand && !cand->acts_in_engine() ? cand : nullptr, nullptr);
         Physics physics;
         if (cand && cand->acts_in_engine()) physics = cand->engine(th.data() + chain.off(), vmin, calibrated_speed);
         for (std::size_t j = 0; j < chain.S(); ++j) physics.emplace_back(in.simulator.sensitivities[j], th[chain.sens0() + j]);
@@ -1104,13 +1102,8 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
     }
     if (!winner.empty() && o.profile_interval) {
         const std::size_t wi = std::find(names.begin(), names.end(), winner) - names.begin();
-        Model m;
-        m.cand = &candidate(winner);
-        m.grid = m.cand->acts_in_engine() ? &grids[wi] : nullptr;
-        m.R = R;
-        m.base_range = base_range;
-        m.peak_N = min_peak;
-        m.sensitivities = &in.simulator.sensitivities;
+        const Candidate& wc = candidate(winner);
+        const Model m = model_of(&wc, wc.acts_in_engine() ? &grids[wi] : nullptr);
         const Interval iv = profile_interval(m, fits[wi].th, cand_data[wi], centres[wi], n_eff, D.parameters.front());
         const double moved_from = fits[wi].th[m.off()];
         // Both simulated again. Where the fit's value lies outside the profile's interval the simulator
@@ -1175,11 +1168,7 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
                                  "as-given simulation); {}", mismatch_windows, why);
     }
     // the after curves: the winner's refit, or the unaugmented one
-    Model fin;
-    fin.R = R;
-    fin.base_range = base_range;
-    fin.peak_N = min_peak;
-    fin.sensitivities = &in.simulator.sensitivities;
+    Model fin = model_of(nullptr, nullptr);
     std::vector<double> th = bf.th;
     Physics physics;  // the winner's, when it acts in the engine
     double ca = a0, cb = b0;       // the centre the winner's (or the unaugmented) scales are relative to
