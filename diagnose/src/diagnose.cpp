@@ -920,12 +920,19 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
     // The full simulation at a fit th of candidate `cand` (nullptr: the unaugmented; scales relative to
     // `centre`): per recording the curve as compared, with a bond-law candidate's physics in the engine
     // and a measurement-chain candidate on the simulated curve; its chi-square into *chi2.
+    // what a simulation at a fit th of `cand` carries: a bond-law candidate's physics, and the relative
+    // changes of the further calibrated parameters
+    auto physics_of = [&](const Candidate* cand, const std::vector<double>& th) {
+        const Model m = model_of(nullptr, nullptr);
+        Physics physics;
+        if (cand && cand->acts_in_engine()) physics = cand->engine(th.data() + m.off(), vmin, calibrated_speed);
+        for (std::size_t j = 0; j < m.S(); ++j) physics.emplace_back(in.simulator.sensitivities[j], th[m.sens0() + j]);
+        return physics;
+    };
     auto full_run = [&](const Candidate* cand, const std::vector<double>& th, std::pair<double, double> centre, const std::vector<Data>& wd,
                         double* chi2) {
         const Model chain = model_of(cand && !cand->acts_in_engine() ? cand : nullptr, nullptr);
-        Physics physics;
-        if (cand && cand->acts_in_engine()) physics = cand->engine(th.data() + chain.off(), vmin, calibrated_speed);
-        for (std::size_t j = 0; j < chain.S(); ++j) physics.emplace_back(in.simulator.sensitivities[j], th[chain.sens0() + j]);
+        const Physics physics = physics_of(cand, th);
         std::vector<double> th2(th.begin(), th.begin() + chain.specs().size());
         th2[0] = th2[1] = 1.0;  // the scales and the relative changes are in the simulation now
         for (std::size_t j = 0; j < chain.S(); ++j) th2[chain.sens0() + j] = 0.0;
@@ -1170,7 +1177,6 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
     // the after curves: the winner's refit, or the unaugmented one
     Model fin = model_of(nullptr, nullptr);
     std::vector<double> th = bf.th;
-    Physics physics;  // the winner's, when it acts in the engine
     double ca = a0, cb = b0;       // the centre the winner's (or the unaugmented) scales are relative to
     const std::vector<Data>* wds = &ds;
     if (!winner.empty()) {
@@ -1180,9 +1186,8 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
         fin.cand = &candidate(winner);
         fin.grid = fin.cand->acts_in_engine() ? &grids[wi] : nullptr;
         th = fits[wi].th;
-        if (fin.cand->acts_in_engine()) physics = fin.cand->engine(th.data() + fin.off(), vmin, calibrated_speed);
     }
-    for (std::size_t j = 0; j < fin.S(); ++j) physics.emplace_back(in.simulator.sensitivities[j], th[fin.sens0() + j]);
+    const Physics physics = physics_of(fin.cand, th);  // for the corrected parameters
     for (std::size_t r = 0; r < R; ++r) {
         auto& rr = D.recordings[r];
         rr.sim_after_N = fin.predict((*wds)[r], r, th);
