@@ -45,6 +45,14 @@ TEST_CASE("diagnose with the DEM: a concealed machine compliance is named, its s
     CHECK(j["verdict"]["parameters"][0]["ci95_method"] == "profile");
     CHECK(j["verdict"]["parameters"][0]["ci95"][0].get<double>() <= C);
     CHECK(j["verdict"]["parameters"][0]["ci95"][1].get<double>() >= C);
+    // the full simulation with the corrected parameters: NRMSE at least halved (issue), and it confirms
+    // the fit's curve (DIAGNOSE.md, the after-run: before the centre rule a run 0.4 % off the
+    // recording's packing gave 0.054 against the fit's 0.020)
+    const auto& rec = j["recordings"][0];
+    const double before = rec["nrmse_before"].get<double>(), fitted = rec["nrmse_after"].get<double>();
+    const double full = rec["nrmse_after_full_simulation"].get<double>();
+    CHECK(full <= 0.5 * before);
+    CHECK(full <= 1.5 * fitted);
     CHECK(j["candidates"].size() == 6);
     CHECK(!j["mismatch"].empty());
     CHECK(fs::exists(dir / "diag" / "report" / "index.html"));

@@ -929,19 +929,36 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
         for (std::size_t j = 0; j < m.S(); ++j) physics.emplace_back(in.simulator.sensitivities[j], th[m.sens0() + j]);
         return physics;
     };
+    // The full simulation of a fit: the winner's physics in the simulator (a bond-law candidate's in
+    // the bonds, a measurement chain's on the simulated curve), at the fit's scales and relative
+    // changes. With a simulator whose curves carry fine structure, moves within kSimilarityTrusted of
+    // the candidate's centre stay with the similarity and the linear sensitivities, as in the profile:
+    // for a recording of the same packing a run 0.4 % off reorders the bond breaks, and its curve
+    // then differs from the recording by as much as the missing physics did (a friction's full-run
+    // NRMSE 0.129 against 0.128 before and 0.020 fitted). `*near` tells which was done.
     auto full_run = [&](const Candidate* cand, const std::vector<double>& th, std::pair<double, double> centre, const std::vector<Data>& wd,
-                        double* chi2) {
+                        double* chi2, bool* near_out = nullptr) {
         const Model chain = model_of(cand && !cand->acts_in_engine() ? cand : nullptr, nullptr);
-        const Physics physics = physics_of(cand, th);
+        double largest_move = std::max(std::abs(th[0] - 1), std::abs(th[1] - 1));
+        for (std::size_t j = 0; j < chain.S(); ++j) largest_move = std::max(largest_move, std::abs(th[chain.sens0() + j]));
+        const bool near = in.simulator.fine_structure && largest_move <= kSimilarityTrusted;
+        if (near_out) *near_out = near;
+        Physics physics = physics_of(cand, th);
         std::vector<double> th2(th.begin(), th.begin() + chain.specs().size());
-        th2[0] = th2[1] = 1.0;  // the scales and the relative changes are in the simulation now
-        for (std::size_t j = 0; j < chain.S(); ++j) th2[chain.sens0() + j] = 0.0;
+        if (near) {
+            physics.resize(physics.size() - chain.S());  // the relative changes stay linear
+        } else {
+            th2[0] = th2[1] = 1.0;  // the scales and the relative changes are in the simulation now
+            for (std::size_t j = 0; j < chain.S(); ++j) th2[chain.sens0() + j] = 0.0;
+        }
+        const double a = centre.first * (near ? 1.0 : th[0]), b = centre.second * (near ? 1.0 : th[1]);
         std::map<double, CurveXY> again;
         std::vector<Data> d2 = wd;
         std::vector<std::vector<double>> out(R);
         for (std::size_t r = 0; r < R; ++r) {
-            if (!again.count(speeds[r])) again[speeds[r]] = to_xy(in.simulator.run(speeds[r], centre.first * th[0], centre.second * th[1], physics));
+            if (!again.count(speeds[r])) again[speeds[r]] = to_xy(in.simulator.run(speeds[r], a, b, physics));
             d2[r].sim = again.at(speeds[r]);
+            for (auto& df : d2[r].dF) df = interpolate(wd[r].sim.x_mm, df, d2[r].sim.x_mm);  // on the new curve's samples
             out[r] = chain.predict(d2[r], r, th2);
         }
         if (chi2) *chi2 = wchi2(chain, d2, all, th2);
@@ -1198,7 +1215,14 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
     if (o.rerun) {
         // the full simulation with the corrected calibrated parameters and the winner's physics: in the
         // engine for a bond-law winner, on the simulated curve for a measurement-chain one
-        const auto again = full_run(fin.cand, th, {ca, cb}, *wds, nullptr);
+        bool near = false;
+        const auto again = full_run(fin.cand, th, {ca, cb}, *wds, nullptr, &near);
+        if (near)
+            D.notes.push_back(fmt::format("the after curves: the full simulation at the centre scales ({:.4g}, {:.4g}){}, and the fit's move "
+                                          "from there (scales x {:.4f}, x {:.4f}, and any relative change, all within {:.0f} %) by "
+                                          "similarity: a run at the moved parameters reorders the single bond breaks (docs/DIAGNOSE.md)",
+                                          ca, cb, fin.cand && fin.cand->acts_in_engine() ? " with the physics in the bonds" : "", th[0], th[1],
+                                          100 * kSimilarityTrusted));
         for (std::size_t r = 0; r < R; ++r) {
             const auto& p = again[r];
             D.recordings[r].nrmse_rerun = nrmse(ds[r].y, p, D.recordings[r].aligned.peak_N);
