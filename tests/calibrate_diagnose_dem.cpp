@@ -59,6 +59,25 @@ TEST_CASE("diagnose with the DEM: a concealed machine compliance is named, its s
     CHECK(slurp(dir / "diag" / "parameters.toml").find("bonds.critical_normal_stress_Pa") != std::string::npos);
 }
 
+// The command's own switches reach the diagnosis: --curvature-intervals leaves the winner's interval
+// to the curvature of chi-square, and --no-rerun skips the full after-simulation (its NRMSE absent).
+// One candidate only, to keep it short (~10 s).
+TEST_CASE("diagnose --curvature-intervals --no-rerun: the interval's method and no full after-run") {
+    const fs::path dir = scratch("diagnose_dem_switches");
+    const std::string rec = src + "/examples/rice_straw/recordings/compliance_240.csv";
+    const std::string base = "diagnose --config " + quick + " --params " + params + " --recording " + rec + " --candidates machine_compliance";
+    auto o = cli(base + " --curvature-intervals --no-rerun --out " + (dir / "a").string());
+    REQUIRE_MESSAGE(o.exit_code == 0, o.err);
+    const auto j = nlohmann::json::parse(slurp(dir / "a" / "diagnosis.json"));
+    REQUIRE(j["verdict"]["missing_physics"] == "machine_compliance");
+    CHECK(j["verdict"]["parameters"][0]["ci95_method"] == "curvature");
+    CHECK_FALSE(j["recordings"][0].contains("nrmse_after_full_simulation"));
+    o = cli(base + " --grid-refinements -1 --out " + (dir / "b").string());
+    CHECK(o.exit_code != 0);
+    CHECK(o.err.find("--grid-refinements") != std::string::npos);
+    CHECK_FALSE(fs::exists(dir / "b"));
+}
+
 TEST_CASE("diagnose: a parameter set from another material or config is refused, nothing written") {
     const fs::path dir = scratch("diagnose_dem_bad");
     const std::string rec = src + "/examples/rice_straw/recordings/compliance_240.csv";

@@ -133,6 +133,23 @@ TEST_CASE("the winner's magnitude and interval from the profile on simulated cur
     CHECK(std::abs(without.magnitude_found / without.magnitude_true - 1) > 0.15);  // the similarity's optimum, measured at -24 %
 }
 
+// Case 7 of the benchmark's seed 1: a seating toe of 0.4363 mm, one recording at 114 Hz. The fit's
+// value 0.3823 lies outside the profile's interval, whose minimum is at 0.4435; but the full
+// simulation there fits worse (chi-square 173.0 against 172.5 at the fit's value), so the move is not
+// kept (docs/DIAGNOSE.md, "the move is verified"). Without that check the estimate would be 0.4435.
+TEST_CASE("a profile move that the full simulation does not confirm is not kept (benchmark seed 1, case 7)") {
+    BenchOptions o;
+    o.seed = 1;
+    o.only_case = 7;
+    const BenchCase c = run_bench(o).cases.at(0);
+    REQUIRE(c.truth == "seating_offset");
+    CHECK(c.verdict == "seating_offset");
+    CHECK(c.magnitude_true == doctest::Approx(0.4363).epsilon(0.001).scale(0));  // the case as the full run draws it
+    CHECK(c.magnitude_found == doctest::Approx(0.3823).epsilon(0.005).scale(0));  // the fit's value, not the profile's 0.4435
+    CHECK(c.magnitude_ci_low <= c.magnitude_found);  // the interval still holds the estimate
+    CHECK(c.magnitude_ci_high >= 0.4435);            // and the profile's minimum
+}
+
 static Inputs stand_in(const BundleParams& truth, double speed, const std::string& extra_header = "") {
     Inputs in;
     in.simulator = bundle_simulator(BundleParams{});

@@ -33,6 +33,7 @@ struct Args {
     int threads = 0;
     int specimens = 0;
     int recentre_rounds = 2;
+    int grid_refinements = 1;
     bool curvature_intervals = false;
 };
 
@@ -212,6 +213,11 @@ void register_diagnose(CLI::App& app) {
                     "Simulations again at the unaugmented refit's fitted scales, and a refit from there (0: similarity only; see docs/DIAGNOSE.md)")
         ->check(CLI::NonNegativeNumber)
         ->capture_default_str();
+    sub->add_option("--grid-refinements", a->grid_refinements,
+                    "Rounds of simulations added to a bond-law candidate's grid at its fitted value and half-way to its neighbours "
+                    "(see docs/DIAGNOSE.md)")
+        ->check(CLI::NonNegativeNumber)
+        ->capture_default_str();
     sub->add_flag("--curvature-intervals", a->curvature_intervals,
                   "The winner's interval from the curvature of chi-square alone, without simulations again along its profile "
                   "(faster; the estimate stays the similarity fit's; see docs/DIAGNOSE.md)");
@@ -229,6 +235,7 @@ void register_diagnose(CLI::App& app) {
         o.rerun = !a->no_rerun;
         o.specimens = a->specimens;
         o.recentre_rounds = a->recentre_rounds;
+        o.grid_refinements = a->grid_refinements;
         o.profile_interval = !a->curvature_intervals;
         const diagnose::Diagnosis d = diagnose::diagnose(o, in);
         d.write(a->out);
