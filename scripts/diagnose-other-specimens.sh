@@ -10,17 +10,12 @@ C=${1:-$root/build}/calibrate/calibrate
 D=${2:-$root/out/other-specimens}
 mkdir -p "$D"
 cd "$root"
-M="--set particles.length_mm=16 --set walls.blade.center_mm=[4.0,0.0,8.0] --set simulation.speed_scale=2000
-   --set output.vtk_every_steps=0 --set particles.jitter_fraction=0.05 --set stop.force_drop_fraction=0
-   --set bonds.normal_stiffness_N_m3=3.092e10 --set bonds.tangential_stiffness_N_m3=4.452e10
-   --set bonds.critical_normal_stress_Pa=2e6 --set bonds.critical_tangential_stress_Pa=2e6 --set bonds.radius_mm=0.496"
-sim() { "$C" simulate examples/rice_straw/shear.toml $M "$@" > /dev/null; }
+. scripts/quick-model.sh
 sim --set particles.seed=7 --out "$D/s7"
 sim --set particles.seed=11 --out "$D/s11"
 sim --set particles.seed=21 --out "$D/s21"
 sim --set particles.seed=22 --set bonds.softening_ratio=1.0 --out "$D/s22_softening"
 sim --set particles.seed=23 --set bonds.strength_weibull_modulus=3 --out "$D/s23_weibull"
-rec() { "$C" synthesize-recording --speed 240 "$@" > /dev/null; }
 rec --curve "$D/s7/curve.csv" --noise-percent 2 --hz 100 --seed 4 --out "$D/null.csv"
 rec --curve "$D/s11/curve.csv" --effect machine_compliance=0.03 --noise-percent 2 --hz 100 --baseline-N 0.5 --seed 5 --out "$D/compliance.csv"
 rec --curve "$D/s21/curve.csv" --effect blade_friction=0.12 --noise-percent 2 --hz 300 --seed 8 --out "$D/friction.csv"

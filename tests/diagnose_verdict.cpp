@@ -150,6 +150,19 @@ TEST_CASE("a profile move that the full simulation does not confirm is not kept 
     CHECK(c.magnitude_ci_high >= 0.4435);            // and the profile's minimum
 }
 
+// Case 35 of the benchmark's seed 11 (a seed no rule was set on): a null, two recordings at 1.1 %
+// noise. The unaugmented refit leaves no window and its chi-square is below its noise expectation,
+// yet seating_offset gained ΔBIC -42.7 by fitting noise, and was named before the misfit rule
+// (docs/DIAGNOSE.md, verdict rules). Fails without that rule.
+TEST_CASE("no name where the unaugmented refit is at the noise level (benchmark seed 11, case 35)") {
+    BenchOptions o;
+    o.seed = 11;
+    o.only_case = 35;
+    const BenchCase c = run_bench(o).cases.at(0);
+    REQUIRE(c.truth == "none");
+    CHECK(c.verdict == "none");
+}
+
 static Inputs stand_in(const BundleParams& truth, double speed, const std::string& extra_header = "") {
     Inputs in;
     in.simulator = bundle_simulator(BundleParams{});

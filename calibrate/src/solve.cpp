@@ -38,7 +38,7 @@ Eigen::VectorXd as_eigen(const std::vector<double>& v) {
 }
 
 struct Context {
-    const surrogate::Fit* fit;
+    const surrogate::Fit* fit = nullptr;
     double sign = 1.0;          // objective = sign * f (range search)
     Eigen::VectorXd anchor;     // projection start
     double target = 0.0;
@@ -124,7 +124,8 @@ SolveSummary solve(const SolveOptions& options, const surrogate::Fit& fit) {
     const Eigen::MatrixXd starts = start_points(k, options);
 
     // 1. The range of the prediction over the region.
-    Context range{&fit};
+    Context range;
+    range.fit = &fit;
     summary.reachable_min = std::numeric_limits<double>::infinity();
     summary.reachable_max = -std::numeric_limits<double>::infinity();
     for (double sign : {1.0, -1.0}) {
@@ -155,7 +156,8 @@ SolveSummary solve(const SolveOptions& options, const surrogate::Fit& fit) {
     }
 
     // 2. Project each start onto the level set f(x) = target.
-    Context projection{&fit};
+    Context projection;
+    projection.fit = &fit;
     projection.target = options.target;
     std::vector<Solution> found;
     for (Eigen::Index s = 0; s < starts.rows(); ++s) {

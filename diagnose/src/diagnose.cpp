@@ -1111,6 +1111,11 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
         // (|mean residual| x width summed over the significant windows); a partial absorption of an
         // effect outside the library leaves more
         const bool explains = b.remaining_area <= o.explained_area;
+        // and only where there is a mismatch: the unaugmented refit's chi-square above its noise
+        // expectation. At or below it the recordings are the unaugmented model within the noise, which
+        // the issue calls `none` (no significant mismatch), whatever a candidate still gains: a
+        // null's seating gained ΔBIC -43 there, from the base's own small model error
+        const bool misfit = D.base_chi2 > n_eff;
         const bool cv_ok = R < 2 || b.cv_error < b.cv_error_base;
         why = fmt::format("best {}: ΔBIC {:.1f} ({} −{}), runner-up {} at {:.1f} (margin {:.1f}, {} {}), {} residual window(s) left after its "
                           "refit ({:.0f} % of the located mismatch){}{}",
@@ -1119,7 +1124,11 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
                           o.decisive_delta_bic, b.remaining_windows, 100 * b.remaining_area,
                           R >= 2 ? fmt::format(", leave-one-out χ² {:.1f} vs {:.1f} unaugmented", b.cv_error, b.cv_error_base) : ", one recording: no cross-validation",
                           b.eligible ? "" : "; " + b.note);
-        if (strong && distinct && explains && cv_ok && b.eligible) {
+        if (!misfit)
+            why += fmt::format("; the unaugmented refit is at the noise level (χ² {:.1f} against its expectation {:.1f}): no significant "
+                               "mismatch",
+                               D.base_chi2, n_eff);
+        if (strong && distinct && explains && misfit && cv_ok && b.eligible) {
             winner = b.name;
             D.parameters = b.parameters;
         }

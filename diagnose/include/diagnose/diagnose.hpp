@@ -16,7 +16,8 @@
 //  * the candidate's refit removes at least 80 % of the located mismatch (|mean residual| x width
 //    summed over the significant windows left by the unaugmented refit): it explains the mismatch;
 //  * with two or more recordings, its leave-one-out prediction error is below the unaugmented one;
-//  * rate_dependence needs recordings at two or more speeds (ratio >= 1.5).
+//  * rate_dependence needs recordings at two or more speeds (ratio >= 1.5);
+//  * the unaugmented refit's chi-square exceeds its noise expectation (there is a misfit to explain).
 //  Winner when all hold; otherwise `unexplained` when a window remains after the unaugmented refit,
 //  `none` when none does.
 //
