@@ -1114,8 +1114,10 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
         // and only where there is a mismatch: the unaugmented refit's chi-square above its noise
         // expectation. At or below it the recordings are the unaugmented model within the noise, which
         // the issue calls `none` (no significant mismatch), whatever a candidate still gains: a
-        // null's seating gained ΔBIC -43 there, from the base's own small model error
-        const bool misfit = D.base_chi2 > n_eff;
+        // null's seating gained ΔBIC -43 there, from the base's own small model error. With the
+        // specimen scatter in the variance the expectation lies below n by design (the term is
+        // conservative), so there the test is not made.
+        const bool misfit = n_specimens > 0 || D.base_chi2 > n_eff;
         const bool cv_ok = R < 2 || b.cv_error < b.cv_error_base;
         why = fmt::format("best {}: ΔBIC {:.1f} ({} −{}), runner-up {} at {:.1f} (margin {:.1f}, {} {}), {} residual window(s) left after its "
                           "refit ({:.0f} % of the located mismatch){}{}",
@@ -1223,7 +1225,8 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
     }
     if (o.rerun) {
         // the full simulation with the corrected calibrated parameters and the winner's physics: in the
-        // engine for a bond-law winner, on the simulated curve for a measurement-chain one
+        // engine for a bond-law winner, on the simulated curve for a measurement-chain one (with fine
+        // structure and a small move: at the centre, the move by similarity; see full_run)
         bool near = false;
         const auto again = full_run(fin.cand, th, {ca, cb}, *wds, nullptr, &near);
         if (near)
