@@ -351,5 +351,12 @@ TEST_CASE("specimen scatter: a recording of another specimen is no mismatch once
         const double expected = 3.0 * std::sqrt(5.0 / 4.0) * std::sqrt(s2 / n);
         CHECK(d.recordings[0].specimen_scatter_rms_N == doctest::Approx(expected).epsilon(0.2).scale(0));
         CHECK(d.to_json()["recordings"][0]["specimen_scatter_rms_N"].get<double>() > 0);
+        // the candidates are fitted with the same scatter term as the unaugmented refit: each nests it
+        // (its parameter at the low end), so its chi-square is at most the refit's and its ΔBIC at most
+        // its own parameters' penalty, k ln n <= 2 ln(samples). Fitted without the term (the given
+        // data taken before it), every candidate came out far above that.
+        const double penalty = 2 * std::log(static_cast<double>(d.recordings[0].aligned.x_mm.size())) + 1;
+        for (const auto& c : d.candidates)
+            if (c.eligible) CHECK_MESSAGE(c.delta_bic <= penalty, c.name);
     }
 }

@@ -553,7 +553,6 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
         return out;
     };
     ds = centred_data(1.0, 1.0);
-    const std::vector<Data> ds_given = ds;  // at the calibrated parameters as given
     double a0 = 1.0, b0 = 1.0;  // the unaugmented refit's centre
     // the baseline correction's range: 4 SD of the noise (the median of even 5 samples is within that)
     double base_range = 0;
@@ -573,6 +572,10 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
         }
         rr.windows = residual_windows(d.grid, rr.residual_before_N, d.a->noise, phases_of(d.grid, d.y), o.align, d.vm.empty() ? nullptr : &d.vm);
     }
+    // at the calibrated parameters as given, with the specimen scatter: the candidates start here, and
+    // their re-centred data copy it (taken before the scatter, the candidates were fitted without it
+    // and the unaugmented refit with it, so every candidate's ΔBIC came out positive)
+    const std::vector<Data> ds_given = ds;
     double n_eff = 0;
     for (const auto& d : ds) n_eff += d.grid.size() * d.eff;
     std::vector<std::size_t> all(R);
