@@ -133,15 +133,20 @@ TEST_CASE("the winner's magnitude and interval from the profile on simulated cur
     CHECK(std::abs(without.magnitude_found / without.magnitude_true - 1) > 0.15);  // the similarity's optimum, measured at -24 %
 }
 
+/// One case of a benchmark seed, diagnosed as in the seed's full run with the default options.
+static BenchCase bench_case(std::uint64_t seed, int only_case) {
+    BenchOptions o;
+    o.seed = seed;
+    o.only_case = only_case;
+    return run_bench(o).cases.at(0);
+}
+
 // Case 7 of the benchmark's seed 1: a seating toe of 0.4363 mm, one recording at 114 Hz. The fit's
 // value 0.3823 lies outside the profile's interval, whose minimum is at 0.4435; but the full
 // simulation there fits worse (chi-square 173.0 against 172.5 at the fit's value), so the move is not
 // kept (docs/DIAGNOSE.md, "the move is verified"). Without that check the estimate would be 0.4435.
 TEST_CASE("a profile move that the full simulation does not confirm is not kept (benchmark seed 1, case 7)") {
-    BenchOptions o;
-    o.seed = 1;
-    o.only_case = 7;
-    const BenchCase c = run_bench(o).cases.at(0);
+    const BenchCase c = bench_case(1, 7);
     REQUIRE(c.truth == "seating_offset");
     CHECK(c.verdict == "seating_offset");
     CHECK(c.magnitude_true == doctest::Approx(0.4363).epsilon(0.001).scale(0));  // the case as the full run draws it
@@ -155,10 +160,7 @@ TEST_CASE("a profile move that the full simulation does not confirm is not kept 
 // yet seating_offset gained ΔBIC -42.7 by fitting noise, and was named before the misfit rule
 // (docs/DIAGNOSE.md, verdict rules). Fails without that rule.
 TEST_CASE("no name where the unaugmented refit is at the noise level (benchmark seed 11, case 35)") {
-    BenchOptions o;
-    o.seed = 11;
-    o.only_case = 35;
-    const BenchCase c = run_bench(o).cases.at(0);
+    const BenchCase c = bench_case(11, 35);
     REQUIRE(c.truth == "none");
     CHECK(c.verdict == "none");
 }
