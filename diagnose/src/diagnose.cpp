@@ -51,6 +51,9 @@ double first_crossing(const std::vector<double>& x, const std::vector<double>& f
 /// The profile on simulated curves leaves moves of the scales up to this to the similarity (see there).
 constexpr double kSimilarityTrusted = 0.05;
 
+/// A profile value's refit is simulated again at its own scales at most this many times (see there).
+constexpr int kProfileRecentreRounds = 3;
+
 /// Relative step of the sensitivity runs: the curve's change for +10 % of a calibrated parameter.
 constexpr double kSensitivityStep = 0.1;
 
@@ -984,12 +987,11 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
             double p, chi2;
             std::vector<double> th;  // the whole fit there, its scales relative to the candidate's centre
         };
-        auto chi2_at = [&](double p) {
-            auto th = th_hat;
-            th[j] = p;
-            std::vector<bool> rest(th.size(), true);
-            rest[j] = false;
-            const Fit g = minimise(m, cds, all, th, rest, {th}, o.max_evaluations);
+        std::vector<Point> pts;
+        // the simulator's chi-square at value p from one similarity fit g of the rest: simulated again
+        // at g's scales and refitted there
+        std::map<std::tuple<double, double, double>, std::map<double, CurveXY>> simulated;  // by (a, b, value), then speed
+        auto simulated_refit = [&](double p, const Fit& g) {
             // With a simulator whose curves carry fine structure, a small move is left to the
             // similarity: simulated again, a DEM curve breaks its bonds in another order, and for a
             // recording of the same packing that alone outweighs the move (a 7 % move raised
@@ -997,16 +999,8 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
             // engine candidate's value goes into the bonds at the centre's scales.
             const bool near = in.simulator.fine_structure && std::max(std::abs(g.th[0] - 1), std::abs(g.th[1] - 1)) <= kSimilarityTrusted;
             if (near && !engine) return Point{p, g.chi2, g.th};
-            const double na = centre.first * (near ? 1.0 : g.th[0]), nb = centre.second * (near ? 1.0 : g.th[1]);
+            double na = centre.first * (near ? 1.0 : g.th[0]), nb = centre.second * (near ? 1.0 : g.th[1]);
             const Physics physics = engine ? m.cand->engine(&p, vmin, calibrated_speed) : Physics{};
-            std::vector<Data> nd = cds;
-            std::map<double, CurveXY> by_speed;
-            for (std::size_t r = 0; r < R; ++r) {
-                if (!by_speed.count(speeds[r])) by_speed[speeds[r]] = to_xy(in.simulator.run(speeds[r], na, nb, physics));
-                nd[r].sim = by_speed.at(speeds[r]);
-                // the sensitivities stay those of the centre (first-order terms), on the new curve's samples
-                for (auto& df : nd[r].dF) df = interpolate(cds[r].sim.x_mm, df, nd[r].sim.x_mm);
-            }
             Model mp = m;
             mp.grid = nullptr;  // the value is in the simulation now
             std::vector<double> t = g.th;
@@ -1019,16 +1013,80 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
             } else {
                 fr[j] = false;
             }
-            ++iv.evaluations;
-            const Fit h = minimise(mp, nd, all, t, fr, {t}, o.max_evaluations);
-            Point pt{p, h.chi2, g.th};
-            pt.th[0] = na / centre.first * h.th[0], pt.th[1] = nb / centre.second * h.th[1];
-            for (std::size_t k = 2; k < h.th.size(); ++k)
-                if (k != j) pt.th[k] = h.th[k];
-            return pt;
+            // The refit moves the scales by similarity once more, and where it moves them far the
+            // simulator disagrees with it (benchmark seed 12, case 1: a profile value's refit at chi-square
+            // 387 was 1243 simulated in full). So, as in the re-centring, the refit is simulated again at
+            // its scales and refitted there while it moves them (up to kProfileRecentreRounds), and the
+            // lowest refit stands. Not where the curves carry fine structure and the move is small: there
+            // a new simulation's break order outweighs the move (above).
+            Point best{p, 1e300, {}};
+            for (int round = 0;; ++round) {
+                std::vector<Data> nd = cds;
+                // the starts of one value that stay near the centre share its simulation
+                auto& by_speed = simulated[{na, nb, p}];
+                if (by_speed.empty()) ++iv.evaluations;
+                for (std::size_t r = 0; r < R; ++r) {
+                    if (!by_speed.count(speeds[r])) by_speed[speeds[r]] = to_xy(in.simulator.run(speeds[r], na, nb, physics));
+                    nd[r].sim = by_speed.at(speeds[r]);
+                    // the sensitivities stay those of the centre (first-order terms), on the new curve's samples
+                    for (auto& df : nd[r].dF) df = interpolate(cds[r].sim.x_mm, df, nd[r].sim.x_mm);
+                }
+                const Fit h = minimise(mp, nd, all, t, fr, {t}, o.max_evaluations);
+                if (h.chi2 < best.chi2) {
+                    best = Point{p, h.chi2, g.th};
+                    best.th[0] = na / centre.first * h.th[0], best.th[1] = nb / centre.second * h.th[1];
+                    for (std::size_t k = 2; k < h.th.size(); ++k)
+                        if (k != j) best.th[k] = h.th[k];
+                }
+                const double move = std::max(std::abs(h.th[0] - 1), std::abs(h.th[1] - 1));
+                if (round + 1 >= kProfileRecentreRounds || move < 2e-3 || (in.simulator.fine_structure && move <= kSimilarityTrusted)) break;
+                na *= h.th[0], nb *= h.th[1];
+                t = h.th;
+                t[0] = t[1] = 1.0;
+            }
+            return best;
+        };
+        // A profile value is the minimum over the rest, and far from the optimum one start can stay
+        // in another valley than the simulator's minimum (benchmark seed 11, case 3: a compliance whose
+        // fit put the displacement scale at 0.77, where at the true compliance the minimum lies near
+        // 1.0). So the rest is fitted from three starts: the fit's optimum, the nearest value profiled
+        // so far, and the calibrated parameters as given. Each is simulated again and refitted, and
+        // the lowest refit is the profile's value: chosen after the simulation, because a better
+        // similarity fit can lead to a worse refit. Starts that reach the same fit are simulated once.
+        auto chi2_at = [&](double p) {
+            std::vector<std::vector<double>> starts{th_hat};
+            if (!pts.empty()) {
+                const auto nearest = std::min_element(pts.begin(), pts.end(), [&](const Point& a, const Point& b) { return std::abs(a.p - p) < std::abs(b.p - p); });
+                starts.push_back(nearest->th);
+            }
+            {
+                auto given = th_hat;
+                given[0] = std::clamp(1 / centre.first, m.specs()[0].low, m.specs()[0].high);
+                given[1] = std::clamp(1 / centre.second, m.specs()[1].low, m.specs()[1].high);
+                for (std::size_t k = 0; k < m.S(); ++k) given[m.sens0() + k] = 0.0;
+                starts.push_back(given);
+            }
+            std::vector<bool> rest(th_hat.size(), true);
+            rest[j] = false;
+            std::vector<Fit> fits_at;
+            Point best{p, 1e300, {}};
+            for (auto th : starts) {
+                th[j] = p;
+                const Fit g = minimise(m, cds, all, th, rest, {th}, o.max_evaluations);
+                const bool seen = std::any_of(fits_at.begin(), fits_at.end(), [&](const Fit& q) {
+                    for (std::size_t k = 0; k < q.th.size(); ++k)
+                        if (std::abs(q.th[k] - g.th[k]) > 1e-4 * (m.specs()[k].high - m.specs()[k].low)) return false;
+                    return true;
+                });
+                if (seen) continue;
+                fits_at.push_back(g);
+                Point pt = simulated_refit(p, g);
+                if (pt.chi2 < best.chi2) best = std::move(pt);
+            }
+            return best;
         };
         const double p_hat = th_hat[j];
-        std::vector<Point> pts{chi2_at(p_hat)};
+        pts.push_back(chi2_at(p_hat));
         auto reference = [&] {
             double c = 1e300;
             for (const auto& q : pts) c = std::min(c, q.chi2);
