@@ -168,6 +168,35 @@ TEST_CASE("no name where the unaugmented refit is at the noise level (benchmark 
     CHECK(c.verdict == "none");
 }
 
+// Case 3 of the benchmark's seed 11: a compliance of 0.0260 mm/N, two recordings at 21 Hz. The fit
+// puts the displacement scale at 0.77 and the compliance at 0.0382; profiled from that optimum alone,
+// every value stayed in its valley, and the interval [0.0344, 0.0477] missed the truth. From three
+// starts chosen after simulating (docs/DIAGNOSE.md, "three starts at each value") the profile finds
+// the valley near the as-given scales: its minimum is at 0.0260. Fails with one start per value.
+TEST_CASE("the profile's starts reach the simulator's valley (benchmark seed 11, case 3)") {
+    const BenchCase c = bench_case(11, 3);
+    REQUIRE(c.truth == "machine_compliance");
+    CHECK(c.verdict == "machine_compliance");
+    CHECK(c.magnitude_true == doctest::Approx(0.02599).epsilon(0.001).scale(0));  // the case as the full run draws it
+    CHECK(c.magnitude_found == doctest::Approx(c.magnitude_true).epsilon(0.10).scale(0));
+    CHECK(c.magnitude_ci_low <= c.magnitude_true);
+    CHECK(c.magnitude_ci_high >= c.magnitude_true);
+}
+
+// Case 1 of the benchmark's seed 12: a compliance of 0.0316 mm/N, two recordings at 140 Hz. A profile
+// value's refit moves the scales by similarity once more; simulated in full there, chi-square 387 became
+// 1243, and the estimate stayed at 0.0426 (+35 %). Re-centring the refit at its own scales (docs/
+// DIAGNOSE.md, "the refit is re-centred") puts the profile's minimum at 0.0326. Fails without it.
+TEST_CASE("each profiled refit is simulated again at its own scales (benchmark seed 12, case 1)") {
+    const BenchCase c = bench_case(12, 1);
+    REQUIRE(c.truth == "machine_compliance");
+    CHECK(c.verdict == "machine_compliance");
+    CHECK(c.magnitude_true == doctest::Approx(0.03155).epsilon(0.001).scale(0));  // the case as the full run draws it
+    CHECK(c.magnitude_found == doctest::Approx(c.magnitude_true).epsilon(0.10).scale(0));
+    CHECK(c.magnitude_ci_low <= c.magnitude_true);
+    CHECK(c.magnitude_ci_high >= c.magnitude_true);
+}
+
 static Inputs stand_in(const BundleParams& truth, double speed, const std::string& extra_header = "") {
     Inputs in;
     in.simulator = bundle_simulator(BundleParams{});
