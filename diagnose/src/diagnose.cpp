@@ -1060,10 +1060,8 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
                 starts.push_back(nearest->th);
             }
             {
-                auto given = th_hat;
-                given[0] = std::clamp(1 / centre.first, m.specs()[0].low, m.specs()[0].high);
-                given[1] = std::clamp(1 / centre.second, m.specs()[1].low, m.specs()[1].high);
-                for (std::size_t k = 0; k < m.S(); ++k) given[m.sens0() + k] = 0.0;
+                auto given = recentred_starts(th_hat, centre.first, centre.second)[1];  // the as-given scales
+                for (std::size_t k = 0; k < m.S(); ++k) given[m.sens0() + k] = 0.0;        // and relative changes
                 starts.push_back(given);
             }
             std::vector<bool> rest(th_hat.size(), true);
