@@ -179,7 +179,7 @@ private:
     double min_peak = 1e300;                              // N, the smallest recorded peak
     double n_eff = 0;                                     // the noise expectation of chi-square
     std::vector<std::size_t> all;                         // every recording
-    double vmin = 0, vmax = 0, calibrated_speed = 0;      // mm/min
+    double vmin = 0, calibrated_speed = 0;                // mm/min
     bool two_speeds = false;
     double last_area = 0;                                 // the located mismatch of the last windows_after()
     // the unaugmented refit (stage 2)
@@ -197,8 +197,6 @@ private:
     std::vector<std::pair<double, double>> centres;  // each candidate's (a, b) centre
     std::vector<std::vector<Data>> cand_data;        // and its data there (empty: the unaugmented's)
     std::vector<double> xi_reach;                    // per recording: how far (x / x_peak) an engine grid's shapes reach
-    // the verdict (stage 4)
-    std::string why;
 };
 
 void Diagnoser::compare_as_given() {
@@ -312,7 +310,8 @@ void Diagnoser::compare_as_given() {
     for (const auto& d : ds) n_eff += d.grid.size() * d.eff;
     all.assign(R, 0);
     std::iota(all.begin(), all.end(), 0);
-    vmin = *std::min_element(speeds.begin(), speeds.end()), vmax = *std::max_element(speeds.begin(), speeds.end());
+    vmin = *std::min_element(speeds.begin(), speeds.end());
+    const double vmax = *std::max_element(speeds.begin(), speeds.end());
     two_speeds = vmax / vmin >= o.speed_ratio_for_rate;
     // the speed the parameters were calibrated at: the config's, else the fastest recording's
     calibrated_speed = in.nominal_speed_mm_min > 0 ? in.nominal_speed_mm_min : vmax;
@@ -916,6 +915,7 @@ std::string Diagnoser::decide() {
     std::sort(order.begin(), order.end(), [&](auto i, auto j) { return D.candidates[i].delta_bic < D.candidates[j].delta_bic; });
     int mismatch_windows = 0;
     for (const auto& rr : D.recordings) mismatch_windows += static_cast<int>(rr.windows.size());
+    std::string why;
     std::string winner;
     if (!order.empty()) {
         const CandidateResult& b = D.candidates[order[0]];
