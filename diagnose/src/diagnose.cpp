@@ -23,6 +23,8 @@ constexpr double kSimilarityTrusted = 0.05;
 /// A profile value's refit is simulated again at its own scales at most this many times (see there).
 constexpr int kProfileRecentreRounds = 3;
 
+namespace {
+
 /// The model's specimen-to-specimen variance on a recording's samples (N^2). The simulated specimen
 /// and `others` (other packings, a = b = 1) give a pointwise sample variance on the simulation's
 /// displacement axis, smoothed over +-5 % of the peak travel (K + 1 curves alone scatter by
@@ -57,6 +59,8 @@ std::vector<double> specimen_variance(const Data& d, const std::vector<CurveXY>&
     for (std::size_t i = 0; i < q.size(); ++i) q[i] = d.grid[i] + anchor;
     return interpolate(x, var, q);
 }
+
+}  // namespace
 
 void Options::validate() const {
     align.validate();
