@@ -1,6 +1,14 @@
 # dem_core: demcal's own bonded-particle DEM engine (Hertz-Mindlin with bonding, EDEM parameter names).
 file(GLOB dem_core_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
-add_library(dem_core ${dem_core_sources})
+file(GLOB dem_core_fingerprinted CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.hpp ${CMAKE_CURRENT_SOURCE_DIR}/include/dem/*.hpp)
+# dem::engine_version(): regenerated whenever an engine source changes (cmake/engine_fingerprint.cmake).
+set(dem_core_version_cpp ${CMAKE_CURRENT_BINARY_DIR}/generated/engine_version.cpp)
+add_custom_command(OUTPUT ${dem_core_version_cpp}
+  COMMAND ${CMAKE_COMMAND} -DVERSION=${PROJECT_VERSION} -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR} -DOUT=${dem_core_version_cpp}
+          -P ${PROJECT_SOURCE_DIR}/cmake/engine_fingerprint.cmake
+  DEPENDS ${dem_core_sources} ${dem_core_fingerprinted} ${PROJECT_SOURCE_DIR}/cmake/engine_fingerprint.cmake
+  COMMENT "Fingerprinting the dem_core sources" VERBATIM)
+add_library(dem_core ${dem_core_sources} ${dem_core_version_cpp})
 add_library(demcal::dem_core ALIAS dem_core)
 set_target_properties(dem_core PROPERTIES EXPORT_NAME dem_core OUTPUT_NAME demcal_dem_core)
 target_include_directories(dem_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>

@@ -9,6 +9,7 @@
 
 #include "calibrate_support.hpp"
 
+#include <dem/version.hpp>
 #include <doctest/doctest.h>
 
 #include <cmath>
@@ -77,6 +78,12 @@ TEST_CASE("store: FNV-1a test vectors and stable, order-independent keys") {
     CHECK(calibrate::evaluation_key(*evaluator, a) == calibrate::evaluation_key(*evaluator, b));
     b.seed = 2;
     CHECK(calibrate::evaluation_key(*evaluator, a) != calibrate::evaluation_key(*evaluator, b));
+}
+
+TEST_CASE("store: a DEM result is keyed on the engine's source fingerprint, so a rebuilt engine does not reuse it") {
+    const auto ev = calibrate::make_evaluator(calibrate::load_config(std::string(DEMCAL_SOURCE_DIR) + "/examples/rice_straw/quick.toml"));
+    CHECK(ev->engine_version() == "dem_core-" + std::string(dem::engine_version()));
+    CHECK(calibrate::canonical_text(*ev, calibrate::Evaluation{}).find("engine=dem_core-" + std::string(dem::engine_version()) + "\n") == 0);
 }
 
 TEST_CASE("store: atomic save and find, and a second store on the same directory is refused") {

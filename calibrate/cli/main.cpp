@@ -5,12 +5,22 @@
 
 #include <cstdio>
 #include <exception>
+#include <string>
+
+#ifdef DEMCAL_HAVE_DEM
+#include <dem/version.hpp>
+#endif
 
 int main(int argc, char** argv) {
     CLI::App app{"calibrate: DEM calibration against laboratory tests (designs, DEM runs, response "
                  "surfaces with ANOVA, solve for a target)"};
     app.require_subcommand(1);
-    app.set_version_flag("--version", "calibrate 0.1.0");
+#ifdef DEMCAL_HAVE_DEM
+    // the engine's fingerprint too: it is what the evaluation store keys each result on
+    app.set_version_flag("--version", fmt::format("calibrate {} (dem_core {})", DEMCAL_VERSION, dem::engine_version()));
+#else
+    app.set_version_flag("--version", std::string("calibrate ") + DEMCAL_VERSION);
+#endif
     register_design(app);
     register_analyze(app);
     register_solve(app);

@@ -15,6 +15,7 @@
 
 #if __has_include(<dem/simulation.hpp>)
 #include <dem/simulation.hpp>
+#include <dem/version.hpp>
 #define DEMCAL_EVALUATOR_HAS_DEM 1
 #endif
 
@@ -137,8 +138,8 @@ public:
             throw doe::InputError(e.what());
         }
     }
-    // dem_core has no version constant yet; bump this when the engine's results change.
-    std::string engine_version() const override { return "dem_core-0.1.0"; }
+    // the release and a fingerprint of the engine's sources: a rebuilt engine never reuses stored results
+    std::string engine_version() const override { return "dem_core-" + std::string(dem::engine_version()); }
     std::string scenario_text() const override { return text_; }
 
     EvaluationResult evaluate(const Evaluation& e) const override {

@@ -1,0 +1,63 @@
+// dem/version.hpp: the engine's fingerprint is the one cmake/engine_fingerprint.cmake computes from
+// the sources as they are now, and it changes when a single byte of them does.
+#include <dem/version.hpp>
+
+#include <doctest/doctest.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <iterator>
+#include <string>
+
+#include <unistd.h>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+/// Runs the fingerprint script on `dem_dir` (a dem_core source tree) and returns the version it writes.
+std::string fingerprint_of(const fs::path& dem_dir, const fs::path& out) {
+    const std::string cmd = std::string("\"") + DEMCAL_CMAKE + "\" -DVERSION=" + DEMCAL_VERSION + " -DSOURCE_DIR=\"" + dem_dir.string() +
+                            "\" -DOUT=\"" + out.string() + "\" -P \"" + DEMCAL_SOURCE_DIR + "/cmake/engine_fingerprint.cmake\"";
+    REQUIRE(std::system(cmd.c_str()) == 0);
+    std::smatch m;
+    std::ifstream in(out);
+    const std::string text{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+    REQUIRE(std::regex_search(text, m, std::regex("return \"([^\"]+)\"")));
+    return m[1];
+}
+
+}  // namespace
+
+TEST_CASE("the engine version is the project's release and 12 hex digits of the sources' SHA-256") {
+    const std::string v(dem::engine_version());
+    CHECK(std::regex_match(v, std::regex(std::string(DEMCAL_VERSION) + "\\+src\\.[0-9a-f]{12}")));
+}
+
+TEST_CASE("the built fingerprint is that of the sources as they are, and one changed byte changes it") {
+    const fs::path tmp = fs::temp_directory_path() / ("demcal_fingerprint_" + std::to_string(::getpid()));
+    fs::remove_all(tmp);
+    fs::create_directories(tmp);
+    const fs::path copy = tmp / "dem_core";
+    fs::copy(fs::path(DEMCAL_SOURCE_DIR) / "dem_core", copy, fs::copy_options::recursive);
+    // the build's own fingerprint, recomputed independently of the build from the source tree
+    CHECK(fingerprint_of(copy, tmp / "a.cpp") == std::string(dem::engine_version()));
+    // a comment added to one law header: any edit counts, there is no judging which ones change results
+    {
+        std::ofstream laws(copy / "src" / "laws.hpp", std::ios::app);
+        laws << "// edited\n";
+    }
+    CHECK(fingerprint_of(copy, tmp / "b.cpp") != std::string(dem::engine_version()));
+    // a file of the public header directory counts too
+    fs::remove(copy / "src" / "laws.hpp");
+    fs::copy_file(fs::path(DEMCAL_SOURCE_DIR) / "dem_core" / "src" / "laws.hpp", copy / "src" / "laws.hpp");
+    CHECK(fingerprint_of(copy, tmp / "c.cpp") == std::string(dem::engine_version()));
+    {
+        std::ofstream h(copy / "include" / "dem" / "parameters.hpp", std::ios::app);
+        h << "\n";
+    }
+    CHECK(fingerprint_of(copy, tmp / "d.cpp") != std::string(dem::engine_version()));
+    fs::remove_all(tmp);
+}
