@@ -131,8 +131,9 @@ AnalyzeResult analyze(const AnalyzeRequest& request) {
     result.report = fmt::format("Response {} from {} ({} runs), {} model in {}\n\n", request.response,
                                 request.data_path, table.n_rows(), request.model, fmt::join(names, ", "));
     result.report += result.fit.report();
-    if (result.screening) result.report += "\n" + result.screening->report();
-    if (result.canonical) result.report += "\n" + result.canonical->report();
+    // appended in two steps: "\n" + a temporary string made GCC 12 warn falsely (-Wrestrict, GCC bug 105329)
+    if (result.screening) result.report.append("\n").append(result.screening->report());
+    if (result.canonical) result.report.append("\n").append(result.canonical->report());
 
     result.json = surrogate::to_json(result.fit);
     if (result.screening) {

@@ -112,7 +112,7 @@ std::string clean_unit(std::string u) {
     // µ (UTF-8 C2 B5 or CE BC) -> u
     for (const std::string mu : {"\xC2\xB5", "\xCE\xBC"}) {
         const auto p = u.find(mu);
-        if (p != std::string::npos) u.replace(p, mu.size(), "u");
+        if (p != std::string::npos) u.replace(p, mu.size(), 1, 'u');  // (a count and a char: "u" made GCC 12 warn falsely, -Wrestrict)
     }
     std::string out;
     for (char c : u)
