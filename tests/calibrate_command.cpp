@@ -9,6 +9,9 @@
 #include "calibrate/store.hpp"
 
 #include <nlohmann/json.hpp>
+#if __has_include(<dem/curve.hpp>)
+#include <dem/curve.hpp>
+#endif
 
 #include <cmath>
 #include <cstdlib>
@@ -147,6 +150,28 @@ TEST_CASE("command: the curve responses follow dem_core's definitions") {
     CHECK(s.at("initial_slope_N_per_mm") == doctest::Approx(1.0).epsilon(1e-12));
     CHECK(calibrate::curve_responses({}, {}).at("peak_force_N") == 0.0);
 }
+
+#if __has_include(<dem/curve.hpp>)
+TEST_CASE("command: the curve responses equal dem_core's own measures of the same curve, which its run summary reports") {
+    // an irregular curve: a toe, a noisy rise, a tie at the maximum (the first counts), a drop, a tail
+    dem::Curve c;
+    std::vector<double> d, f;
+    for (int k = 0; k <= 400; ++k) {
+        const double x = 0.01 * k;
+        double y = x < 0.3 ? 2 * x * x : x < 2.0 ? 0.18 + 20 * (x - 0.3) + 0.7 * std::sin(37 * x) : std::max(1.0, 34.18 - 40 * (x - 2.0));
+        if (k == 150 || k == 151) y = 40.0;  // the tie
+        c.add(x / 4.0, x, y);
+        d.push_back(x);
+        f.push_back(y);
+    }
+    const auto r = calibrate::curve_responses(d, f);
+    CHECK(r.at("peak_force_N") == doctest::Approx(c.peak_force_N()).epsilon(1e-14));
+    CHECK(r.at("displacement_at_peak_mm") == doctest::Approx(c.displacement_at_peak_mm()).epsilon(1e-14));
+    CHECK(r.at("displacement_at_peak_mm") == doctest::Approx(1.5).epsilon(1e-14));  // the first of the tie
+    CHECK(r.at("initial_slope_N_per_mm") == doctest::Approx(c.initial_slope_N_per_mm()).epsilon(1e-12));
+    CHECK(r.at("energy_to_peak_J") == doctest::Approx(c.energy_to_peak_J()).epsilon(1e-12));
+}
+#endif
 
 TEST_CASE("command: one evaluation renders, runs and reads the curve and a pattern") {
     const auto path = write_case("one", config_text(std::string(curve_section) + R"(

@@ -154,10 +154,9 @@ public:
         const dem::Result result = dem::run(s, options);
         EvaluationResult r;
         r.ok = true;
-        r.responses = {{"peak_force_N", result.curve.peak_force_N()},
-                       {"displacement_at_peak_mm", result.curve.displacement_at_peak_mm()},
-                       {"initial_slope_N_per_mm", result.curve.initial_slope_N_per_mm()},
-                       {"energy_to_peak_J", result.curve.energy_to_peak_J()}};
+        // the same definitions as an external code's curve (calibrate/command_evaluator.hpp), so that
+        // both kinds of evaluator give the same responses for the same curve
+        r.responses = curve_responses(result.curve.displacement_mm, result.curve.force_N);
         r.curve_csv = result.curve.to_csv();
         r.summary_json = result.summary.to_json();
         r.wall_time_s = result.summary.wall_time_s;
