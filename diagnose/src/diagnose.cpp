@@ -163,6 +163,7 @@ private:
     Physics physics_of(const Candidate* cand, const std::vector<double>& th) const;
     std::vector<std::vector<double>> full_run(const Candidate* cand, const std::vector<double>& th, std::pair<double, double> centre,
                                               const std::vector<Data>& wd, double* chi2, bool* near_out = nullptr) const;
+    class Profile;  // the profile's values, refits and interval (profile_interval)
     ProfileInterval profile_interval(const Model& m, const std::vector<double>& th_hat, const std::vector<Data>& cds, std::pair<double, double> centre,
                                      double n_effective, const FittedParameter& curvature) const;
 
@@ -736,31 +737,47 @@ std::vector<std::vector<double>> Diagnoser::full_run(const Candidate* cand, cons
 // where the profile stays within 3.84 (chi-square, 1 degree of freedom, 95 %) of its minimum,
 // scaled by the reduced chi-square where that exceeds 1 (the Birge ratio: a fit above the noise
 // carries model error the noise does not).
-ProfileInterval Diagnoser::profile_interval(const Model& m, const std::vector<double>& th_hat, const std::vector<Data>& cds,
-                                            std::pair<double, double> centre, double n_effective, const FittedParameter& curvature) const {
-    const std::size_t j = m.off();
-    const Spec sj = m.specs()[j];
-    const bool engine = m.cand->acts_in_engine();
-    ProfileInterval iv;
-    iv.curvature_low = curvature.ci_low, iv.curvature_high = curvature.ci_high;
+class Diagnoser::Profile {
+public:
+    Profile(const Diagnoser& diagnoser, const Model& model, const std::vector<double>& th_hat, const std::vector<Data>& cds,
+            std::pair<double, double> centre, double n_effective, const FittedParameter& curvature)
+        : dg(diagnoser), m(model), th_hat(th_hat), cds(cds), centre(centre), n_effective(n_effective), j(model.off()), sj(model.specs()[j]),
+          engine(model.cand->acts_in_engine()) {
+        iv.curvature_low = curvature.ci_low, iv.curvature_high = curvature.ci_high;
+        const double se = std::isfinite(curvature.ci_high - curvature.ci_low) ? (curvature.ci_high - curvature.ci_low) / 3.92 : 0.0;
+        first_step = std::max({se, 0.02 * std::abs(th_hat[j]), 1e-3 * (sj.high - sj.low)});
+    }
+
+    /// The fit's value, values stepping out from it to both sides, the parabola's minimum, and the interval.
+    ProfileInterval run() {
+        pts.push_back(value_at(th_hat[j]));
+        step_out();
+        std::sort(pts.begin(), pts.end(), by_value);
+        add_parabola_minimum();
+        return interval();
+    }
+
+private:
     struct Point {
         double p, chi2;
         std::vector<double> th;  // the whole fit there, its scales relative to the candidate's centre
     };
-    std::vector<Point> pts;
-    // the simulator's chi-square at value p from one similarity fit g of the rest: simulated again
-    // at g's scales and refitted there
-    std::map<std::tuple<double, double, double>, std::map<double, CurveXY>> simulated;  // by (a, b, value), then speed
-    auto simulated_refit = [&](double p, const Fit& g) {
+    static bool by_value(const Point& a, const Point& b) { return a.p < b.p; }
+    static bool by_chi2(const Point& a, const Point& b) { return a.chi2 < b.chi2; }
+
+    // The simulator's chi-square at value p from one similarity fit g of the rest: simulated again
+    // at g's scales and refitted there.
+    Point simulated_refit(double p, const Fit& g) {
         // With a simulator whose curves carry fine structure, a small move is left to the
         // similarity: simulated again, a DEM curve breaks its bonds in another order, and for a
         // recording of the same packing that alone outweighs the move (a 7 % move raised
         // chi-square fivefold). A measurement-chain candidate's profile there is the fit's own; an
         // engine candidate's value goes into the bonds at the centre's scales.
-        const bool near = in.simulator.fine_structure && std::max(std::abs(g.th[0] - 1), std::abs(g.th[1] - 1)) <= kSimilarityTrusted;
+        const bool fine_structure = dg.in.simulator.fine_structure;
+        const bool near = fine_structure && std::max(std::abs(g.th[0] - 1), std::abs(g.th[1] - 1)) <= kSimilarityTrusted;
         if (near && !engine) return Point{p, g.chi2, g.th};
         double na = centre.first * (near ? 1.0 : g.th[0]), nb = centre.second * (near ? 1.0 : g.th[1]);
-        const Physics physics = engine ? m.cand->engine(&p, vmin, calibrated_speed) : Physics{};
+        const Physics physics = engine ? m.cand->engine(&p, dg.vmin, dg.calibrated_speed) : Physics{};
         Model mp = m;
         mp.grid = nullptr;  // the value is in the simulation now
         std::vector<double> t = g.th;
@@ -785,13 +802,14 @@ ProfileInterval Diagnoser::profile_interval(const Model& m, const std::vector<do
             // the starts of one value that stay near the centre share its simulation
             auto& by_speed = simulated[{na, nb, p}];
             if (by_speed.empty()) ++iv.evaluations;
-            for (std::size_t r = 0; r < R; ++r) {
-                if (!by_speed.count(speeds[r])) by_speed[speeds[r]] = to_xy(in.simulator.run(speeds[r], na, nb, physics));
-                nd[r].sim = by_speed.at(speeds[r]);
+            for (std::size_t r = 0; r < dg.R; ++r) {
+                const double v = dg.speeds[r];
+                if (!by_speed.count(v)) by_speed[v] = to_xy(dg.in.simulator.run(v, na, nb, physics));
+                nd[r].sim = by_speed.at(v);
                 // the sensitivities stay those of the centre (first-order terms), on the new curve's samples
                 for (auto& df : nd[r].dF) df = interpolate(cds[r].sim.x_mm, df, nd[r].sim.x_mm);
             }
-            const Fit h = minimise(mp, nd, all, t, fr, {t}, o.max_evaluations);
+            const Fit h = minimise(mp, nd, dg.all, t, fr, {t}, dg.o.max_evaluations);
             if (h.chi2 < best.chi2) {
                 best = Point{p, h.chi2, g.th};
                 best.th[0] = na / centre.first * h.th[0], best.th[1] = nb / centre.second * h.th[1];
@@ -799,13 +817,14 @@ ProfileInterval Diagnoser::profile_interval(const Model& m, const std::vector<do
                     if (k != j) best.th[k] = h.th[k];
             }
             const double move = std::max(std::abs(h.th[0] - 1), std::abs(h.th[1] - 1));
-            if (round + 1 >= kProfileRecentreRounds || move < 2e-3 || (in.simulator.fine_structure && move <= kSimilarityTrusted)) break;
+            if (round + 1 >= kProfileRecentreRounds || move < 2e-3 || (fine_structure && move <= kSimilarityTrusted)) break;
             na *= h.th[0], nb *= h.th[1];
             t = h.th;
             t[0] = t[1] = 1.0;
         }
         return best;
-    };
+    }
+
     // A profile value is the minimum over the rest, and far from the optimum one start can stay
     // in another valley than the simulator's minimum (benchmark seed 11, case 3: a compliance whose
     // fit put the displacement scale at 0.77, where at the true compliance the minimum lies near
@@ -813,7 +832,7 @@ ProfileInterval Diagnoser::profile_interval(const Model& m, const std::vector<do
     // so far, and the calibrated parameters as given. Each is simulated again and refitted, and
     // the lowest refit is the profile's value: chosen after the simulation, because a better
     // similarity fit can lead to a worse refit. Starts that reach the same fit are simulated once.
-    auto chi2_at = [&](double p) {
+    Point value_at(double p) {
         std::vector<std::vector<double>> starts{th_hat};
         if (!pts.empty()) {
             const auto nearest = std::min_element(pts.begin(), pts.end(), [&](const Point& a, const Point& b) { return std::abs(a.p - p) < std::abs(b.p - p); });
@@ -830,7 +849,7 @@ ProfileInterval Diagnoser::profile_interval(const Model& m, const std::vector<do
         Point best{p, 1e300, {}};
         for (auto th : starts) {
             th[j] = p;
-            const Fit g = minimise(m, cds, all, th, rest, {th}, o.max_evaluations);
+            const Fit g = minimise(m, cds, dg.all, th, rest, {th}, dg.o.max_evaluations);
             const bool seen = std::any_of(fits_at.begin(), fits_at.end(), [&](const Fit& q) {
                 for (std::size_t k = 0; k < q.th.size(); ++k)
                     if (std::abs(q.th[k] - g.th[k]) > 1e-4 * (m.specs()[k].high - m.specs()[k].low)) return false;
@@ -842,75 +861,95 @@ ProfileInterval Diagnoser::profile_interval(const Model& m, const std::vector<do
             if (pt.chi2 < best.chi2) best = std::move(pt);
         }
         return best;
-    };
-    const double p_hat = th_hat[j];
-    pts.push_back(chi2_at(p_hat));
-    auto reference = [&] {
+    }
+
+    double reference() const {
         double c = 1e300;
         for (const auto& q : pts) c = std::min(c, q.chi2);
         return c;
-    };
-    auto threshold = [&] { return 3.84 * std::max(1.0, reference() / std::max(1.0, n_effective - static_cast<double>(th_hat.size()))); };
-    // steps out from the optimum, doubling, until the profile has risen past the threshold or the bound is reached
-    const double se = std::isfinite(curvature.ci_high - curvature.ci_low) ? (curvature.ci_high - curvature.ci_low) / 3.92 : 0.0;
-    const double h0 = std::max({se, 0.02 * std::abs(p_hat), 1e-3 * (sj.high - sj.low)});
-    for (int side : {-1, 1}) {
-        double step = 2 * h0;
-        for (int k = 0; k < 6; ++k) {
-            const double p = std::clamp(p_hat + side * step, sj.low, sj.high);
-            if (std::abs(p - pts.back().p) < 1e-12 || std::abs(p - p_hat) < 1e-12) break;
-            pts.push_back(chi2_at(p));
-            if (pts.back().chi2 - reference() >= threshold() || p == sj.low || p == sj.high) break;
-            step *= 2;
-        }
     }
-    auto by_value = [](const Point& a, const Point& b) { return a.p < b.p; };
-    auto by_chi2 = [](const Point& a, const Point& b) { return a.chi2 < b.chi2; };
-    std::sort(pts.begin(), pts.end(), by_value);
-    {
-        // the profile's minimum, from a parabola through the lowest value and its neighbours: the
-        // estimate on the simulator itself, where the similarity's optimum can lie off it
-        const std::size_t k = std::min_element(pts.begin(), pts.end(), by_chi2) - pts.begin();
-        if (k > 0 && k + 1 < pts.size()) {
-            const double x0 = pts[k - 1].p, x1 = pts[k].p, x2 = pts[k + 1].p;
-            const double y0 = pts[k - 1].chi2, y1 = pts[k].chi2, y2 = pts[k + 1].chi2;
-            const double den = (x0 - x1) * (x0 - x2) * (x1 - x2);
-            const double A = (x2 * (y1 - y0) + x1 * (y0 - y2) + x0 * (y2 - y1)) / den;
-            const double B = (x2 * x2 * (y0 - y1) + x1 * x1 * (y2 - y0) + x0 * x0 * (y1 - y2)) / den;
-            if (A > 0) {
-                const double pv = std::clamp(-B / (2 * A), x0, x2);
-                if (std::abs(pv - x1) > 1e-6 * (sj.high - sj.low)) {
-                    pts.push_back(chi2_at(pv));
-                    std::sort(pts.begin(), pts.end(), by_value);
-                }
+    double threshold() const { return 3.84 * std::max(1.0, reference() / std::max(1.0, n_effective - static_cast<double>(th_hat.size()))); }
+
+    // Steps out from the optimum, doubling, until the profile has risen past the threshold or the bound is reached.
+    void step_out() {
+        const double p_hat = th_hat[j];
+        for (int side : {-1, 1}) {
+            double step = 2 * first_step;
+            for (int k = 0; k < 6; ++k) {
+                const double p = std::clamp(p_hat + side * step, sj.low, sj.high);
+                if (std::abs(p - pts.back().p) < 1e-12 || std::abs(p - p_hat) < 1e-12) break;
+                pts.push_back(value_at(p));
+                if (pts.back().chi2 - reference() >= threshold() || p == sj.low || p == sj.high) break;
+                step *= 2;
             }
         }
     }
-    const double ref = reference(), thr = threshold();
-    iv.threshold = thr;
-    const std::size_t im = std::min_element(pts.begin(), pts.end(), by_chi2) - pts.begin();
-    iv.best_th = pts[im].th;
-    iv.best_chi2 = pts[im].chi2;
-    iv.hat_chi2 = std::find_if(pts.begin(), pts.end(), [&](const Point& q) { return q.p == p_hat; })->chi2;
-    // where the profile crosses the threshold between two values: linear in sqrt(rise) (a quadratic profile's is linear)
-    auto crossing = [&](std::size_t in_side, std::size_t out_side) {
-        const double r0 = std::sqrt(std::max(0.0, pts[in_side].chi2 - ref)), r1 = std::sqrt(std::max(0.0, pts[out_side].chi2 - ref));
-        const double t = r1 > r0 ? std::clamp((std::sqrt(thr) - r0) / (r1 - r0), 0.0, 1.0) : 1.0;
-        return pts[in_side].p + t * (pts[out_side].p - pts[in_side].p);
-    };
-    iv.low = pts.front().p;
-    for (std::size_t k = im; k-- > 0;)
-        if (pts[k].chi2 - ref >= thr) {
-            iv.low = crossing(k + 1, k);
-            break;
+
+    // The profile's minimum, from a parabola through the lowest value and its neighbours: the
+    // estimate on the simulator itself, where the similarity's optimum can lie off it.
+    void add_parabola_minimum() {
+        const std::size_t k = std::min_element(pts.begin(), pts.end(), by_chi2) - pts.begin();
+        if (k == 0 || k + 1 >= pts.size()) return;
+        const double x0 = pts[k - 1].p, x1 = pts[k].p, x2 = pts[k + 1].p;
+        const double y0 = pts[k - 1].chi2, y1 = pts[k].chi2, y2 = pts[k + 1].chi2;
+        const double den = (x0 - x1) * (x0 - x2) * (x1 - x2);
+        const double A = (x2 * (y1 - y0) + x1 * (y0 - y2) + x0 * (y2 - y1)) / den;
+        const double B = (x2 * x2 * (y0 - y1) + x1 * x1 * (y2 - y0) + x0 * x0 * (y1 - y2)) / den;
+        if (!(A > 0)) return;
+        const double pv = std::clamp(-B / (2 * A), x0, x2);
+        if (std::abs(pv - x1) > 1e-6 * (sj.high - sj.low)) {
+            pts.push_back(value_at(pv));
+            std::sort(pts.begin(), pts.end(), by_value);
         }
-    iv.high = pts.back().p;
-    for (std::size_t k = im + 1; k < pts.size(); ++k)
-        if (pts[k].chi2 - ref >= thr) {
-            iv.high = crossing(k - 1, k);
-            break;
-        }
-    return iv;
+    }
+
+    // The interval where the profile (sorted by value) stays within the threshold of its minimum.
+    ProfileInterval interval() {
+        const double ref = reference(), thr = threshold();
+        iv.threshold = thr;
+        const std::size_t im = std::min_element(pts.begin(), pts.end(), by_chi2) - pts.begin();
+        iv.best_th = pts[im].th;
+        iv.best_chi2 = pts[im].chi2;
+        iv.hat_chi2 = std::find_if(pts.begin(), pts.end(), [&](const Point& q) { return q.p == th_hat[j]; })->chi2;
+        // where the profile crosses the threshold between two values: linear in sqrt(rise) (a quadratic profile's is linear)
+        auto crossing = [&](std::size_t in_side, std::size_t out_side) {
+            const double r0 = std::sqrt(std::max(0.0, pts[in_side].chi2 - ref)), r1 = std::sqrt(std::max(0.0, pts[out_side].chi2 - ref));
+            const double t = r1 > r0 ? std::clamp((std::sqrt(thr) - r0) / (r1 - r0), 0.0, 1.0) : 1.0;
+            return pts[in_side].p + t * (pts[out_side].p - pts[in_side].p);
+        };
+        iv.low = pts.front().p;
+        for (std::size_t k = im; k-- > 0;)
+            if (pts[k].chi2 - ref >= thr) {
+                iv.low = crossing(k + 1, k);
+                break;
+            }
+        iv.high = pts.back().p;
+        for (std::size_t k = im + 1; k < pts.size(); ++k)
+            if (pts[k].chi2 - ref >= thr) {
+                iv.high = crossing(k - 1, k);
+                break;
+            }
+        return iv;
+    }
+
+    const Diagnoser& dg;
+    const Model& m;
+    const std::vector<double>& th_hat;     // the candidate's fit
+    const std::vector<Data>& cds;          // the recordings at its centre
+    const std::pair<double, double> centre;
+    const double n_effective;
+    const std::size_t j;                   // the profiled parameter (the magnitude)
+    const Spec sj;
+    const bool engine;
+    double first_step = 0;                 // the first step out from the fit's value
+    ProfileInterval iv;
+    std::vector<Point> pts;
+    std::map<std::tuple<double, double, double>, std::map<double, CurveXY>> simulated;  // by (a, b, value), then speed
+};
+
+ProfileInterval Diagnoser::profile_interval(const Model& m, const std::vector<double>& th_hat, const std::vector<Data>& cds,
+                                            std::pair<double, double> centre, double n_effective, const FittedParameter& curvature) const {
+    return Profile(*this, m, th_hat, cds, centre, n_effective, curvature).run();
 }
 
 std::string Diagnoser::decide() {
