@@ -268,6 +268,7 @@ std::string BenchResult::report() const {
         s += "\n";
     }
     int conc = 0, right = 0, wrong = 0, null = 0, null_ok = 0, null_named = 0, out = 0, out_ok = 0, halved = 0, mags = 0, mag_ok = 0, in_ci = 0;
+    int determined = 0, determined_ok = 0;  // magnitudes whose 95 % interval pins them to 20 %
     s += "\ncase  truth                   verdict                 noise%   Hz  rec  NRMSE before  after   magnitude true  found  error%\n";
     int i = 0;
     for (const auto& c : cases) {
@@ -283,6 +284,12 @@ std::string BenchResult::report() const {
                 ++mags;
                 mag_ok += std::abs(err) <= 20;
                 in_ci += c.magnitude_true >= c.magnitude_ci_low && c.magnitude_true <= c.magnitude_ci_high;
+                // where its interval lies within [found / 1.2, found / 0.8] the recordings determine
+                // the magnitude to 20 %: the estimate is within 20 % of any truth inside it
+                if (interval_determines(c.magnitude_found, c.magnitude_ci_low, c.magnitude_ci_high)) {
+                    ++determined;
+                    determined_ok += std::abs(err) <= 20;
+                }
             }
         } else if (c.truth == "none") {
             ++null;
@@ -301,6 +308,9 @@ std::string BenchResult::report() const {
     s += fmt::format("no wrong name on out-of-library cases (unexplained or none): {}/{} (target all)\n", out_ok, out);
     s += fmt::format("NRMSE at least halved on concealed cases: {}/{}\n", halved, conc);
     s += fmt::format("magnitude within 20 % (where named right): {}/{}\n", mag_ok, mags);
+    s += fmt::format("  of them, where the 95 % interval lies within -17 %/+25 % of the estimate (the recordings determine it to 20 %): {}/{}; "
+                     "where it is wider: {}/{}\n",
+                     determined_ok, determined, mag_ok - determined_ok, mags - determined);
     s += fmt::format("true magnitude inside the fit's 95 % interval (where named right): {}/{}\n", in_ci, mags);
     s += fmt::format("wall time {:.1f} s\n", wall_s);
     return s;

@@ -1057,12 +1057,16 @@ void Diagnoser::profile_winner(const std::string& winner) {
         D.notes.push_back(fmt::format("{}: the profile has its minimum at {:.4g} (chi-square {:.1f}), outside the interval of the fit's {:.4g} "
                                       "(profiled: {:.1f}); the estimate and the corrected parameters are taken there",
                                       D.parameters.front().name, fits[wi].th[m.off()], iv.best_chi2, moved_from, iv.hat_chi2));
-    D.notes.push_back(fmt::format("{}: 95 % interval [{:.4g}, {:.4g}] from the profile likelihood, the rest refitted at each value ({} "
-                                  "simulated again; chi-square rise {:.3g}: 3.84 x the reduced chi-square {:.3g}); from the curvature "
-                                  "alone it was [{:.4g}, {:.4g}]",
-                                  D.parameters.front().name, D.parameters.front().ci_low, D.parameters.front().ci_high, iv.evaluations,
-                                  iv.threshold, iv.threshold / 3.84,
-                                  iv.curvature_low, iv.curvature_high));
+    // how well the recordings determine the magnitude, relative to the estimate
+    const FittedParameter& mag = D.parameters.front();
+    const double rel_low = mag.value != 0 ? 100 * (mag.ci_low / mag.value - 1) : 0.0, rel_high = mag.value != 0 ? 100 * (mag.ci_high / mag.value - 1) : 0.0;
+    D.notes.push_back(fmt::format("{}: 95 % interval [{:.4g}, {:.4g}] ({:+.0f} %/{:+.0f} % of the estimate{}) from the profile likelihood, the "
+                                  "rest refitted at each value ({} simulated again; chi-square rise {:.3g}: 3.84 x the reduced chi-square "
+                                  "{:.3g}); from the curvature alone it was [{:.4g}, {:.4g}]",
+                                  mag.name, mag.ci_low, mag.ci_high, rel_low, rel_high,
+                                  interval_determines(mag.value, mag.ci_low, mag.ci_high) ? ": the recordings determine it to 20 %"
+                                                                                          : ": the recordings do not determine it to 20 %",
+                                  iv.evaluations, iv.threshold, iv.threshold / 3.84, iv.curvature_low, iv.curvature_high));
 }
 
 void Diagnoser::after_curves(const std::string& winner) {
@@ -1115,6 +1119,10 @@ void Diagnoser::after_curves(const std::string& winner) {
 }
 
 }  // namespace
+
+bool interval_determines(double value, double low, double high, double fraction) {
+    return value > 0 && low >= value / (1 + fraction) && high <= value / (1 - fraction);
+}
 
 Diagnosis diagnose(const Options& o, const Inputs& in) {
     o.validate();

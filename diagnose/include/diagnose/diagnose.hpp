@@ -100,6 +100,14 @@ struct FittedParameter {
     std::string interval = "curvature";          ///< how: "curvature" of chi-square, or "profile" (simulated again)
 };
 
+/// Whether the interval [low, high] determines the estimate `value` to `fraction` (0.2: 20 %): it
+/// lies within [value / (1 + fraction), value / (1 - fraction)], so the estimate is within
+/// `fraction` of any true value inside it.
+///
+///     interval_determines(0.030, 0.026, 0.036)  // true: -13 %/+20 % of the estimate
+///     interval_determines(0.030, 0.020, 0.050)  // false
+bool interval_determines(double value, double low, double high, double fraction = 0.2);
+
 struct CandidateResult {
     std::string name;
     double signature_score = 0;   ///< cosine of the candidate's predicted change with the residual
