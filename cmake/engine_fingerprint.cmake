@@ -1,11 +1,13 @@
 # Writes OUT, a C++ source defining dem::engine_version(): the project's version and a SHA-256 over
-# the engine's sources, so that evaluations stored by one build of the engine are not reused by a
-# build whose engine code differs (calibrate/src/store.cpp keys each result on it).
-# Run at build time: cmake -DVERSION=x.y.z -DSOURCE_DIR=dem_core -DOUT=file.cpp -P engine_fingerprint.cmake
+# the engine's sources, its CMakeLists.txt (its compile flags) and the compiler's name and version,
+# so that evaluations stored by one build of the engine are not reused by a build whose engine code
+# differs (calibrate/src/store.cpp keys each result on it).
+# Run at build time: cmake -DVERSION=x.y.z "-DCOMPILER=GNU 12.2.0" -DSOURCE_DIR=dem_core -DOUT=file.cpp -P engine_fingerprint.cmake
 # the same files as the custom command in dem_core/CMakeLists.txt depends on
 file(GLOB sources RELATIVE ${SOURCE_DIR} ${SOURCE_DIR}/src/*.cpp ${SOURCE_DIR}/src/*.hpp ${SOURCE_DIR}/include/dem/*.hpp)
+list(APPEND sources CMakeLists.txt)
 list(SORT sources)
-set(digest_input "")
+set(digest_input "compiler ${COMPILER}\n")
 foreach(f IN LISTS sources)
   file(SHA256 ${SOURCE_DIR}/${f} h)
   string(APPEND digest_input "${f} ${h}\n")

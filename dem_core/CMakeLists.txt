@@ -2,12 +2,21 @@
 file(GLOB dem_core_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 file(GLOB dem_core_fingerprinted CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.hpp ${CMAKE_CURRENT_SOURCE_DIR}/include/dem/*.hpp)
 # dem::engine_version(): regenerated whenever an engine source changes (cmake/engine_fingerprint.cmake).
+# Make reruns the command only for a dependency newer than its output, so the inputs that are not
+# files (the version, the compiler, the list of sources: a rename or a deletion) go into a stamp
+# that configure rewrites only when they change.
 set(dem_core_version_cpp ${CMAKE_CURRENT_BINARY_DIR}/generated/engine_version.cpp)
+set(dem_core_fingerprint_stamp ${CMAKE_CURRENT_BINARY_DIR}/generated/engine_fingerprint_inputs.txt)
+set(dem_core_compiler "${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION}")
+file(CONFIGURE OUTPUT ${dem_core_fingerprint_stamp}
+  CONTENT "version ${PROJECT_VERSION}\ncompiler ${dem_core_compiler}\n${dem_core_sources}\n${dem_core_fingerprinted}\n")
 add_custom_command(OUTPUT ${dem_core_version_cpp}
-  COMMAND ${CMAKE_COMMAND} -DVERSION=${PROJECT_VERSION} -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR} -DOUT=${dem_core_version_cpp}
-          -P ${PROJECT_SOURCE_DIR}/cmake/engine_fingerprint.cmake
-  DEPENDS ${dem_core_sources} ${dem_core_fingerprinted} ${PROJECT_SOURCE_DIR}/cmake/engine_fingerprint.cmake
+  COMMAND ${CMAKE_COMMAND} -DVERSION=${PROJECT_VERSION} -DCOMPILER=${dem_core_compiler} -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}
+          -DOUT=${dem_core_version_cpp} -P ${PROJECT_SOURCE_DIR}/cmake/engine_fingerprint.cmake
+  DEPENDS ${dem_core_sources} ${dem_core_fingerprinted} ${CMAKE_CURRENT_SOURCE_DIR}/CMakeLists.txt ${dem_core_fingerprint_stamp}
+          ${PROJECT_SOURCE_DIR}/cmake/engine_fingerprint.cmake
   COMMENT "Fingerprinting the dem_core sources" VERBATIM)
+set(DEMCAL_ENGINE_COMPILER "${dem_core_compiler}" PARENT_SCOPE)  # for tests/dem_version.cpp
 add_library(dem_core ${dem_core_sources} ${dem_core_version_cpp})
 add_library(demcal::dem_core ALIAS dem_core)
 set_target_properties(dem_core PROPERTIES EXPORT_NAME dem_core OUTPUT_NAME demcal_dem_core)

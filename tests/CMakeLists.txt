@@ -20,7 +20,8 @@ function(demcal_add_tests prefix)
     target_compile_definitions(test_${name} PRIVATE
       DEMCAL_PAPER_DIR="${DEMCAL_PAPER_DIR}" DEMCAL_TEST_DATA="${DEMCAL_TEST_DATA}"
       DEMCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}" DEMCAL_BINARY_DIR="${PROJECT_BINARY_DIR}"
-      DEMCAL_CLI="$<TARGET_FILE:calibrate>" DEMCAL_CMAKE="${CMAKE_COMMAND}" DEMCAL_VERSION="${PROJECT_VERSION}")
+      DEMCAL_CLI="$<TARGET_FILE:calibrate>" DEMCAL_CMAKE="${CMAKE_COMMAND}" DEMCAL_VERSION="${PROJECT_VERSION}"
+      DEMCAL_ENGINE_COMPILER="${DEMCAL_ENGINE_COMPILER}")
     if(prefix STREQUAL "calibrate")
       add_dependencies(test_${name} calibrate)  # CLI tests run the executable
     endif()

@@ -9,7 +9,9 @@
 
 #include "calibrate_support.hpp"
 
+#if __has_include(<dem/version.hpp>)
 #include <dem/version.hpp>
+#endif
 #include <doctest/doctest.h>
 
 #include <cmath>
@@ -80,11 +82,13 @@ TEST_CASE("store: FNV-1a test vectors and stable, order-independent keys") {
     CHECK(calibrate::evaluation_key(*evaluator, a) != calibrate::evaluation_key(*evaluator, b));
 }
 
+#if __has_include(<dem/version.hpp>)
 TEST_CASE("store: a DEM result is keyed on the engine's source fingerprint, so a rebuilt engine does not reuse it") {
     const auto ev = calibrate::make_evaluator(calibrate::load_config(std::string(DEMCAL_SOURCE_DIR) + "/examples/rice_straw/quick.toml"));
     CHECK(ev->engine_version() == "dem_core-" + std::string(dem::engine_version()));
     CHECK(calibrate::canonical_text(*ev, calibrate::Evaluation{}).find("engine=dem_core-" + std::string(dem::engine_version()) + "\n") == 0);
 }
+#endif
 
 TEST_CASE("store: atomic save and find, and a second store on the same directory is refused") {
     const fs::path dir = scratch("store");

@@ -7,9 +7,10 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
-#include <regex>
 #include <iterator>
+#include <regex>
 #include <string>
+#include <system_error>
 
 #include <unistd.h>
 
@@ -19,8 +20,9 @@ namespace {
 
 /// Runs the fingerprint script on `dem_dir` (a dem_core source tree) and returns the version it writes.
 std::string fingerprint_of(const fs::path& dem_dir, const fs::path& out) {
-    const std::string cmd = std::string("\"") + DEMCAL_CMAKE + "\" -DVERSION=" + DEMCAL_VERSION + " -DSOURCE_DIR=\"" + dem_dir.string() +
-                            "\" -DOUT=\"" + out.string() + "\" -P \"" + DEMCAL_SOURCE_DIR + "/cmake/engine_fingerprint.cmake\"";
+    const std::string cmd = std::string("\"") + DEMCAL_CMAKE + "\" -DVERSION=" + DEMCAL_VERSION + " \"-DCOMPILER=" + DEMCAL_ENGINE_COMPILER +
+                            "\" -DSOURCE_DIR=\"" + dem_dir.string() + "\" -DOUT=\"" + out.string() + "\" -P \"" + DEMCAL_SOURCE_DIR +
+                            "/cmake/engine_fingerprint.cmake\"";
     REQUIRE(std::system(cmd.c_str()) == 0);
     std::smatch m;
     std::ifstream in(out);
@@ -33,13 +35,23 @@ std::string fingerprint_of(const fs::path& dem_dir, const fs::path& out) {
 
 TEST_CASE("the engine version is the project's release and 12 hex digits of the sources' SHA-256") {
     const std::string v(dem::engine_version());
-    CHECK(std::regex_match(v, std::regex(std::string(DEMCAL_VERSION) + "\\+src\\.[0-9a-f]{12}")));
+    const std::string release = DEMCAL_VERSION;
+    REQUIRE(v.size() == release.size() + 17);
+    CHECK(v.substr(0, release.size()) == release);
+    CHECK(std::regex_match(v.substr(release.size()), std::regex("\\+src\\.[0-9a-f]{12}")));
 }
 
 TEST_CASE("the built fingerprint is that of the sources as they are, and one changed byte changes it") {
     const fs::path tmp = fs::temp_directory_path() / ("demcal_fingerprint_" + std::to_string(::getpid()));
     fs::remove_all(tmp);
     fs::create_directories(tmp);
+    struct Cleanup {
+        fs::path dir;
+        ~Cleanup() {
+            std::error_code ec;
+            fs::remove_all(dir, ec);
+        }
+    } cleanup{tmp};  // also when a REQUIRE fails
     const fs::path copy = tmp / "dem_core";
     fs::copy(fs::path(DEMCAL_SOURCE_DIR) / "dem_core", copy, fs::copy_options::recursive);
     // the build's own fingerprint, recomputed independently of the build from the source tree
@@ -50,14 +62,22 @@ TEST_CASE("the built fingerprint is that of the sources as they are, and one cha
         laws << "// edited\n";
     }
     CHECK(fingerprint_of(copy, tmp / "b.cpp") != std::string(dem::engine_version()));
-    // a file of the public header directory counts too
+    // restored, the fingerprint is the build's again
     fs::remove(copy / "src" / "laws.hpp");
     fs::copy_file(fs::path(DEMCAL_SOURCE_DIR) / "dem_core" / "src" / "laws.hpp", copy / "src" / "laws.hpp");
     CHECK(fingerprint_of(copy, tmp / "c.cpp") == std::string(dem::engine_version()));
+    // a file of the public header directory counts too
     {
         std::ofstream h(copy / "include" / "dem" / "parameters.hpp", std::ios::app);
         h << "\n";
     }
     CHECK(fingerprint_of(copy, tmp / "d.cpp") != std::string(dem::engine_version()));
-    fs::remove_all(tmp);
+    // and so do the compile flags (dem_core/CMakeLists.txt)
+    fs::copy_file(fs::path(DEMCAL_SOURCE_DIR) / "dem_core" / "include" / "dem" / "parameters.hpp", copy / "include" / "dem" / "parameters.hpp",
+                  fs::copy_options::overwrite_existing);
+    {
+        std::ofstream c(copy / "CMakeLists.txt", std::ios::app);
+        c << "target_compile_options(dem_core PRIVATE -ffast-math)\n";
+    }
+    CHECK(fingerprint_of(copy, tmp / "e.cpp") != std::string(dem::engine_version()));
 }

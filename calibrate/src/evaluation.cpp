@@ -138,7 +138,7 @@ public:
             throw doe::InputError(e.what());
         }
     }
-    // the release and a fingerprint of the engine's sources: a rebuilt engine never reuses stored results
+    // the release and a fingerprint of the engine's sources: a changed engine does not reuse stored results
     std::string engine_version() const override { return "dem_core-" + std::string(dem::engine_version()); }
     std::string scenario_text() const override { return text_; }
 
@@ -154,9 +154,12 @@ public:
         const dem::Result result = dem::run(s, options);
         EvaluationResult r;
         r.ok = true;
-        // the same definitions as an external code's curve (calibrate/command_evaluator.hpp), so that
-        // both kinds of evaluator give the same responses for the same curve
-        r.responses = curve_responses(result.curve.displacement_mm, result.curve.force_N);
+        // dem_core's own measures, which the engine's fingerprint (the store's key) covers; an
+        // external code's curve gets calibrate::curve_responses, held equal to these by a test
+        r.responses = {{"peak_force_N", result.curve.peak_force_N()},
+                       {"displacement_at_peak_mm", result.curve.displacement_at_peak_mm()},
+                       {"initial_slope_N_per_mm", result.curve.initial_slope_N_per_mm()},
+                       {"energy_to_peak_J", result.curve.energy_to_peak_J()}};
         r.curve_csv = result.curve.to_csv();
         r.summary_json = result.summary.to_json();
         r.wall_time_s = result.summary.wall_time_s;
