@@ -1,6 +1,8 @@
-// diagnose/bundle.hpp: the concealed-effect benchmark's report (its runs are in diagnose_verdict.cpp,
-// labelled end_to_end; this file is quick and runs under the sanitizers too).
+// diagnose/bundle.hpp: the concealed-effect benchmark's report, and the rule it splits magnitudes by
+// (interval_determines, diagnose.hpp). The benchmark's runs are in diagnose_verdict.cpp, labelled
+// end_to_end; this file is quick and runs under the sanitizers too.
 #include "diagnose/bundle.hpp"
+#include "diagnose/diagnose.hpp"
 
 #include <doctest/doctest.h>
 
@@ -25,4 +27,15 @@ TEST_CASE("bench report: magnitudes within 20 %, split by whether their interval
     const std::string rep = r.report();
     CHECK(rep.find("magnitude within 20 % (where named right): 3/5") != std::string::npos);
     CHECK(rep.find("(the recordings determine it to 20 %): 2/3; where it is wider: 1/2") != std::string::npos);
+}
+
+TEST_CASE("interval_determines: the doc comment's examples and its bounds (estimate / 1.2, estimate / 0.8)") {
+    CHECK(interval_determines(0.030, 0.026, 0.036));   // -13 %/+20 %
+    CHECK(!interval_determines(0.030, 0.020, 0.050));  // -33 %/+67 %
+    CHECK(interval_determines(1.0, 1.0 / 1.2, 1.0 / 0.8));    // on both bounds
+    CHECK(!interval_determines(1.0, 0.83, 1.2));               // below the lower bound (1 / 1.2 = 0.8333)
+    CHECK(!interval_determines(1.0, 0.9, 1.26));               // above the upper one
+    CHECK(interval_determines(1.0, 0.95, 1.05, 0.1));          // another fraction: [0.909, 1.111]
+    CHECK(!interval_determines(1.0, 0.90, 1.05, 0.1));
+    CHECK(!interval_determines(0.0, 0.0, 0.0));                // no estimate to be relative to
 }

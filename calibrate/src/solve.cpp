@@ -8,6 +8,8 @@
 // bound-constrained minimisation and maximisation.
 #include "calibrate/solve.hpp"
 
+#include "sort_once.hpp"
+
 #include "doe/design.hpp"
 
 #include <fmt/format.h>
@@ -185,15 +187,7 @@ SolveSummary solve(const SolveOptions& options, const surrogate::Fit& fit) {
     const auto key = [&](const Solution& s) {
         return options.ranking == Ranking::center ? s.distance_from_center : s.sensitivity;
     };
-    // sorted by index, then moved into place once: stable_sort moving the Solutions (Eigen vectors in
-    // std::optional) made GCC 12 warn of uninitialised reads that do not happen (-Wmaybe-uninitialized)
-    std::vector<std::size_t> order(found.size());
-    std::iota(order.begin(), order.end(), std::size_t{0});
-    std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return key(found[a]) < key(found[b]); });
-    std::vector<Solution> sorted;
-    sorted.reserve(found.size());
-    for (std::size_t i : order) sorted.push_back(std::move(found[i]));
-    found = std::move(sorted);
+    stable_sort_moving_once(found, [&](const Solution& a, const Solution& b) { return key(a) < key(b); });
     if (static_cast<int>(found.size()) > options.max_solutions) found.resize(static_cast<std::size_t>(options.max_solutions));
     for (std::size_t i = 0; i < found.size(); ++i) found[i].rank = static_cast<int>(i) + 1;
     summary.solutions = std::move(found);

@@ -1,12 +1,13 @@
 // The multi-response solve: a weighted sum of squared relative errors, minimised from several starts.
 #include "calibrate/solve.hpp"
 
+#include "sort_once.hpp"
+
 #include <fmt/format.h>
 #include <nlopt.hpp>
 
 #include <algorithm>
 #include <cmath>
-#include <numeric>
 
 namespace calibrate {
 namespace {
@@ -94,20 +95,10 @@ SolveSummary solve_targets(const SolveOptions& options, const std::vector<Target
     auto secondary = [&](const Solution& s) {
         return options.ranking == Ranking::center ? s.distance_from_center : s.sensitivity;
     };
-    // by index, as in solve() (moving the Solutions in the sort made GCC 12 warn falsely)
-    std::vector<std::size_t> order(found.size());
-    std::iota(order.begin(), order.end(), std::size_t{0});
-    std::stable_sort(order.begin(), order.end(), [&](std::size_t ia, std::size_t ib) {
-        const auto &a = found[ia], &b = found[ib];
+    stable_sort_moving_once(found, [&](const auto& a, const auto& b) {
         if (std::abs(a.first - b.first) > tie) return a.first < b.first;
         return secondary(a.second) < secondary(b.second);
     });
-    {
-        std::vector<std::pair<double, Solution>> sorted;
-        sorted.reserve(found.size());
-        for (std::size_t i : order) sorted.push_back(std::move(found[i]));
-        found = std::move(sorted);
-    }
     SolveSummary summary;
     summary.target = targets.front().target;
     summary.factors = first.model.factors;
