@@ -59,6 +59,24 @@ TEST_CASE("diagnose with the DEM: a concealed machine compliance is named, its s
     CHECK(slurp(dir / "diag" / "parameters.toml").find("bonds.critical_normal_stress_Pa") != std::string::npos);
 }
 
+// A recording made outside demcal's code (scripts/independent_recording.py): the model as given
+// with a load-cell drift of 1.5 N/s, an effect outside the library. The fits take it for blade
+// friction (ΔBIC -210, no window left), but only with the scales 5.6 % from the candidate's centre,
+// a move the similarity makes and the DEM does not: simulated there, the friction fits worse than
+// the recording before any fit. The full-simulation check turns the name into `unexplained`
+// (docs/DIAGNOSE.md, independent recordings; issue: unexplained rather than a wrong name).
+TEST_CASE("diagnose with the DEM: a load-cell drift is not named blade friction once the full simulation is checked") {
+    const fs::path dir = scratch("diagnose_dem_drift");
+    const std::string rec = std::string(DEMCAL_TEST_DATA) + "/diagnose_dem_drift_240.csv";
+    auto o = cli("diagnose --config " + quick + " --params " + params + " --recording " + rec + " --out " + (dir / "diag").string());
+    REQUIRE_MESSAGE(o.exit_code == 0, o.err);
+    const auto j = nlohmann::json::parse(slurp(dir / "diag" / "diagnosis.json"));
+    CHECK(j["verdict"]["missing_physics"] == "unexplained");
+    const std::string evidence = j["verdict"]["evidence"].get<std::string>();
+    CHECK(evidence.find("blade_friction won the fits, but the full simulation does not confirm it") != std::string::npos);
+    CHECK(j["verdict"]["parameters"].empty());
+}
+
 // The command's own switches reach the diagnosis: --curvature-intervals leaves the winner's interval
 // to the curvature of chi-square, and --no-rerun skips the full after-simulation (its NRMSE absent).
 // One candidate only, to keep it short (~10 s).

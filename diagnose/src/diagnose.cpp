@@ -139,6 +139,11 @@ public:
     /// 4. The verdict, its evidence and the winner's parameters; returns the winner (empty: `none` or
     /// `unexplained`).
     std::string decide();
+    /// 4b. With a fine-structure simulator (the DEM) and Options::rerun, the winner confirmed by the
+    /// full simulation: its fit and the unaugmented refit, each simulated in full, must still differ
+    /// by the decisive ΔBIC; otherwise the verdict is `unexplained` (or `none`). Returns the winner,
+    /// or empty where it was not confirmed.
+    std::string confirm_by_full_simulation(const std::string& winner);
     /// 5. The winner's magnitude and its 95 % interval from the profile on simulated curves.
     void profile_winner(const std::string& winner);
     /// 6. The after curves (the full simulation with the corrections) and the corrected parameter set.
@@ -200,6 +205,10 @@ private:
     std::vector<Fit> fits;
     std::vector<EngineGrid> grids;
     std::vector<std::pair<double, double>> centres;  // each candidate's (a, b) centre
+    // the winner's full simulation from the confirmation (stage 4b), for the after curves while the fit stands
+    std::vector<double> confirmed_th;
+    std::vector<std::vector<double>> confirmed_run;
+    bool confirmed_near = false;
     std::vector<std::vector<Data>> cand_data;        // and its data there (empty: the unaugmented's)
     std::vector<double> xi_reach;                    // per recording: how far (x / x_peak) an engine grid's shapes reach
 };
@@ -1009,6 +1018,42 @@ std::string Diagnoser::decide() {
     return winner;
 }
 
+std::string Diagnoser::confirm_by_full_simulation(const std::string& winner) {
+    // The verdict rests on fits in which the scales act by similarity around a centre. Where the
+    // curves carry fine structure, a fit that moved beyond kSimilarityTrusted was never re-centred (a
+    // new centre breaks its bonds in another order and fits worse, see refit_unaugmented), so its
+    // chi-square rests on a similarity the simulator may not reproduce. Here it is simulated at its
+    // own parameters: a load-cell drift concealed in a DEM recording (docs/DIAGNOSE.md, independent
+    // recordings) was taken for blade friction at ΔBIC −210 with no window left, its fit 5.6 % from
+    // its centre, and its full simulation fitted worse than before the fit (NRMSE 0.106 against
+    // 0.090). A wrong name is worse than no name, so the winner must stay decisive with both fits
+    // simulated in full: the same parameter counts, so ΔBIC moves by the two chi-square changes.
+    // (Without fine structure the fits are re-centred on the simulator, and the full run at a
+    // similarity optimum differs from it by the similarity's second-order error, which a refit there
+    // would remove: a right seating on the stand-in went from χ² 263 fitted to 551 in full.)
+    const std::size_t wi = std::find(names.begin(), names.end(), winner) - names.begin();
+    const Candidate& wc = candidate(winner);
+    double chi2_winner = 0, chi2_base = 0;
+    bool near_winner = false, near_base = false;
+    confirmed_run = full_run(&wc, fits[wi].th, centres[wi], cand_data[wi], &chi2_winner, &near_winner);
+    confirmed_th = fits[wi].th, confirmed_near = near_winner;
+    full_run(nullptr, bf.th, {a0, b0}, ds_base, &chi2_base, &near_base);
+    const double full_delta = D.candidates[wi].delta_bic + (chi2_winner - fits[wi].chi2) - (chi2_base - bf.chi2);
+    const std::string how = fmt::format("in full simulations (χ² {:.1f} for {}{}, {:.1f} unaugmented{}; the fits' {:.1f} and {:.1f}) its ΔBIC is {:.1f}",
+                                        chi2_winner, winner, near_winner ? ", near its centre" : "", chi2_base, near_base ? ", near its centre" : "",
+                                        fits[wi].chi2, bf.chi2, full_delta);
+    if (full_delta < -o.decisive_delta_bic) {
+        D.evidence += "; confirmed by the full simulation: " + how;
+        return winner;
+    }
+    D.parameters.clear();
+    confirmed_th.clear(), confirmed_run.clear();
+    D.verdict = base_windows > 0 ? "unexplained" : "none";
+    D.evidence = fmt::format("{} won the fits, but the full simulation does not confirm it: {} (not beyond −{}); the fits: {}", winner,
+                             how, o.decisive_delta_bic, D.evidence);
+    return {};
+}
+
 void Diagnoser::profile_winner(const std::string& winner) {
     const std::size_t wi = std::find(names.begin(), names.end(), winner) - names.begin();
     const Candidate& wc = candidate(winner);
@@ -1095,8 +1140,9 @@ void Diagnoser::after_curves(const std::string& winner) {
         // the full simulation with the corrected calibrated parameters and the winner's physics: in the
         // engine for a bond-law winner, on the simulated curve for a measurement-chain one (with fine
         // structure and a small move: at the centre, the move by similarity; see full_run)
-        bool near = false;
-        const auto again = full_run(fin.cand, th, {ca, cb}, *wds, nullptr, &near);
+        bool near = confirmed_near;
+        // the confirmation's run where the winner's fit still stands (the profile did not move it)
+        const auto again = !confirmed_run.empty() && confirmed_th == th ? confirmed_run : full_run(fin.cand, th, {ca, cb}, *wds, nullptr, &near);
         if (near)
             D.notes.push_back(fmt::format("the after curves: the full simulation at the centre scales ({:.4g}, {:.4g}){}, and the fit's move "
                                           "from there (scales x {:.4f}, x {:.4f}, and any relative change, all within {:.0f} %) by "
@@ -1133,7 +1179,8 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
     run.compare_as_given();
     run.refit_unaugmented();
     run.fit_candidates();
-    const std::string winner = run.decide();
+    std::string winner = run.decide();
+    if (!winner.empty() && o.rerun && in.simulator.fine_structure) winner = run.confirm_by_full_simulation(winner);
     if (!winner.empty() && o.profile_interval) run.profile_winner(winner);
     run.after_curves(winner);
     Diagnosis D = run.take();
