@@ -25,7 +25,7 @@ def load(path):
         r = csv.DictReader(f)
         for row in r:
             xs.append(float(row["displacement_mm"])); fs.append(float(row["force_N"]))
-    return xs, fs
+    return [x - xs[0] for x in xs], fs  # travel from the curve's first sample
 
 def interp(xs, fs, x):
     if x <= xs[0]: return fs[0]
@@ -63,12 +63,14 @@ def main():
         fn, xmax = series(xs, fs, lambda f: C * f)
     elif eff.startswith("seating_hyp:"):  # hyperbolic closure s F/(F+Ft)
         s, ft = map(float, eff.split(":")[1].split(","))
+        if ft <= 0: sys.exit("seating_hyp: F_t must be > 0")
         fn, xmax = series(xs, fs, lambda f: s * f / (f + ft))
     elif eff.startswith("seating_lin:"):  # linear slack spring closing at Ft, then rigid
         s, ft = map(float, eff.split(":")[1].split(","))
+        if ft <= 0: sys.exit("seating_lin: F_t must be > 0")
         fn, xmax = series(xs, fs, lambda f: s * min(1.0, f / ft))
     elif eff.startswith("friction_max:"):  # mu x running maximum of the cut force
-        mu = float(eff.split(":")[1]); run = [0.0]
+        mu = float(eff.split(":")[1])
         g = []
         m = 0.0
         for f in fs:
@@ -85,7 +87,7 @@ def main():
     base = float(a.get("base", 0.0)); q = float(a.get("quant", 0.0))
     T = (pre + xmax) / v
     n = int(T * hz)
-    e = 0.0
+    e = 0.0  # the AR(1) noise starts at 0: its first samples (the baseline) carry (1 - rho^2) of its variance, rising to all of it
     rows = []
     for k in range(n + 1):
         t = k / hz
@@ -101,6 +103,7 @@ def main():
         out.write("# SYNTHETIC recording made by scripts/independent_recording.py (not a laboratory test)\n")
         out.write("# how it was made: " + " ".join(k + "=" + v for k, v in a.items() if k != "out") + "\n")
         if fmt == "zwick":
+            # time to the ms, as such exports give it (at 60 Hz the steps jitter by up to 0.5 ms)
             out.write("Prüfzeit\tStandardkraft\tTraversenweg\ns\tkN\tmm\n")
             for t, x, y in rows:
                 out.write(f"{t:.3f}".replace(".", ",") + "\t" + f"{y/1000:.6f}".replace(".", ",") + "\t" + f"{x:.4f}".replace(".", ",") + "\n")

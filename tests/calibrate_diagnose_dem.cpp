@@ -1,7 +1,8 @@
-// calibrate diagnose with the DEM end to end (examples/rice_straw/quick.toml, ~1 min): a recording
-// made from the calibrated model's own simulation with a machine compliance concealed
-// (calibrate synthesize-recording), diagnosed blind with all six candidates; and the parameter-set
-// checks against the config. Needs dem_core in the build.
+// calibrate diagnose with the DEM end to end (examples/rice_straw/quick.toml, ~1 min each): a
+// recording made from the calibrated model's own simulation with a machine compliance concealed
+// (calibrate synthesize-recording), diagnosed blind with all six candidates; a recording made
+// outside demcal's code with a load-cell drift (not a wrong name); and the parameter-set checks
+// against the config. Needs dem_core in the build.
 #include "calibrate_support.hpp"
 
 #include <doctest/doctest.h>
@@ -75,6 +76,13 @@ TEST_CASE("diagnose with the DEM: a load-cell drift is not named blade friction 
     const std::string evidence = j["verdict"]["evidence"].get<std::string>();
     CHECK(evidence.find("blade_friction won the fits, but the full simulation does not confirm it") != std::string::npos);
     CHECK(j["verdict"]["parameters"].empty());
+    // the fits still take it for friction, so the check is what decides (if a change to dem_core
+    // makes this recording another packing, this fails first: regenerate it, its header says how)
+    bool friction_decisive_in_fits = false;
+    for (const auto& c : j["candidates"])
+        if (c["name"] == "blade_friction")
+            friction_decisive_in_fits = c["delta_bic"].get<double>() < -10 && c.value("note", "").find("not confirmed") != std::string::npos;
+    CHECK(friction_decisive_in_fits);
 }
 
 // The command's own switches reach the diagnosis: --curvature-intervals leaves the winner's interval

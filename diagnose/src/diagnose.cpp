@@ -168,6 +168,7 @@ private:
     Physics physics_of(const Candidate* cand, const std::vector<double>& th) const;
     std::vector<std::vector<double>> full_run(const Candidate* cand, const std::vector<double>& th, std::pair<double, double> centre,
                                               const std::vector<Data>& wd, double* chi2, bool* near_out = nullptr) const;
+    bool near_centre(const Model& m, const std::vector<double>& th) const;
     class Profile;  // the profile's values, refits and interval (profile_interval)
     ProfileInterval profile_interval(const Model& m, const std::vector<double>& th_hat, const std::vector<Data>& cds, std::pair<double, double> centre,
                                      double n_effective, const FittedParameter& curvature) const;
@@ -699,6 +700,14 @@ Physics Diagnoser::physics_of(const Candidate* cand, const std::vector<double>& 
     return physics;
 }
 
+// Whether a fit th of model m stays with the similarity and the linear sensitivities in a full run:
+// a fine-structure simulator, and its scales and relative changes all within kSimilarityTrusted (full_run).
+bool Diagnoser::near_centre(const Model& m, const std::vector<double>& th) const {
+    double largest_move = std::max(std::abs(th[0] - 1), std::abs(th[1] - 1));
+    for (std::size_t j = 0; j < m.S(); ++j) largest_move = std::max(largest_move, std::abs(th[m.sens0() + j]));
+    return in.simulator.fine_structure && largest_move <= kSimilarityTrusted;
+}
+
 // The full simulation of a fit: the winner's physics in the simulator (a bond-law candidate's in
 // the bonds, a measurement chain's on the simulated curve), at the fit's scales and relative
 // changes. With a simulator whose curves carry fine structure, moves within kSimilarityTrusted of
@@ -709,9 +718,7 @@ Physics Diagnoser::physics_of(const Candidate* cand, const std::vector<double>& 
 std::vector<std::vector<double>> Diagnoser::full_run(const Candidate* cand, const std::vector<double>& th, std::pair<double, double> centre,
                                                      const std::vector<Data>& wd, double* chi2, bool* near_out) const {
     const Model chain = model_of(cand && !cand->acts_in_engine() ? cand : nullptr, nullptr);
-    double largest_move = std::max(std::abs(th[0] - 1), std::abs(th[1] - 1));
-    for (std::size_t j = 0; j < chain.S(); ++j) largest_move = std::max(largest_move, std::abs(th[chain.sens0() + j]));
-    const bool near = in.simulator.fine_structure && largest_move <= kSimilarityTrusted;
+    const bool near = near_centre(chain, th);
     if (near_out) *near_out = near;
     Physics physics = physics_of(cand, th);
     std::vector<double> th2(th.begin(), th.begin() + chain.specs().size());
@@ -1037,7 +1044,11 @@ std::string Diagnoser::confirm_by_full_simulation(const std::string& winner) {
     bool near_winner = false, near_base = false;
     confirmed_run = full_run(&wc, fits[wi].th, centres[wi], cand_data[wi], &chi2_winner, &near_winner);
     confirmed_th = fits[wi].th, confirmed_near = near_winner;
-    full_run(nullptr, bf.th, {a0, b0}, ds_base, &chi2_base, &near_base);
+    // near its centre the unaugmented refit's full run is the centre's own simulation, which its fit
+    // compared already: the same chi-square, without running it again
+    near_base = near_centre(base, bf.th);
+    if (near_base) chi2_base = bf.chi2;
+    else full_run(nullptr, bf.th, {a0, b0}, ds_base, &chi2_base);
     const double full_delta = D.candidates[wi].delta_bic + (chi2_winner - fits[wi].chi2) - (chi2_base - bf.chi2);
     const std::string how = fmt::format("in full simulations (χ² {:.1f} for {}{}, {:.1f} unaugmented{}; the fits' {:.1f} and {:.1f}) its ΔBIC is {:.1f}",
                                         chi2_winner, winner, near_winner ? ", near its centre" : "", chi2_base, near_base ? ", near its centre" : "",
@@ -1048,9 +1059,11 @@ std::string Diagnoser::confirm_by_full_simulation(const std::string& winner) {
     }
     D.parameters.clear();
     confirmed_th.clear(), confirmed_run.clear();
+    D.candidates[wi].note = fmt::format("not confirmed by the full simulation: {}", how);  // its table row says why it lost
     D.verdict = base_windows > 0 ? "unexplained" : "none";
+    const std::string fitted = D.evidence.rfind("decisive: ", 0) == 0 ? D.evidence.substr(std::string("decisive: ").size()) : D.evidence;
     D.evidence = fmt::format("{} won the fits, but the full simulation does not confirm it: {} (not beyond −{}); the fits: {}", winner,
-                             how, o.decisive_delta_bic, D.evidence);
+                             how, o.decisive_delta_bic, fitted);
     return {};
 }
 
