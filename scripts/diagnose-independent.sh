@@ -3,7 +3,7 @@
 # compliance, two other seating laws, friction on the running maximum, a load-cell drift, coloured
 # noise, a load resolution, Instron CSV and Zwick TSV in kN) from quick.toml curves, as given or
 # with the bond parameters 2-6 % off. The figures are in docs/DIAGNOSE.md ("Independent
-# recordings"). About 9 minutes on 2 cores; pass --specimens 4 (or other diagnose options) after
+# recordings"). About 11 minutes on 2 cores; pass --specimens 4 (or other diagnose options) after
 # the directories to diagnose with them.
 #   scripts/diagnose-independent.sh [BUILD_DIR] [OUT_DIR] [DIAGNOSE_OPTION ...]
 set -euo pipefail
