@@ -206,12 +206,14 @@ private:
     std::vector<Fit> fits;
     std::vector<EngineGrid> grids;
     std::vector<std::pair<double, double>> centres;  // each candidate's (a, b) centre
-    // the winner's full simulation from the confirmation (stage 4b), for the after curves while the fit stands
-    std::vector<double> confirmed_th;
-    std::vector<std::vector<double>> confirmed_run;
-    bool confirmed_near = false;
     std::vector<std::vector<Data>> cand_data;        // and its data there (empty: the unaugmented's)
     std::vector<double> xi_reach;                    // per recording: how far (x / x_peak) an engine grid's shapes reach
+    // the winner's full simulation from its confirmation (stage 4b): its fit, curves, chi-square and
+    // whether it ran at the centre, for the profile's check and the after curves while that fit stands
+    std::vector<double> confirmed_th;
+    std::vector<std::vector<double>> confirmed_run;
+    double confirmed_chi2 = 0;
+    bool confirmed_near = false;
 };
 
 void Diagnoser::compare_as_given() {
@@ -1040,15 +1042,14 @@ std::string Diagnoser::confirm_by_full_simulation(const std::string& winner) {
     // would remove: a right seating on the stand-in went from χ² 263 fitted to 551 in full.)
     const std::size_t wi = std::find(names.begin(), names.end(), winner) - names.begin();
     const Candidate& wc = candidate(winner);
-    double chi2_winner = 0, chi2_base = 0;
-    bool near_winner = false, near_base = false;
+    double chi2_winner = 0, chi2_base = bf.chi2;
+    bool near_winner = false;
     confirmed_run = full_run(&wc, fits[wi].th, centres[wi], cand_data[wi], &chi2_winner, &near_winner);
-    confirmed_th = fits[wi].th, confirmed_near = near_winner;
+    confirmed_th = fits[wi].th, confirmed_chi2 = chi2_winner, confirmed_near = near_winner;
     // near its centre the unaugmented refit's full run is the centre's own simulation, which its fit
     // compared already: the same chi-square, without running it again
-    near_base = near_centre(base, bf.th);
-    if (near_base) chi2_base = bf.chi2;
-    else full_run(nullptr, bf.th, {a0, b0}, ds_base, &chi2_base);
+    const bool near_base = near_centre(base, bf.th);
+    if (!near_base) full_run(nullptr, bf.th, {a0, b0}, ds_base, &chi2_base);
     const double full_delta = D.candidates[wi].delta_bic + (chi2_winner - fits[wi].chi2) - (chi2_base - bf.chi2);
     const std::string how = fmt::format("in full simulations (χ² {:.1f} for {}{}, {:.1f} unaugmented{}; the fits' {:.1f} and {:.1f}) its ΔBIC is {:.1f}",
                                         chi2_winner, winner, near_winner ? ", near its centre" : "", chi2_base, near_base ? ", near its centre" : "",
@@ -1085,9 +1086,9 @@ void Diagnoser::profile_winner(const std::string& winner) {
         // stands only where the full run at it fits better than the full run at the fit's value
         // (a same-packing softening moved from w = 1.000 to 1.043 and its after-NRMSE rose from
         // 0.016 to 0.042 before this check).
-        double chi2_moved = 0, chi2_fit = 0;
+        double chi2_moved = 0, chi2_fit = confirmed_chi2;
         full_run(m.cand, iv.best_th, centres[wi], cand_data[wi], &chi2_moved);
-        full_run(m.cand, fits[wi].th, centres[wi], cand_data[wi], &chi2_fit);
+        if (confirmed_run.empty() || confirmed_th != fits[wi].th) full_run(m.cand, fits[wi].th, centres[wi], cand_data[wi], &chi2_fit);
         D.notes.push_back(fmt::format("{}: full simulations at the profile's minimum and at the fit's value: chi-square {:.1f} and {:.1f}",
                                       D.parameters.front().name, chi2_moved, chi2_fit));
         if (!(chi2_moved < chi2_fit)) {
