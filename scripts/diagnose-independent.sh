@@ -4,7 +4,8 @@
 # noise, a load resolution, Instron CSV and Zwick TSV in kN) from quick.toml curves, as given or
 # with the bond parameters 2-6 % off. The figures are in docs/DIAGNOSE.md ("Independent
 # recordings"). About 11 minutes on 2 cores; pass --specimens 4 (or other diagnose options) after
-# the directories to diagnose with them.
+# the directories to diagnose with them. Needs python3 (standard library only; on Debian
+# `apt-get install python3`), which the test suite does not.
 #   scripts/diagnose-independent.sh [BUILD_DIR] [OUT_DIR] [DIAGNOSE_OPTION ...]
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)

@@ -3,7 +3,8 @@
 
 It checks `calibrate diagnose` on recordings it has never seen: the effects, the noise and the
 export formats are written here from their physics, not taken from demcal's candidates or its
-`synthesize-recording`. Input: a curve.csv from `calibrate simulate` (displacement_mm, force_N).
+`synthesize-recording`. Python 3, standard library only. Input: a curve.csv from `calibrate
+simulate` (displacement_mm, force_N).
 
     python3 scripts/independent_recording.py curve=sim/curve.csv effect=drift:1.5 noise=2 hz=100 \
         pre=0.4 seed=11 out=rec.csv
