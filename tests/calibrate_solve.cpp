@@ -85,3 +85,39 @@ TEST_CASE("solve options are validated") {
     options.starts = 0;
     CHECK_THROWS_WITH_AS(options.validate(), doctest::Contains("starts"), doe::InputError);
 }
+
+TEST_CASE("solve_targets: exact solutions ranked by distance, a compromise led by its least objective") {
+    const auto fit = table11_fit();
+    calibrate::SolveOptions options;
+    // Two targets on the same response: 35.68 N twice can be met exactly (the paper's measured
+    // peak), so the ranking among the exact solutions is the configured one, distance from centre.
+    {
+        const std::vector<calibrate::TargetFit> targets{{&fit, 35.68, 1.0}, {&fit, 35.68, 1.0}};
+        const auto summary = calibrate::solve_targets(options, targets);
+        REQUIRE(summary.reachable);
+        REQUIRE(summary.solutions.size() >= 2);
+        for (std::size_t i = 0; i < summary.solutions.size(); ++i) {
+            const auto& s = summary.solutions[i];
+            CHECK(fit.predict(s.coded) == doctest::Approx(35.68).epsilon(1e-6));  // independent re-evaluation
+            CHECK(s.rank == static_cast<int>(i) + 1);
+            if (i > 0) CHECK(s.distance_from_center >= summary.solutions[i - 1].distance_from_center);
+        }
+    }
+    // 30 N and 40 N on the same response cannot both be met: the least-squares compromise of
+    // ((f-30)/30)^2 + ((f-40)/40)^2 is its stationary point f = (30/30^2 + 40/40^2) / (1/30^2 +
+    // 1/40^2) = 33.6 N (by hand), which the surface reaches, and the solutions follow that objective.
+    {
+        const std::vector<calibrate::TargetFit> targets{{&fit, 30.0, 1.0}, {&fit, 40.0, 1.0}};
+        const auto summary = calibrate::solve_targets(options, targets);
+        CHECK_FALSE(summary.reachable);
+        REQUIRE(summary.solutions.size() >= 1);
+        const double compromise = (30.0 / 900.0 + 40.0 / 1600.0) / (1.0 / 900.0 + 1.0 / 1600.0);
+        auto objective = [&](const calibrate::Solution& s) {
+            const double f = fit.predict(s.coded);
+            return std::pow((f - 30.0) / 30.0, 2) + std::pow((f - 40.0) / 40.0, 2);
+        };
+        CHECK(fit.predict(summary.solutions.front().coded) == doctest::Approx(compromise).epsilon(1e-4));
+        for (std::size_t i = 1; i < summary.solutions.size(); ++i)
+            CHECK(objective(summary.solutions[i]) >= objective(summary.solutions[i - 1]) - 1e-10);
+    }
+}

@@ -90,19 +90,22 @@ SolveSummary solve_targets(const SolveOptions& options, const std::vector<Target
         if (first.coding) c.natural = first.coding->to_natural(c.coded);
         found.emplace_back(objective, std::move(c));
     }
-    // Objectives within a relative tolerance are ties: then the configured ranking decides.
+    // Objectives within a relative tolerance of the best are ties: among them the configured
+    // ranking decides, and the rest follow by objective. The key is a function of each solution
+    // alone (tied to the best, not pairwise), so the order is a strict weak ordering even where
+    // a chain of near-equal objectives spans more than one tolerance.
     const double tie = options.tolerance * options.tolerance * static_cast<double>(targets.size());
-    auto secondary = [&](const Solution& s) {
-        return options.ranking == Ranking::center ? s.distance_from_center : s.sensitivity;
+    double best = INFINITY;
+    for (const auto& f : found) best = std::min(best, f.first);
+    auto rank_key = [&](const std::pair<double, Solution>& f) {
+        if (f.first > best + tie) return std::pair{1, f.first};
+        return std::pair{0, options.ranking == Ranking::center ? f.second.distance_from_center
+                                                              : f.second.sensitivity};
     };
-    stable_sort_moving_once(found, [&](const auto& a, const auto& b) {
-        if (std::abs(a.first - b.first) > tie) return a.first < b.first;
-        return secondary(a.second) < secondary(b.second);
-    });
+    stable_sort_moving_once(found, [&](const auto& a, const auto& b) { return rank_key(a) < rank_key(b); });
     SolveSummary summary;
     summary.target = targets.front().target;
     summary.factors = first.model.factors;
-    const double best = found.empty() ? INFINITY : found.front().first;
     summary.reachable = best <= tie;
     for (std::size_t i = 0; i < found.size() && static_cast<int>(i) < options.max_solutions; ++i) {
         if (summary.reachable && found[i].first > tie) break;  // only exact solutions once some exist
