@@ -197,6 +197,21 @@ TEST_CASE("each profiled refit is simulated again at its own scales (benchmark s
     CHECK(c.magnitude_ci_high >= c.magnitude_true);
 }
 
+// Case 5 of the benchmark's seed 32 (a fresh seed): a compliance of 0.0181 mm/N, one recording at
+// 38 Hz with 3 % noise. The fit slid along the compliance / displacement-scale valley to scale 0.6 and
+// a compliance of 0.0402 (+122 %) at chi-square 41, ΔBIC −95 and 50 ahead, but its full simulation
+// fits worse than the simulation as given (NRMSE 0.226 against 0.103). The rule that the winner's
+// full simulation must fit better than the as-given one (docs/DIAGNOSE.md, verdict rules) leaves it
+// unnamed, and the after curves are the unaugmented refit's, which do fit better. Named without it.
+TEST_CASE("a winner whose full simulation fits worse than the simulation as given is not named (benchmark seed 32, case 5)") {
+    const BenchCase c = bench_case(32, 5);
+    REQUIRE(c.truth == "machine_compliance");
+    CHECK(c.magnitude_true == doctest::Approx(0.01809).epsilon(0.001).scale(0));  // the case as the full run draws it
+    CHECK((c.verdict == "none" || c.verdict == "unexplained"));  // measured: none (the unaugmented refit leaves no window)
+    CHECK(c.nrmse_before == doctest::Approx(0.1030).epsilon(0.002).scale(0));
+    CHECK(c.nrmse_after < c.nrmse_before);  // the after curves shown fit better than before
+}
+
 static Inputs stand_in(const BundleParams& truth, double speed, const std::string& extra_header = "") {
     Inputs in;
     in.simulator = bundle_simulator(BundleParams{});

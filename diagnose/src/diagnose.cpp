@@ -148,6 +148,11 @@ public:
     void profile_winner(const std::string& winner);
     /// 6. The after curves (the full simulation with the corrections) and the corrected parameter set.
     void after_curves(const std::string& winner);
+    /// 6b. With the after-run (Options::rerun): whether the winner's full simulation fits the
+    /// recordings worse than the simulation as given (pooled NRMSE). Then the fit did not improve
+    /// in full, the verdict is `unexplained` (or `none`) and the caller draws the after curves
+    /// again for the unaugmented refit.
+    bool worse_in_full_than_given(const std::string& winner);
     Diagnosis take() { return std::move(D); }
 
 private:
@@ -1178,6 +1183,26 @@ void Diagnoser::after_curves(const std::string& winner) {
     }
 }
 
+bool Diagnoser::worse_in_full_than_given(const std::string& winner) {
+    // The promise is a fit that improves, shown by the full simulation. On the stand-in,
+    // whose fits are not checked in full (confirm_by_full_simulation), a compliance fit that slid
+    // along its valley to displacement scale 0.6 claimed chi-square 41, and its full run fitted
+    // worse than the simulation as given (benchmark seed 32, case 5: NRMSE 0.226 against 0.103).
+    // Such a winner is not shown to explain anything, whatever its fit's ΔBIC.
+    double before = 0, after = 0;
+    for (const auto& rr : D.recordings) before += rr.nrmse_before / R, after += rr.nrmse_rerun / R;
+    if (after < before) return false;
+    const std::size_t wi = std::find(names.begin(), names.end(), winner) - names.begin();
+    const std::string how = fmt::format("its full simulation fits worse than the simulation as given (NRMSE {:.4f} against {:.4f})", after, before);
+    D.candidates[wi].note = fmt::format("not confirmed by the full simulation: {}", how);
+    D.parameters.clear();
+    confirmed_th.clear(), confirmed_run.clear();
+    D.verdict = base_windows > 0 ? "unexplained" : "none";
+    const std::string fitted = D.evidence.rfind("decisive: ", 0) == 0 ? D.evidence.substr(std::string("decisive: ").size()) : D.evidence;
+    D.evidence = fmt::format("{} won the fits, but the full simulation does not confirm it: {}; the fits: {}", winner, how, fitted);
+    return true;
+}
+
 }  // namespace
 
 bool interval_determines(double value, double low, double high, double fraction) {
@@ -1197,6 +1222,7 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
     if (!winner.empty() && o.rerun && in.simulator.fine_structure) winner = run.confirm_by_full_simulation(winner);
     if (!winner.empty() && o.profile_interval) run.profile_winner(winner);
     run.after_curves(winner);
+    if (!winner.empty() && o.rerun && run.worse_in_full_than_given(winner)) run.after_curves({});
     Diagnosis D = run.take();
     D.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
     return D;
