@@ -116,7 +116,12 @@ TEST_CASE("solve_targets: exact solutions ranked by distance, a compromise led b
             const double f = fit.predict(s.coded);
             return std::pow((f - 30.0) / 30.0, 2) + std::pow((f - 40.0) / 40.0, 2);
         };
+        // 1e-4 relative: SLSQP stops where the objective changes by < 1e-16, and the objective is
+        // quadratic in f about the compromise (curvature 2/30^2 + 2/40^2 per N^2), so f is held to
+        // ~1e-6 N there; 1e-4 leaves room for the starts that end on the box's edge
         CHECK(fit.predict(summary.solutions.front().coded) == doctest::Approx(compromise).epsilon(1e-4));
+        // ordered by objective; 1e-10 is the re-evaluation's rounding allowance, well above the
+        // tie tolerance (2e-12), so within a tie group the order is not checked here
         for (std::size_t i = 1; i < summary.solutions.size(); ++i)
             CHECK(objective(summary.solutions[i]) >= objective(summary.solutions[i - 1]) - 1e-10);
     }

@@ -206,8 +206,11 @@ TEST_CASE("each profiled refit is simulated again at its own scales (benchmark s
 TEST_CASE("a winner whose full simulation fits worse than the simulation as given is not named (benchmark seed 32, case 5)") {
     const BenchCase c = bench_case(32, 5);
     REQUIRE(c.truth == "machine_compliance");
-    CHECK(c.magnitude_true == doctest::Approx(0.01809).epsilon(0.001).scale(0));  // the case as the full run draws it
+    // the case as the seed's full run draws it (bench log of commit 53bf1d8: 0.01809; 0.1 % allows
+    // its printed digits)
+    CHECK(c.magnitude_true == doctest::Approx(0.01809).epsilon(0.001).scale(0));
     CHECK((c.verdict == "none" || c.verdict == "unexplained"));  // measured: none (the unaugmented refit leaves no window)
+    // the as-given NRMSE of that run, printed 0.1030 (0.2 % allows its digits): the same case
     CHECK(c.nrmse_before == doctest::Approx(0.1030).epsilon(0.002).scale(0));
     CHECK(c.nrmse_after < c.nrmse_before);  // the after curves shown fit better than before
 }

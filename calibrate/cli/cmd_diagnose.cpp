@@ -205,7 +205,7 @@ void register_diagnose(CLI::App& app) {
     sub->add_option("--speed", a->speed, "Test speed of the recordings, mm/min (overrides their preamble)");
     sub->add_option("--candidates", a->candidates, "Candidates to test (default: all)")->delimiter(',');
     sub->add_option("--threads", a->threads, "DEM threads (0: the scenario's)");
-    sub->add_flag("--no-rerun", a->no_rerun, "Skip the full after-simulation (with the DEM also the check that the winner stays decisive in full simulations)");
+    sub->add_flag("--no-rerun", a->no_rerun, "Skip the full after-simulation, and with it the checks that the winner's full simulation fits better than the as-given one and (with the DEM) stays decisive");
     sub->add_option("--specimens", a->specimens, "Other specimens (packings, through the config's noise.seed_key) simulated per speed; their scatter is added to the noise (0: none; see docs/DIAGNOSE.md)")
         ->capture_default_str()
         ->check(CLI::NonNegativeNumber);

@@ -90,15 +90,17 @@ SolveSummary solve_targets(const SolveOptions& options, const std::vector<Target
         if (first.coding) c.natural = first.coding->to_natural(c.coded);
         found.emplace_back(objective, std::move(c));
     }
-    // Objectives within a relative tolerance of the best are ties: among them the configured
-    // ranking decides, and the rest follow by objective. The key is a function of each solution
-    // alone (tied to the best, not pairwise), so the order is a strict weak ordering even where
-    // a chain of near-equal objectives spans more than one tolerance.
+    // Ties: where some solutions meet every target (objective within the tolerance), those; else the
+    // objectives within the tolerance of the least. Among ties the configured ranking decides, and
+    // the rest follow by objective. The key is a function of each solution alone (not a pairwise
+    // tolerance), so the order is a strict weak ordering even where a chain of near-equal
+    // objectives spans more than one tolerance.
     const double tie = options.tolerance * options.tolerance * static_cast<double>(targets.size());
     double best = INFINITY;
     for (const auto& f : found) best = std::min(best, f.first);
+    const double cut = best <= tie ? tie : best + tie;
     auto rank_key = [&](const std::pair<double, Solution>& f) {
-        if (f.first > best + tie) return std::pair{1, f.first};
+        if (f.first > cut) return std::pair{1, f.first};
         return std::pair{0, options.ranking == Ranking::center ? f.second.distance_from_center
                                                               : f.second.sensitivity};
     };

@@ -146,6 +146,8 @@ public:
     std::string confirm_by_full_simulation(const std::string& winner);
     /// 5. The winner's magnitude and its 95 % interval from the profile on simulated curves.
     void profile_winner(const std::string& winner);
+    /// Marks where the notes on the named winner begin (before stage 5).
+    void mark_verdict_notes() { notes_at_verdict = D.notes.size(); }
     /// 6. The after curves (the full simulation with the corrections) and the corrected parameter set.
     void after_curves(const std::string& winner);
     /// 6b. With the after-run (Options::rerun): whether the winner's full simulation fits the
@@ -219,6 +221,7 @@ private:
     std::vector<std::vector<double>> confirmed_run;
     double confirmed_chi2 = 0;
     bool confirmed_near = false;
+    std::size_t notes_at_verdict = 0;  // D.notes before the winner's profile and after curves (stage 5)
 };
 
 void Diagnoser::compare_as_given() {
@@ -1194,12 +1197,15 @@ bool Diagnoser::worse_in_full_than_given(const std::string& winner) {
     if (after < before) return false;
     const std::size_t wi = std::find(names.begin(), names.end(), winner) - names.begin();
     const std::string how = fmt::format("its full simulation fits worse than the simulation as given (NRMSE {:.4f} against {:.4f})", after, before);
-    D.candidates[wi].note = fmt::format("not confirmed by the full simulation: {}", how);
+    D.candidates[wi].note = fmt::format("not named: {}", how);
     D.parameters.clear();
     confirmed_th.clear(), confirmed_run.clear();
     D.verdict = base_windows > 0 ? "unexplained" : "none";
     const std::string fitted = D.evidence.rfind("decisive: ", 0) == 0 ? D.evidence.substr(std::string("decisive: ").size()) : D.evidence;
-    D.evidence = fmt::format("{} won the fits, but the full simulation does not confirm it: {}; the fits: {}", winner, how, fitted);
+    D.evidence = fmt::format("{} won the fits but is not named: {}; the evidence for it was: {}", winner, how, fitted);
+    // the notes on its magnitude and its after curves came after the verdict: they describe a winner
+    // no longer named, and say so
+    for (std::size_t k = notes_at_verdict; k < D.notes.size(); ++k) D.notes[k] = fmt::format("(of {}, not named) {}", winner, D.notes[k]);
     return true;
 }
 
@@ -1220,6 +1226,7 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
     run.fit_candidates();
     std::string winner = run.decide();
     if (!winner.empty() && o.rerun && in.simulator.fine_structure) winner = run.confirm_by_full_simulation(winner);
+    run.mark_verdict_notes();
     if (!winner.empty() && o.profile_interval) run.profile_winner(winner);
     run.after_curves(winner);
     if (!winner.empty() && o.rerun && run.worse_in_full_than_given(winner)) run.after_curves({});

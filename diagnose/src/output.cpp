@@ -99,7 +99,7 @@ std::string Diagnosis::report() const {
         for (const auto& p : c.parameters)
             if (p.name.rfind("scale_", 0) != 0) ps += fmt::format("{} = {:.4g} [{:.3g}, {:.3g}] {}  ", p.name, p.value, p.ci_low, p.ci_high, p.unit);
         s += fmt::format("{:<24} {:>8.1f}  {:>10.4f}  {:>7.4f}  {:>6}        {:>6.2f}    {}{}\n", c.name, c.delta_bic, c.nrmse_before, c.nrmse_after,
-                         c.remaining_windows, c.signature_score, ps, c.eligible ? "" : "(" + c.note + ")");
+                         c.remaining_windows, c.signature_score, ps, c.note.empty() ? "" : "(" + c.note + ")");
     }
     s += fmt::format("\nverdict: missing physics = {}\n  {}\n", verdict, evidence);
     for (const auto& n : notes) s += "note: " + n + "\n";
@@ -147,6 +147,7 @@ void Diagnosis::write(const fs::path& dir) const {
     for (const auto& c : candidates) {
         std::string ps;
         for (const auto& p : c.parameters) ps += fmt::format("{} = {:.4g} [{:.3g}, {:.3g}] {}<br>", esc(p.name), p.value, p.ci_low, p.ci_high, esc(p.unit));
+        if (!c.note.empty()) ps += "<i>" + esc(c.note) + "</i>";  // why it was not fitted or not named
         rows += fmt::format("<tr{}><td>{}</td><td>{:.1f}</td><td>{:.4f}</td><td>{:.4f}</td><td>{}</td><td>{:.2f}</td><td>{}</td></tr>\n",
                             c.name == verdict ? " style='background:#dfd'" : "", c.name, c.delta_bic, c.nrmse_before, c.nrmse_after, c.remaining_windows,
                             c.signature_score, ps);

@@ -19,7 +19,9 @@
 //  * rate_dependence needs recordings at two or more speeds (ratio >= 1.5);
 //  * the unaugmented refit's chi-square exceeds its noise expectation (there is a misfit to explain);
 //  * with a fine-structure simulator (the DEM) and the after-run, its ΔBIC stays below -10 with
-//    both fits simulated in full (a fit resting on a similarity the DEM does not reproduce is no evidence).
+//    both fits simulated in full (a fit resting on a similarity the DEM does not reproduce is no evidence);
+//  * with any simulator and the after-run, its full simulation fits better (pooled NRMSE) than the
+//    simulation as given: a fit that does not improve in full has not been shown to explain anything.
 //  Winner when all hold; otherwise `unexplained` when a window remains after the unaugmented refit,
 //  `none` when none does.
 //
@@ -78,7 +80,7 @@ struct Options {
     int max_evaluations = 1500;            ///< per start
     double speed_tolerance = 0.05;         ///< a recording's speed vs the config's nominal speed (when not declared)
     double scale_tolerance = 5.0;          ///< recording peak / simulated peak outside [1/x, x]: units or material
-    bool rerun = true;                     ///< the after comparison as a full simulation (and, with fine structure, the winner confirmed by it)
+    bool rerun = true;                     ///< the after comparison as a full simulation, which the winner must improve on the as-given one (and, with fine structure, stay decisive in)
     /// The winner's magnitude gets a profile-likelihood interval on curves simulated again at each
     /// profiled value (a few simulations per speed); false: the curvature of chi-square alone.
     bool profile_interval = true;
