@@ -24,9 +24,12 @@ TEST_CASE("bench report: magnitudes within 20 %, split by whether their interval
                named(1.0, 1.30, 1.20, 1.40),              // determined, but the truth lies outside it: +30 %
                named(1.0, 1.15, 0.90, 2.00),              // wider: +15 %
                named(1.0, 1.50, 0.90, 3.00)};             // wider: +50 %
+    BenchCase at_end = named(1.0, 1.25, 1.249, 1.25);        // narrow, but at its range's end: +25 %
+    at_end.magnitude_range_low = 0, at_end.magnitude_range_high = 1.25;
+    r.cases.push_back(at_end);
     const std::string rep = r.report();
-    CHECK(rep.find("magnitude within 20 % (where named right): 3/5") != std::string::npos);
-    CHECK(rep.find("(the recordings determine it to 20 %): 2/3; where it is wider: 1/2") != std::string::npos);
+    CHECK(rep.find("magnitude within 20 % (where named right): 3/6") != std::string::npos);
+    CHECK(rep.find("(the recordings determine it to 20 %): 2/3; where it is wider: 1/3") != std::string::npos);
 }
 
 TEST_CASE("interval_determines: the doc comment's examples and its bounds (estimate / 1.2, estimate / 0.8)") {
@@ -38,4 +41,11 @@ TEST_CASE("interval_determines: the doc comment's examples and its bounds (estim
     CHECK(interval_determines(1.0, 0.95, 1.05, 0.1));          // another fraction: [0.909, 1.111]
     CHECK(!interval_determines(1.0, 0.90, 1.05, 0.1));
     CHECK(!interval_determines(0.0, 0.0, 0.0));                // no estimate to be relative to
+    // an interval that reaches an end of the parameter's range was cut there: benchmark seed 41,
+    // case 4 (compliance range [0, 0.05] mm/N, estimate and interval at its upper end)
+    CHECK(!interval_determines(0.05, 0.04999, 0.05, 0.2, 0.0, 0.05));
+    CHECK(interval_determines(0.04, 0.037, 0.045, 0.2, 0.0, 0.05));   // the same interval width inside the range
+    CHECK(!interval_determines(0.01, 0.0, 0.012, 0.2, 0.0, 0.05));     // down to the lower end (0: no effect)
+    CHECK(interval_at_range_end(0.2, 3.0, 0.0, 3.0));
+    CHECK(!interval_at_range_end(0.2, 2.9, 0.0, 3.0));
 }

@@ -108,7 +108,7 @@ double area_of(const std::vector<Window>& ws, double peak) {
 std::vector<FittedParameter> absolute_scales(std::vector<FittedParameter> ps, double a, double b) {
     for (auto& p : ps) {
         const double k = p.name == "scale_force" ? a : p.name == "scale_displacement" ? b : 1.0;
-        p.value *= k, p.ci_low *= k, p.ci_high *= k;
+        p.value *= k, p.ci_low *= k, p.ci_high *= k, p.range_low *= k, p.range_high *= k;
     }
     return ps;
 }
@@ -1131,8 +1131,11 @@ void Diagnoser::profile_winner(const std::string& winner) {
                                   "rest refitted at each value ({} simulated again; chi-square rise {:.3g}: 3.84 x the reduced chi-square "
                                   "{:.3g}); from the curvature alone it was [{:.4g}, {:.4g}]",
                                   mag.name, mag.ci_low, mag.ci_high, rel_low, rel_high,
-                                  interval_determines(mag.value, mag.ci_low, mag.ci_high) ? ": the recordings determine it to 20 %"
-                                                                                          : ": the recordings do not determine it to 20 %",
+                                  interval_determines(mag.value, mag.ci_low, mag.ci_high, 0.2, mag.range_low, mag.range_high)
+                                      ? ": the recordings determine it to 20 %"
+                                      : interval_at_range_end(mag.ci_low, mag.ci_high, mag.range_low, mag.range_high)
+                                            ? ": it reaches an end of the parameter's range, so the recordings do not determine it"
+                                            : ": the recordings do not determine it to 20 %",
                                   iv.evaluations, iv.threshold, iv.threshold / 3.84, iv.curvature_low, iv.curvature_high));
 }
 
@@ -1211,8 +1214,14 @@ bool Diagnoser::worse_in_full_than_given(const std::string& winner) {
 
 }  // namespace
 
-bool interval_determines(double value, double low, double high, double fraction) {
-    return value > 0 && low >= value / (1 + fraction) && high <= value / (1 - fraction);
+bool interval_at_range_end(double low, double high, double range_low, double range_high) {
+    const double span = std::isfinite(range_high - range_low) ? range_high - range_low : 1.0;
+    return low <= range_low + 1e-6 * span || high >= range_high - 1e-6 * span;
+}
+
+bool interval_determines(double value, double low, double high, double fraction, double range_low, double range_high) {
+    return value > 0 && low >= value / (1 + fraction) && high <= value / (1 - fraction) &&
+           !interval_at_range_end(low, high, range_low, range_high);
 }
 
 Diagnosis diagnose(const Options& o, const Inputs& in) {

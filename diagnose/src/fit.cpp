@@ -193,6 +193,7 @@ std::vector<FittedParameter> intervals(const Model& m, const std::vector<Data>& 
         const double se = C(j, j) > 0 ? std::sqrt(C(j, j)) : std::numeric_limits<double>::quiet_NaN();
         p.ci_low = th[j] - 1.96 * se;
         p.ci_high = th[j] + 1.96 * se;
+        p.range_low = sp[j].low, p.range_high = sp[j].high;
         out.push_back(p);
     }
     // the candidate's own parameters first, then the scales, then the relative changes

@@ -9,6 +9,7 @@
 #include "diagnose/diagnose.hpp"
 
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -53,6 +54,8 @@ struct BenchCase {
     std::string truth, verdict;
     double magnitude_true = 0, magnitude_found = 0;
     double magnitude_ci_low = 0, magnitude_ci_high = 0;  ///< its 95 % interval from the fit
+    double magnitude_range_low = -std::numeric_limits<double>::infinity();  ///< the range it was fitted within
+    double magnitude_range_high = std::numeric_limits<double>::infinity();
     double nrmse_before = 0, nrmse_after = 0;
     double noise_percent = 0, sampling_hz = 0;
     int recordings = 1;

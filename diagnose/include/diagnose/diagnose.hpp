@@ -40,6 +40,7 @@
 
 #include <filesystem>
 #include <functional>
+#include <limits>
 #include <map>
 #include <string>
 #include <vector>
@@ -102,15 +103,26 @@ struct FittedParameter {
     std::string name, unit;
     double value = 0, ci_low = 0, ci_high = 0;  ///< 95 %
     std::string interval = "curvature";          ///< how: "curvature" of chi-square, or "profile" (simulated again)
+    double range_low = -std::numeric_limits<double>::infinity();  ///< the bounds it was fitted within
+    double range_high = std::numeric_limits<double>::infinity();
 };
 
 /// Whether the interval [low, high] determines the estimate `value` to `fraction` (0.2: 20 %): it
 /// lies within [value / (1 + fraction), value / (1 - fraction)], so the estimate is within
-/// `fraction` of any true value inside it.
+/// `fraction` of any true value inside it, and it does not reach an end of the parameter's range
+/// [range_low, range_high]. An interval that does was cut there: the profile could not step past
+/// the bound, the chi-square rise that defines it was never reached, and the estimate may sit on
+/// the bound (benchmark seed 41, case 4: a compliance at the range's 0.05 mm/N with an interval
+/// [0.04999, 0.05], the truth 0.040).
 ///
-///     interval_determines(0.030, 0.026, 0.036)  // true: -13 %/+20 % of the estimate
-///     interval_determines(0.030, 0.020, 0.050)  // false
-bool interval_determines(double value, double low, double high, double fraction = 0.2);
+///     interval_determines(0.030, 0.026, 0.036)              // true: -13 %/+20 % of the estimate
+///     interval_determines(0.030, 0.020, 0.050)              // false
+///     interval_determines(0.050, 0.049, 0.050, 0.2, 0, 0.05) // false: at the range's end
+bool interval_determines(double value, double low, double high, double fraction = 0.2,
+                         double range_low = -std::numeric_limits<double>::infinity(),
+                         double range_high = std::numeric_limits<double>::infinity());
+/// Whether [low, high] reaches an end of [range_low, range_high] (within 1e-6 of its span).
+bool interval_at_range_end(double low, double high, double range_low, double range_high);
 
 struct CandidateResult {
     std::string name;
