@@ -943,18 +943,25 @@ private:
             const double t = r1 > r0 ? std::clamp((std::sqrt(thr) - r0) / (r1 - r0), 0.0, 1.0) : 1.0;
             return pts[in_side].p + t * (pts[out_side].p - pts[in_side].p);
         };
-        iv.low = pts.front().p;
-        for (std::size_t k = im; k-- > 0;)
-            if (pts[k].chi2 - ref >= thr) {
-                iv.low = crossing(k + 1, k);
+        // The interval is the hull of the confidence set {p : chi-square(p) - minimum < threshold}:
+        // from the outermost values within the threshold on either side. The simulated profile is
+        // not smooth, and a value whose refit stayed in a worse valley can rise past the threshold
+        // between values within it (benchmark seed 41, case 4: 278.0 at 0.0480 and 276.5 at 0.0500
+        // mm/N, but 282.7 at the fit's 0.04998; walking out from the minimum, the interval was
+        // [0.04999, 0.05]).
+        std::size_t lo = im, hi = im;
+        for (std::size_t k = 0; k < im; ++k)
+            if (pts[k].chi2 - ref < thr) {
+                lo = k;
                 break;
             }
-        iv.high = pts.back().p;
-        for (std::size_t k = im + 1; k < pts.size(); ++k)
-            if (pts[k].chi2 - ref >= thr) {
-                iv.high = crossing(k - 1, k);
+        for (std::size_t k = pts.size(); k-- > im + 1;)
+            if (pts[k].chi2 - ref < thr) {
+                hi = k;
                 break;
             }
+        iv.low = lo > 0 ? crossing(lo, lo - 1) : pts.front().p;
+        iv.high = hi + 1 < pts.size() ? crossing(hi, hi + 1) : pts.back().p;
         return iv;
     }
 
