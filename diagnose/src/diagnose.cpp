@@ -1128,7 +1128,7 @@ void Diagnoser::profile_winner(const std::string& winner) {
         p.ci_low = std::min(iv.low, p.value), p.ci_high = std::max(iv.high, p.value), p.interval = "profile";
     }
     if (moved)
-        D.notes.push_back(fmt::format("{}: the profile has its minimum at {:.4g} (chi-square {:.1f}), outside the interval of the fit's {:.4g} "
+        D.notes.push_back(fmt::format("{}: the profile has its minimum at {:.4g} (chi-square {:.1f}), beyond the threshold below the fit's {:.4g} "
                                       "(profiled: {:.1f}); the estimate and the corrected parameters are taken there",
                                       D.parameters.front().name, fits[wi].th[m.off()], iv.best_chi2, moved_from, iv.hat_chi2));
     // how well the recordings determine the magnitude, relative to the estimate
