@@ -164,6 +164,7 @@ private:
     void ic(double chi2, std::size_t k, double& bic, double& aicc) const;
     Model model_of(const Candidate* cand, const EngineGrid* grid) const;
     double explained(double chi2) const;
+    void demote(const std::string& winner, const std::string& row_note, const std::string& reason);
     double cv_error(const Model& m, const std::vector<double>& anchor) const;
     std::map<double, std::vector<CurveXY>> grid_curves(const Candidate& cand, const std::vector<double>& values, double a, double b,
                                                        const std::vector<Data>& data) const;
@@ -1073,13 +1074,8 @@ std::string Diagnoser::confirm_by_full_simulation(const std::string& winner) {
         D.evidence += "; confirmed by the full simulation: " + how;
         return winner;
     }
-    D.parameters.clear();
-    confirmed_th.clear(), confirmed_run.clear();
-    D.candidates[wi].note = fmt::format("not confirmed by the full simulation: {}", how);  // its table row says why it lost
-    D.verdict = base_windows > 0 ? "unexplained" : "none";
-    const std::string fitted = D.evidence.rfind("decisive: ", 0) == 0 ? D.evidence.substr(std::string("decisive: ").size()) : D.evidence;
-    D.evidence = fmt::format("{} won the fits, but the full simulation does not confirm it: {} (not beyond −{}); the fits: {}", winner,
-                             how, o.decisive_delta_bic, fitted);
+    demote(winner, fmt::format("not confirmed by the full simulation: {}", how),
+           fmt::format("the full simulation does not confirm it: {} (not beyond −{})", how, o.decisive_delta_bic));
     return {};
 }
 
@@ -1196,6 +1192,18 @@ void Diagnoser::after_curves(const std::string& winner) {
     }
 }
 
+// The winner of the fits, not named after all: its row's note, the verdict `unexplained` (or
+// `none`), no parameters, and evidence that keeps the fits' case for it.
+void Diagnoser::demote(const std::string& winner, const std::string& row_note, const std::string& reason) {
+    const std::size_t wi = std::find(names.begin(), names.end(), winner) - names.begin();
+    D.candidates[wi].note = row_note;  // its table row says why it lost
+    D.parameters.clear();
+    confirmed_th.clear(), confirmed_run.clear();
+    D.verdict = base_windows > 0 ? "unexplained" : "none";
+    const std::string fitted = D.evidence.rfind("decisive: ", 0) == 0 ? D.evidence.substr(std::string("decisive: ").size()) : D.evidence;
+    D.evidence = fmt::format("{} won the fits, but {}; the fits: {}", winner, reason, fitted);
+}
+
 bool Diagnoser::worse_in_full_than_given(const std::string& winner) {
     // The promise is a fit that improves, shown by the full simulation. On the stand-in,
     // whose fits are not checked in full (confirm_by_full_simulation), a compliance fit that slid
@@ -1205,14 +1213,8 @@ bool Diagnoser::worse_in_full_than_given(const std::string& winner) {
     double before = 0, after = 0;
     for (const auto& rr : D.recordings) before += rr.nrmse_before / R, after += rr.nrmse_rerun / R;
     if (after < before) return false;
-    const std::size_t wi = std::find(names.begin(), names.end(), winner) - names.begin();
     const std::string how = fmt::format("its full simulation fits worse than the simulation as given (NRMSE {:.4f} against {:.4f})", after, before);
-    D.candidates[wi].note = fmt::format("not named: {}", how);
-    D.parameters.clear();
-    confirmed_th.clear(), confirmed_run.clear();
-    D.verdict = base_windows > 0 ? "unexplained" : "none";
-    const std::string fitted = D.evidence.rfind("decisive: ", 0) == 0 ? D.evidence.substr(std::string("decisive: ").size()) : D.evidence;
-    D.evidence = fmt::format("{} won the fits but is not named: {}; the evidence for it was: {}", winner, how, fitted);
+    demote(winner, fmt::format("not named: {}", how), fmt::format("it is not named: {}", how));
     // the notes on its magnitude and its after curves came after the verdict: they describe a winner
     // no longer named, and say so
     for (std::size_t k = notes_at_verdict; k < D.notes.size(); ++k) D.notes[k] = fmt::format("(of {}, not named) {}", winner, D.notes[k]);
