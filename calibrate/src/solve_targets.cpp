@@ -98,7 +98,8 @@ SolveSummary solve_targets(const SolveOptions& options, const std::vector<Target
     const double tie = options.tolerance * options.tolerance * static_cast<double>(targets.size());
     double best = INFINITY;
     for (const auto& f : found) best = std::min(best, f.first);
-    const double cut = best <= tie ? tie : best + tie;
+    const bool reachable = best <= tie;
+    const double cut = reachable ? tie : best + tie;
     auto rank_key = [&](const std::pair<double, Solution>& f) {
         if (f.first > cut) return std::pair{1, f.first};
         return std::pair{0, options.ranking == Ranking::center ? f.second.distance_from_center
@@ -108,7 +109,7 @@ SolveSummary solve_targets(const SolveOptions& options, const std::vector<Target
     SolveSummary summary;
     summary.target = targets.front().target;
     summary.factors = first.model.factors;
-    summary.reachable = best <= tie;
+    summary.reachable = reachable;
     for (std::size_t i = 0; i < found.size() && static_cast<int>(i) < options.max_solutions; ++i) {
         if (summary.reachable && found[i].first > tie) break;  // only exact solutions once some exist
         found[i].second.rank = static_cast<int>(i) + 1;
