@@ -215,6 +215,21 @@ TEST_CASE("a winner whose full simulation fits worse than the simulation as give
     CHECK(c.nrmse_after < c.nrmse_before);  // the after curves shown fit better than before
 }
 
+// Case 18 of the benchmark's seed 32: a rate sensitivity of 0.106, two recordings (240 and 60 mm/min)
+// at 228 Hz. Rate dependence wins by ΔBIC -1440 and 1373 ahead, with 6 % of the mismatch left. Left
+// out, either recording leaves the other at one speed, where the rate cannot be told apart from the
+// strength (why it is not fitted at one speed): its held-out χ² was 19546 against 11556 unaugmented,
+// and the verdict `unexplained`. Such folds are not cross-validated now (docs/DIAGNOSE.md, verdict
+// rules), and the rate is named.
+TEST_CASE("a two-speed candidate is not cross-validated on folds that leave one speed (benchmark seed 32, case 18)") {
+    const BenchCase c = bench_case(32, 18);
+    REQUIRE(c.truth == "rate_dependence");
+    CHECK(c.magnitude_true == doctest::Approx(0.1061).epsilon(0.001).scale(0));  // the case as the full run draws it
+    CHECK(c.verdict == "rate_dependence");
+    // measured 0.0844 (-20.4 %), its profile interval [0.0825, 0.0865]: within 25 % of the truth
+    CHECK(c.magnitude_found == doctest::Approx(c.magnitude_true).epsilon(0.25).scale(0));
+}
+
 static Inputs stand_in(const BundleParams& truth, double speed, const std::string& extra_header = "") {
     Inputs in;
     in.simulator = bundle_simulator(BundleParams{});

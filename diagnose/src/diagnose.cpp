@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <numeric>
 #include <tuple>
@@ -200,6 +201,7 @@ private:
     std::vector<std::size_t> all;                         // every recording
     double vmin = 0, calibrated_speed = 0;                // mm/min
     bool two_speeds = false;
+    bool fold_two_speeds = false;  // every leave-one-recording-out fold still holds two speeds
     double last_area = 0;                                 // the located mismatch of the last windows_after()
     // the unaugmented refit (stage 2)
     Model base;
@@ -339,6 +341,13 @@ void Diagnoser::compare_as_given() {
     vmin = *std::min_element(speeds.begin(), speeds.end());
     const double vmax = *std::max_element(speeds.begin(), speeds.end());
     two_speeds = vmax / vmin >= o.speed_ratio_for_rate;
+    fold_two_speeds = two_speeds;
+    for (std::size_t k = 0; k < R && R >= 2; ++k) {
+        double lo = std::numeric_limits<double>::infinity(), hi = 0;
+        for (std::size_t r = 0; r < R; ++r)
+            if (r != k) lo = std::min(lo, speeds[r]), hi = std::max(hi, speeds[r]);
+        fold_two_speeds = fold_two_speeds && hi / lo >= o.speed_ratio_for_rate;
+    }
     // the speed the parameters were calibrated at: the config's, else the fastest recording's
     calibrated_speed = in.nominal_speed_mm_min > 0 ? in.nominal_speed_mm_min : vmax;
 }
@@ -693,9 +702,15 @@ void Diagnoser::fit_candidate(std::size_t ci) {
     cr.remaining_area = base_area > 0 ? last_area / base_area : (last_area > 0 ? 1.0 : 0.0);
     cr.explained_fraction = explained(f.chi2);
     cr.parameters = absolute_scales(intervals(m, ds, all, f.th), ac, bc);
-    if (R >= 2) {
+    if (R >= 2 && (!cand.needs_two_speeds || fold_two_speeds)) {
         cr.cv_error = cv_error(m, f.th);
         cr.cv_error_base = base_cv;
+    } else if (R >= 2) {
+        // Left out, one of the speeds leaves the others at one speed, where the candidate's parameter
+        // cannot be told apart from the calibrated strength (why it is not fitted at one speed): the
+        // held-out prediction then depends only on where the optimiser left that parameter (seed 32,
+        // case 18 of the benchmark: a rate named by ΔBIC -1440 failed it, 19546 against 11556).
+        cr.note = fmt::format("no cross-validation: leaving a recording out leaves recordings at one speed, where {} cannot be fitted", name);
     }
     if (!own.empty()) std::swap(ds, own);
     D.candidates.push_back(cr);
@@ -1011,13 +1026,17 @@ std::string Diagnoser::decide() {
         // specimen scatter in the variance the expectation lies below n by design (the term is
         // conservative), so there the test is not made.
         const bool misfit = n_specimens > 0 || D.base_chi2 > n_eff;
-        const bool cv_ok = R < 2 || b.cv_error < b.cv_error_base;
+        const bool cross_validated = R >= 2 && b.cv_error >= 0;  // not for a two-speed candidate whose folds hold one speed
+        const bool cv_ok = !cross_validated || b.cv_error < b.cv_error_base;
         why = fmt::format("best {}: ΔBIC {:.1f} ({} −{}), runner-up {} at {:.1f} (margin {:.1f}, {} {}), {} residual window(s) left after its "
                           "refit ({:.0f} % of the located mismatch){}{}",
                           b.name, b.delta_bic, strong ? "beyond" : "not beyond", o.decisive_delta_bic,
                           order.size() > 1 ? D.candidates[order[1]].name : "-", runner, margin, distinct ? "beyond" : "not beyond",
                           o.decisive_delta_bic, b.remaining_windows, 100 * b.remaining_area,
-                          R >= 2 ? fmt::format(", leave-one-out χ² {:.1f} vs {:.1f} unaugmented", b.cv_error, b.cv_error_base) : ", one recording: no cross-validation",
+                          cross_validated ? fmt::format(", leave-one-out χ² {:.1f} vs {:.1f} unaugmented", b.cv_error, b.cv_error_base)
+                          : R < 2         ? ", one recording: no cross-validation"
+                          : b.eligible    ? ", " + b.note
+                                          : "",
                           b.eligible ? "" : "; " + b.note);
         if (!misfit)
             why += fmt::format("; the unaugmented refit is at the noise level (χ² {:.1f} against its expectation {:.1f}): no significant "

@@ -15,7 +15,8 @@
 //    1995, 2 ln B > 10), and the runner-up is at least 10 behind the winner (otherwise ambiguous);
 //  * the candidate's refit removes at least 80 % of the located mismatch (|mean residual| x width
 //    summed over the significant windows left by the unaugmented refit): it explains the mismatch;
-//  * with two or more recordings, its leave-one-out prediction error is below the unaugmented one;
+//  * with two or more recordings, its leave-one-out prediction error is below the unaugmented one
+//    (not for rate_dependence where a fold leaves recordings at one speed: it cannot be fitted there);
 //  * rate_dependence needs recordings at two or more speeds (ratio >= 1.5);
 //  * the unaugmented refit's chi-square exceeds its noise expectation (there is a misfit to explain);
 //  * with a fine-structure simulator (the DEM) and the after-run, its ΔBIC stays below -10 with
@@ -129,7 +130,7 @@ struct CandidateResult {
     double signature_score = 0;   ///< cosine of the candidate's predicted change with the residual
     double chi2 = 0, bic = 0, aicc = 0, delta_bic = 0;
     double nrmse_before = 0, nrmse_after = 0;  ///< as given / after its refit (first recording... all pooled)
-    double cv_error = -1, cv_error_base = -1;  ///< leave-one-out chi-square (-1: one recording)
+    double cv_error = -1, cv_error_base = -1;  ///< leave-one-out chi-square (-1: one recording, or a two-speed candidate whose folds leave one speed)
     int remaining_windows = 0;
     /// Share of the unaugmented refit's excess misfit (chi-square above its noise expectation) that
     /// the candidate's refit removes: 1 explains it all, 0 nothing.
