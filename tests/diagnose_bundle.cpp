@@ -6,7 +6,9 @@
 
 #include <doctest/doctest.h>
 
+#include <limits>
 #include <string>
+#include <vector>
 
 using namespace diagnose;
 
@@ -27,9 +29,30 @@ TEST_CASE("bench report: magnitudes within 20 %, split by whether their interval
     BenchCase at_end = named(1.0, 1.25, 1.249, 1.25);        // narrow, but at its range's end: +25 %
     at_end.magnitude_range_low = 0, at_end.magnitude_range_high = 1.25;
     r.cases.push_back(at_end);
+    BenchCase held = named(1.0, 1.67, 1.63, 1.675);  // narrow, but another parameter on its bound: +67 %
+    held.parameter_at_range_end = "scale_displacement";
+    r.cases.push_back(held);
     const std::string rep = r.report();
-    CHECK(rep.find("magnitude within 20 % (where named right): 3/6") != std::string::npos);
-    CHECK(rep.find("(the recordings determine it to 20 %): 2/3; where it is wider: 1/3") != std::string::npos);
+    CHECK(rep.find("magnitude within 20 % (where named right): 3/7") != std::string::npos);
+    CHECK(rep.find("(the recordings determine it to 20 %): 2/3; where it is wider: 1/4") != std::string::npos);
+}
+
+TEST_CASE("parameter_at_range_end: a fit's other parameter on its bound") {
+    // benchmark seed 51, case 5: the compliance's fit with the displacement scale on its lower bound
+    // (0.6 of its centre 0.998; the values as printed); the magnitude itself is not looked at
+    const std::vector<FittedParameter> held{{"compliance_mm_per_N", "mm/N", 0.04462, 0.0436, 0.04474, "profile", 0.0, 0.05},
+                                            {"scale_force", "-", 1.381, 1.38, 1.381, "curvature", 0.6, 1.6},
+                                            {"scale_displacement", "-", 0.5988, 0.5987, 0.5988, "curvature", 0.6 * 0.998, 1.6 * 0.998}};
+    CHECK(parameter_at_range_end(held) == "scale_displacement");
+    std::vector<FittedParameter> free = held;
+    free[2].value = 0.62;  // 2 % of the span inside
+    CHECK(parameter_at_range_end(free).empty());
+    free[0].value = 0.05;  // the magnitude at its end is interval_at_range_end's concern, not this one's
+    CHECK(parameter_at_range_end(free).empty());
+    free[1].value = 1.6;  // the upper end
+    CHECK(parameter_at_range_end(free) == "scale_force");
+    free[1].range_high = std::numeric_limits<double>::infinity();  // an unbounded parameter has no end
+    CHECK(parameter_at_range_end(free).empty());
 }
 
 TEST_CASE("interval_determines: the doc comment's examples and its bounds (estimate / 1.2, estimate / 0.8)") {

@@ -238,6 +238,7 @@ BenchResult run_bench(const BenchOptions& o) {
                 bc.magnitude_ci_high = c.parameters[0].ci_high;
                 bc.magnitude_range_low = c.parameters[0].range_low;
                 bc.magnitude_range_high = c.parameters[0].range_high;
+                bc.parameter_at_range_end = parameter_at_range_end(c.parameters);
             }
         for (const auto& rr : d.recordings) {
             bc.nrmse_before += rr.nrmse_before / d.recordings.size();
@@ -286,10 +287,11 @@ std::string BenchResult::report() const {
                 ++mags;
                 mag_ok += std::abs(err) <= 20;
                 in_ci += c.magnitude_true >= c.magnitude_ci_low && c.magnitude_true <= c.magnitude_ci_high;
-                // where its interval lies within [found / 1.2, found / 0.8], and short of the
-                // range's ends, the recordings determine the magnitude to 20 %: the estimate is
-                // within 20 % of any truth inside it
-                if (interval_determines(c.magnitude_found, c.magnitude_ci_low, c.magnitude_ci_high, 0.2, c.magnitude_range_low,
+                // where its interval lies within [found / 1.2, found / 0.8], short of the range's
+                // ends, and no other parameter of the fit sits on its bound, the recordings determine
+                // the magnitude to 20 %: the estimate is within 20 % of any truth inside it
+                if (c.parameter_at_range_end.empty() &&
+                    interval_determines(c.magnitude_found, c.magnitude_ci_low, c.magnitude_ci_high, 0.2, c.magnitude_range_low,
                                         c.magnitude_range_high)) {
                     ++determined;
                     determined_ok += std::abs(err) <= 20;
@@ -312,7 +314,7 @@ std::string BenchResult::report() const {
     s += fmt::format("no wrong name on out-of-library cases (unexplained or none): {}/{} (target all)\n", out_ok, out);
     s += fmt::format("NRMSE at least halved on concealed cases: {}/{}\n", halved, conc);
     s += fmt::format("magnitude within 20 % (where named right): {}/{}\n", mag_ok, mags);
-    s += fmt::format("  of them, where the 95 % interval lies within -17 %/+25 % of the estimate and short of the range's ends (the recordings determine it to 20 %): {}/{}; "
+    s += fmt::format("  of them, where the 95 % interval lies within -17 %/+25 % of the estimate, short of the range's ends, with no other parameter on its bound (the recordings determine it to 20 %): {}/{}; "
                      "where it is wider: {}/{}\n",
                      determined_ok, determined, mag_ok - determined_ok, mags - determined);
     s += fmt::format("true magnitude inside the fit's 95 % interval (where named right): {}/{}\n", in_ci, mags);

@@ -1149,15 +1149,18 @@ void Diagnoser::profile_winner(const std::string& winner) {
     // how well the recordings determine the magnitude, relative to the estimate
     const FittedParameter& mag = D.parameters.front();
     const double rel_low = mag.value != 0 ? 100 * (mag.ci_low / mag.value - 1) : 0.0, rel_high = mag.value != 0 ? 100 * (mag.ci_high / mag.value - 1) : 0.0;
+    const std::string bound = parameter_at_range_end(D.parameters);
     D.notes.push_back(fmt::format("{}: 95 % interval [{:.4g}, {:.4g}] ({:+.0f} %/{:+.0f} % of the estimate{}) from the profile likelihood, the "
                                   "rest refitted at each value ({} simulated again; chi-square rise {:.3g}: 3.84 x the reduced chi-square "
                                   "{:.3g}); from the curvature alone it was [{:.4g}, {:.4g}]",
                                   mag.name, mag.ci_low, mag.ci_high, rel_low, rel_high,
-                                  interval_determines(mag.value, mag.ci_low, mag.ci_high, 0.2, mag.range_low, mag.range_high)
+                                  interval_at_range_end(mag.ci_low, mag.ci_high, mag.range_low, mag.range_high)
+                                      ? ": it reaches an end of the parameter's range, so the recordings do not determine it"
+                                  : !bound.empty()
+                                      ? fmt::format(": {} sits at an end of its range, which holds the fit, so the recordings do not determine it", bound)
+                                  : interval_determines(mag.value, mag.ci_low, mag.ci_high, 0.2, mag.range_low, mag.range_high)
                                       ? ": the recordings determine it to 20 %"
-                                      : interval_at_range_end(mag.ci_low, mag.ci_high, mag.range_low, mag.range_high)
-                                            ? ": it reaches an end of the parameter's range, so the recordings do not determine it"
-                                            : ": the recordings do not determine it to 20 %",
+                                      : ": the recordings do not determine it to 20 %",
                                   iv.evaluations, iv.threshold, iv.threshold / 3.84, iv.curvature_low, iv.curvature_high));
 }
 
@@ -1245,6 +1248,15 @@ bool Diagnoser::worse_in_full_than_given(const std::string& winner) {
 bool interval_at_range_end(double low, double high, double range_low, double range_high) {
     const double span = std::isfinite(range_high - range_low) ? range_high - range_low : 1.0;
     return low <= range_low + 1e-6 * span || high >= range_high - 1e-6 * span;
+}
+
+std::string parameter_at_range_end(const std::vector<FittedParameter>& ps) {
+    for (std::size_t k = 1; k < ps.size(); ++k) {
+        const FittedParameter& p = ps[k];
+        const double span = p.range_high - p.range_low;
+        if (std::isfinite(span) && span > 0 && (p.value <= p.range_low + 1e-3 * span || p.value >= p.range_high - 1e-3 * span)) return p.name;
+    }
+    return {};
 }
 
 bool interval_determines(double value, double low, double high, double fraction, double range_low, double range_high) {

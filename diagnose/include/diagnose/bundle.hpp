@@ -56,6 +56,7 @@ struct BenchCase {
     double magnitude_ci_low = 0, magnitude_ci_high = 0;  ///< its 95 % interval from the fit
     double magnitude_range_low = -std::numeric_limits<double>::infinity();  ///< the range it was fitted within
     double magnitude_range_high = std::numeric_limits<double>::infinity();
+    std::string parameter_at_range_end;  ///< of the fit's other parameters, one on its bound (parameter_at_range_end)
     double nrmse_before = 0, nrmse_after = 0;
     double noise_percent = 0, sampling_hz = 0;
     int recordings = 1;

@@ -124,6 +124,15 @@ bool interval_determines(double value, double low, double high, double fraction 
                          double range_high = std::numeric_limits<double>::infinity());
 /// Whether [low, high] reaches an end of [range_low, range_high] (within 1e-6 of its span).
 bool interval_at_range_end(double low, double high, double range_low, double range_high);
+/// The name of the first of a fit's parameters after its magnitude (the first) whose value sits at
+/// an end of the range it was fitted within (within 1e-3 of its span); empty where none does. There
+/// the bound, not the recordings, holds the fit, and the magnitude's profile is conditional on that
+/// bound, so its interval does not determine the magnitude (benchmark seed 51, case 5: a compliance
+/// of 0.0267 mm/N found at 0.0446 with the displacement scale on its bound, interval [0.0436, 0.0447]).
+///
+///     parameter_at_range_end({{"compliance_mm_per_N", "mm/N", 0.04, 0.039, 0.041, "profile", 0, 0.05},
+///                             {"scale_displacement", "-", 0.6, 0.59, 0.61, "curvature", 0.6, 1.6}})  // "scale_displacement"
+std::string parameter_at_range_end(const std::vector<FittedParameter>& ps);
 
 struct CandidateResult {
     std::string name;
