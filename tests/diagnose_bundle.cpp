@@ -38,20 +38,20 @@ TEST_CASE("bench report: magnitudes within 20 %, split by whether their interval
 }
 
 TEST_CASE("parameter_at_range_end: a fit's other parameter on its bound") {
-    // benchmark seed 51, case 5: the compliance's fit with the displacement scale on its lower bound
-    // (0.6 of its centre 0.998; the values as printed); the magnitude itself is not looked at
-    const std::vector<FittedParameter> held{{"compliance_mm_per_N", "mm/N", 0.04462, 0.0436, 0.04474, "profile", 0.0, 0.05},
-                                            {"scale_force", "-", 1.381, 1.38, 1.381, "curvature", 0.6, 1.6},
-                                            {"scale_displacement", "-", 0.5988, 0.5987, 0.5988, "curvature", 0.6 * 0.998, 1.6 * 0.998}};
-    CHECK(parameter_at_range_end(held) == "scale_displacement");
+    // benchmark seed 1, case 7 (values as printed): a seating whose toe force sits at its range's
+    // upper end, a quarter of the 41.3 N peak; the magnitude itself is not looked at
+    const std::vector<FittedParameter> held{{"toe_mm", "mm", 0.3823, 0.2342, 0.5192, "profile", 0.0, 3.0},
+                                            {"toe_force_N", "N", 10.32, 10.29, 10.36, "curvature", 0.05, 0.25 * 41.28},
+                                            {"scale_force", "-", 1.106, 1.103, 1.108, "curvature", 0.6, 1.6}};
+    CHECK(parameter_at_range_end(held) == "toe_force_N");
     std::vector<FittedParameter> free = held;
-    free[2].value = 0.62;  // 2 % of the span inside
+    free[1].value = 10.0;  // 3 % of the span inside
     CHECK(parameter_at_range_end(free).empty());
-    free[0].value = 0.05;  // the magnitude at its end is interval_at_range_end's concern, not this one's
+    free[0].value = 3.0;  // the magnitude at its end is interval_at_range_end's concern, not this one's
     CHECK(parameter_at_range_end(free).empty());
-    free[1].value = 1.6;  // the upper end
+    free[2].value = 0.6;  // the lower end
     CHECK(parameter_at_range_end(free) == "scale_force");
-    free[1].range_high = std::numeric_limits<double>::infinity();  // an unbounded parameter has no end
+    free[2].range_low = -std::numeric_limits<double>::infinity();  // an unbounded parameter has no end
     CHECK(parameter_at_range_end(free).empty());
 }
 

@@ -127,11 +127,11 @@ bool interval_at_range_end(double low, double high, double range_low, double ran
 /// The name of the first of a fit's parameters after its magnitude (the first) whose value sits at
 /// an end of the range it was fitted within (within 1e-3 of its span); empty where none does. There
 /// the bound, not the recordings, holds the fit, and the magnitude's profile is conditional on that
-/// bound, so its interval does not determine the magnitude (benchmark seed 51, case 5: a compliance
-/// of 0.0267 mm/N found at 0.0446 with the displacement scale on its bound, interval [0.0436, 0.0447]).
+/// bound, so its interval does not determine the magnitude (benchmark seed 1, case 7: a seating
+/// whose toe force sits at its range's upper end, a quarter of the peak).
 ///
-///     parameter_at_range_end({{"compliance_mm_per_N", "mm/N", 0.04, 0.039, 0.041, "profile", 0, 0.05},
-///                             {"scale_displacement", "-", 0.6, 0.59, 0.61, "curvature", 0.6, 1.6}})  // "scale_displacement"
+///     parameter_at_range_end({{"toe_mm", "mm", 0.38, 0.23, 0.52, "profile", 0, 3},
+///                             {"toe_force_N", "N", 10.32, 10.29, 10.36, "curvature", 0.05, 10.32}})  // "toe_force_N"
 std::string parameter_at_range_end(const std::vector<FittedParameter>& ps);
 
 struct CandidateResult {
