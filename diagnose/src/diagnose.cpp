@@ -341,12 +341,12 @@ void Diagnoser::compare_as_given() {
     vmin = *std::min_element(speeds.begin(), speeds.end());
     const double vmax = *std::max_element(speeds.begin(), speeds.end());
     two_speeds = vmax / vmin >= o.speed_ratio_for_rate;
-    fold_two_speeds = two_speeds;
-    for (std::size_t k = 0; k < R && R >= 2; ++k) {
+    fold_two_speeds = two_speeds && R >= 2;
+    for (std::size_t k = 0; fold_two_speeds && k < R; ++k) {
         double lo = std::numeric_limits<double>::infinity(), hi = 0;
         for (std::size_t r = 0; r < R; ++r)
             if (r != k) lo = std::min(lo, speeds[r]), hi = std::max(hi, speeds[r]);
-        fold_two_speeds = fold_two_speeds && hi / lo >= o.speed_ratio_for_rate;
+        fold_two_speeds = hi / lo >= o.speed_ratio_for_rate;
     }
     // the speed the parameters were calibrated at: the config's, else the fastest recording's
     calibrated_speed = in.nominal_speed_mm_min > 0 ? in.nominal_speed_mm_min : vmax;
