@@ -131,6 +131,27 @@ TEST_CASE("alignment: onset, baseline and noise of a synthetic ramp") {
     CHECK(a.noise.source.find("pre-contact baseline") != std::string::npos);
 }
 
+TEST_CASE("second_difference_sigma: white noise on a line or a parabola, and the bias of bends that change") {
+    // A line has no second differences, a parabola a constant one, which the median takes out: on
+    // 2000 samples of white noise (SD 1.5 N) the MAD estimate recovers the SD in both. Its
+    // relative SE is ~1.2 / sqrt(n) = 2.7 %; 3 SE.
+    std::mt19937_64 g(7);
+    std::normal_distribution<double> e(0.0, 1.5);
+    std::vector<double> line, parabola, bends;
+    for (int i = 0; i < 2000; ++i) {
+        const double noise = e(g), x = i;
+        line.push_back(3.0 + 0.25 * x + noise);
+        parabola.push_back(3.0 + 1.0 * x * x + noise);                          // d2 = 2 N everywhere
+        bends.push_back(3.0 + (i < 1000 ? 1.0 : -1.0) * (x - 1000) * (x - 1000) + noise);  // d2 = +2 N, then -2 N
+    }
+    CHECK(second_difference_sigma(line) == doctest::Approx(1.5).epsilon(0.08));
+    CHECK(second_difference_sigma(parabola) == doctest::Approx(1.5).epsilon(0.08));
+    // Bends that change sign are read as noise: d2 ~ N(+-2, 6 x 1.5^2), an SD of sqrt(1.5^2 + 2^2 / 6)
+    // = 1.71 N; a coarse recording's toe, peak and drop do the same (docs/DIAGNOSE.md, Noise).
+    CHECK(second_difference_sigma(bends) > 1.6);
+    CHECK(second_difference_sigma({1.0, 2.0, 3.0, 4.0, 5.0, 6.0}) == 0.0);  // fewer than 5 differences: no estimate
+}
+
 TEST_CASE("residual windows: none in pure noise, one located offset") {
     std::mt19937_64 g(11);
     std::normal_distribution<double> e(0.0, 0.2);

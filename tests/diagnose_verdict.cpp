@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdint>
 #include <numbers>
+#include <random>
 #include <set>
 
 using namespace diagnose;
@@ -173,8 +174,16 @@ TEST_CASE("no name where the unaugmented refit is at the noise level (benchmark 
 // every value stayed in its valley, and the interval [0.0344, 0.0477] missed the truth. From three
 // starts chosen after simulating (docs/DIAGNOSE.md, "three starts at each value") the profile finds
 // the valley near the as-given scales: its minimum is at 0.0260. Fails with one start per value.
+// Measured with each recording's own noise SD (BenchOptions::recording_noise): taken again from the
+// refit's residual, one recording's SD falls from 0.632 to 0.584 N (the two at 0.745 of the truth on
+// average), and the profile's minimum is at 0.0335 (+29 %, interval [0.0311, 0.0470]): the case then
+// no longer shows what the starts do.
 TEST_CASE("the profile's starts reach the simulator's valley (benchmark seed 11, case 3)") {
-    const BenchCase c = bench_case(11, 3);
+    BenchOptions o;
+    o.seed = 11;
+    o.only_case = 3;
+    o.recording_noise = true;
+    const BenchCase c = run_bench(o).cases.at(0);
     REQUIRE(c.truth == "machine_compliance");
     CHECK(c.verdict == "machine_compliance");
     CHECK(c.magnitude_true == doctest::Approx(0.02599).epsilon(0.001).scale(0));  // the case as the full run draws it
@@ -259,6 +268,40 @@ static Options one_candidate(const std::string& name) {
     o.rerun = false;
     o.candidates = {name};
     return o;
+}
+
+TEST_CASE("coarse sampling: the noise SD from the unaugmented refit's residual, not from the recording's bends") {
+    // 24 recordings at 20 Hz and 240 mm/min (2 % white noise, a 0.4 mm pre-contact travel: 2 samples,
+    // too few for the baseline), of stand-in specimens whose stiffness, strength and contact lie
+    // +-10 % off the nominal the simulation uses. The truth is the SD added. The recording's own
+    // second differences (the estimate before) read its toe, peak and drop as noise (1.09 here;
+    // 1.17 over 200 recordings of all kinds, docs/DIAGNOSE.md, Noise). Each recording's ratio
+    // scatters by ~0.2 (40 samples), the mean of 24 by ~0.04; measured 0.956.
+    std::mt19937_64 g(20261219);
+    std::uniform_real_distribution<double> U(0.9, 1.1);
+    double sum_used = 0, sum_own = 0;
+    const int K = 24;
+    int from_refit = 0;  // recordings whose SD came from the refit's residual (lower than their own)
+    Options o = one_candidate("seating_offset");
+    o.profile_interval = false;
+    for (int k = 0; k < K; ++k) {
+        BundleParams t;
+        t.stiffness_N_mm *= U(g), t.break_mm *= U(g), t.contact_N_mm15 *= U(g);
+        const double truth = 0.02 * bundle_curve(t, 240).peak_force_N();
+        Inputs in;
+        in.simulator = bundle_simulator(BundleParams{});
+        in.nominal_speed_mm_min = 240;
+        in.recordings.push_back(parse_recording(synthetic_recording_csv(t, 240, 2.0, 20, 0.5, 0.4, 1000 + k, "noise test"), "noise20Hz"));
+        const Diagnosis d = diagnose::diagnose(o, in);
+        from_refit += d.recordings[0].aligned.noise.source.find("refit's residual") != std::string::npos;
+        sum_used += d.recordings[0].aligned.noise.sigma_N / truth;
+        sum_own += second_difference_sigma(in.recordings[0].force_N) / truth;
+    }
+    MESSAGE("noise SD / truth at 20 Hz: from the residual ", sum_used / K, ", from the recording itself ", sum_own / K, "; ", from_refit,
+            " of ", K, " from the refit's residual");
+    CHECK(from_refit > K / 2);  // the residual's SD is the lower in most (measured: 20 of 24)
+    CHECK(sum_own / K > 1.07);  // the bias the residual removes (so the check below can fail)
+    CHECK(std::abs(sum_used / K - 1.0) < 0.07);
 }
 
 TEST_CASE("re-centring: calibrated parameters 20 % off and a softening, both recovered") {

@@ -310,6 +310,9 @@ void register_diagnose(CLI::App& app) {
     bd->add_flag("--quick", b->quick, "Fewer fit starts");
     bd->add_flag("--verbose", b->verbose, "Each case's verdict, evidence and candidate table on stderr");
     bd->add_flag("--curvature-intervals", b->curvature_intervals, "As calibrate diagnose --curvature-intervals (to measure what the profile gains)");
+    bd->add_flag("--recording-noise", b->recording_noise,
+                 "Each recording's noise SD from the recording alone, not taken again from the unaugmented refit's residual "
+                 "(to measure what that changes; see docs/DIAGNOSE.md, Noise)");
     bd->add_option("--case", b->only_case, "Diagnose this case alone, as in the full run of the seed (with --verbose: to look into one)")
         ->check(CLI::PositiveNumber);
     bd->callback([b]() { fmt::print("{}", diagnose::run_bench(*b).report()); });

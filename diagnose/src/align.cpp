@@ -29,17 +29,16 @@ double z_upper(double p) {
     return 0.5 * (lo + hi);
 }
 
-/// Robust SD of white noise from second differences: d2 = e[i+1] - 2e[i] + e[i-1] has variance 6 s^2.
-double sigma_from_second_differences(const std::vector<double>& f, std::size_t from, std::size_t to) {
+}  // namespace
+
+double second_difference_sigma(const std::vector<double>& f) {
     std::vector<double> d;
-    for (std::size_t i = from + 1; i + 1 < to; ++i) d.push_back(f[i + 1] - 2 * f[i] + f[i - 1]);
+    for (std::size_t i = 1; i + 1 < f.size(); ++i) d.push_back(f[i + 1] - 2 * f[i] + f[i - 1]);
     if (d.size() < 5) return 0;
     const double med = median(d);
     for (auto& x : d) x = std::abs(x - med);
     return 1.4826 * median(d) / std::sqrt(6.0);
 }
-
-}  // namespace
 
 void AlignOptions::validate() const {
     auto bad = [](const char* k, double v, const char* why) {
@@ -102,9 +101,10 @@ AlignedRecording align_recording(const Recording& r, const AlignOptions& o) {
         noise.sigma_N = std::sqrt(ss / std::max<double>(1, nb - 2));
         noise.rho1 = ss > 0 ? c1 / ss : 0;
         noise.samples = nb;
+        noise.from_baseline = true;
         noise.source = fmt::format("pre-contact baseline ({} samples)", nb);
     } else {
-        noise.sigma_N = sigma_from_second_differences(f, 0, n);
+        noise.sigma_N = second_difference_sigma(f);
         noise.rho1 = 0;
         noise.samples = n;
         noise.source = "second differences of the whole recording (pre-contact baseline too short)";

@@ -201,16 +201,19 @@ BenchResult run_bench(const BenchOptions& o) {
         Inputs in;
         in.simulator = bundle_simulator(nominal);
         in.nominal_speed_mm_min = 240.0;  // the speed the nominal parameters stand for
+        std::vector<double> noise_sd_N;   // the noise added to each recording
         for (int r = 0; r < nrec; ++r) {
             const double speed = (kind == "rate_dependence" || (nrec == 2 && U(g) < 0.5)) ? (r == 0 ? 240.0 : 60.0) : 240.0;
             const std::string csv = synthetic_recording_csv(t, speed, noise, hz, uni(-2, 2), uni(0.2, 0.6), o.seed * 1000 + case_no * 10 + r,
                                                             "benchmark case " + kind);
             in.recordings.push_back(parse_recording(csv, fmt::format("bench{}_{}", case_no, r)));
+            noise_sd_N.push_back(noise / 100.0 * bundle_curve(t, speed).peak_force_N());
         }
         Options opt;
         opt.starts = o.quick ? 2 : 4;
         opt.max_evaluations = o.quick ? 600 : 1500;
         opt.profile_interval = !o.curvature_intervals;
+        opt.refit_noise = !o.recording_noise;
         const Diagnosis d = diagnose(opt, in);
         if (o.verbose) {
             fmt::print(stderr, "case {} {}: {} — {}\n", case_no, kind, d.verdict, d.evidence);
@@ -246,6 +249,8 @@ BenchResult run_bench(const BenchOptions& o) {
         }
         bc.noise_percent = noise;
         bc.sampling_hz = hz;
+        for (std::size_t r = 0; r < d.recordings.size(); ++r)
+            bc.noise_sd_ratio += d.recordings[r].aligned.noise.sigma_N / noise_sd_N[r] / d.recordings.size();
         bc.recordings = nrec;
         res.cases.push_back(bc);
     }
@@ -318,6 +323,22 @@ std::string BenchResult::report() const {
                      "where it is wider: {}/{}\n",
                      determined_ok, determined, mag_ok - determined_ok, mags - determined);
     s += fmt::format("true magnitude inside the fit's 95 % interval (where named right): {}/{}\n", in_ci, mags);
+    {
+        // the noise SD the diagnosis used against the one added, by sampling rate: an SD too high
+        // shrinks every χ² by its square (docs/DIAGNOSE.md, Noise)
+        const double edges[] = {20, 30, 50, 80, 200, 501};
+        s += "noise SD estimated / added, by sampling rate:";
+        for (int b = 0; b + 1 < 6; ++b) {
+            double sum = 0, ss = 0;
+            int n = 0;
+            for (const auto& c : cases)
+                if (c.sampling_hz >= edges[b] && c.sampling_hz < edges[b + 1] && c.noise_sd_ratio > 0) sum += c.noise_sd_ratio, ss += c.noise_sd_ratio * c.noise_sd_ratio, ++n;
+            if (n == 0) continue;
+            const double mean = sum / n, sd = n > 1 ? std::sqrt(std::max(0.0, (ss - n * mean * mean) / (n - 1))) : 0.0;
+            s += fmt::format(" {:.0f}–{:.0f} Hz {:.3f} ± {:.3f} ({} cases);", edges[b], edges[b + 1] - (b == 4 ? 1 : 0), mean, sd, n);
+        }
+        s += "\n";
+    }
     s += fmt::format("wall time {:.1f} s\n", wall_s);
     return s;
 }

@@ -97,6 +97,13 @@ void check_scales(const AlignedRecording& a, const dem::Curve& sim, const Option
 
 namespace {
 
+// A recording's weight (efficiency / sigma^2) and the SE of its baseline (the median of its
+// pre-contact samples: 1.2533 sigma / sqrt(n x efficiency)) from its noise.
+void set_noise_weights(Data& d, const AlignedRecording& a) {
+    d.baseline_se_N = 1.2533 * a.noise.sigma_N / std::sqrt(std::max<double>(1, static_cast<double>(a.baseline_samples) * d.eff));
+    d.w = d.eff / (a.noise.sigma_N * a.noise.sigma_N);
+}
+
 // the located mismatch as an area: sum over windows of |mean residual| x width, N mm, relative to
 // the recording's peak (so recordings weigh alike)
 double area_of(const std::vector<Window>& ws, double peak) {
@@ -160,6 +167,7 @@ public:
 
 private:
     std::vector<Data> centred_data(double a, double b) const;
+    bool noise_from_refit_residual(const Fit& f);
     int windows_after(const Model& m, const std::vector<double>& th, std::vector<RecordingResult>* store);
     double pooled_nrmse(const Model& m, const std::vector<double>& th) const;
     void ic(double chi2, std::size_t k, double& bic, double& aicc) const;
@@ -298,8 +306,7 @@ void Diagnoser::compare_as_given() {
             }
         }
         d.eff = a.noise.efficiency();
-        d.baseline_se_N = 1.2533 * a.noise.sigma_N / std::sqrt(std::max<double>(1, static_cast<double>(a.baseline_samples) * d.eff));
-        d.w = d.eff / (a.noise.sigma_N * a.noise.sigma_N);
+        set_noise_weights(d, a);
         RecordingResult& rr = D.recordings[r];
         rr.aligned = a;
         rr.sim_before_N = interpolate(d.sim.x_mm, d.sim.force_N, d.grid);
@@ -440,6 +447,45 @@ double Diagnoser::cv_error(const Model& m, const std::vector<double>& anchor) co
     return total;
 }
 
+// Where the baseline is too short for the noise, its SD came from the recording's own second
+// differences, which read the curve's bends as noise where the sampling is coarse: 17 % high at
+// 20 Hz and 240 mm/min (docs/DIAGNOSE.md, Noise), which shrinks every χ² by a quarter and with it
+// the power to name anything. The residual of the unaugmented refit f has the bends taken out as
+// far as the model has them. Both estimates carry the same noise and each only adds the curve's
+// bends or the misfit's, so the lower stands. Not where the simulation carries fine structure: its
+// own bond breaks would be read as the recording's noise. Returns whether any SD changed (the
+// weights, the as-given windows and the baseline range then follow it, and the caller refits).
+bool Diagnoser::noise_from_refit_residual(const Fit& f) {
+    if (!o.refit_noise || in.simulator.fine_structure) return false;
+    bool changed = false;
+    for (std::size_t r = 0; r < R; ++r) {
+        AlignedRecording& a = aligned[r];
+        if (a.noise.from_baseline) continue;
+        const std::vector<double> p = base.predict(ds[r], r, f.th);
+        std::vector<double> res(p.size());
+        for (std::size_t i = 0; i < p.size(); ++i) res[i] = ds[r].y[i] - p[i];
+        const double sigma = second_difference_sigma(res);
+        if (!(sigma > 0 && sigma < a.noise.sigma_N)) continue;
+        D.notes.push_back(fmt::format("{}: noise SD {:.4g} N from the second differences of the unaugmented refit's residual (of the "
+                                      "recording itself: {:.4g} N; its pre-contact baseline is too short)",
+                                      a.source, sigma, a.noise.sigma_N));
+        a.noise.sigma_N = sigma;
+        a.noise.source = "second differences of the unaugmented refit's residual (pre-contact baseline too short)";
+        for (std::vector<Data>* v : {&ds, &ds_given}) set_noise_weights((*v)[r], a);
+        RecordingResult& rr = D.recordings[r];
+        rr.aligned.noise = a.noise;
+        rr.windows = residual_windows(ds[r].grid, rr.residual_before_N, a.noise, phases_of(ds[r].grid, ds[r].y), o.align,
+                                      ds[r].vm.empty() ? nullptr : &ds[r].vm);
+        changed = true;
+    }
+    if (changed) {
+        base_range = 0;
+        for (const auto& d : ds) base_range = std::max(base_range, 4.0 * d.a->noise.sigma_N);
+        base = model_of(nullptr, nullptr);
+    }
+    return changed;
+}
+
 void Diagnoser::refit_unaugmented() {
     base = model_of(nullptr, nullptr);
     const std::vector<bool> free_base(base.specs().size(), true);
@@ -454,6 +500,10 @@ void Diagnoser::refit_unaugmented() {
         }
     for (auto& st : peak_starts(base, ds, default_theta(base))) base_starts.push_back(st);
     bf = minimise(base, ds, all, default_theta(base), free_base, base_starts, o.max_evaluations);
+    if (noise_from_refit_residual(bf)) {
+        base_starts.push_back(bf.th);
+        bf = minimise(base, ds, all, default_theta(base), free_base, base_starts, o.max_evaluations);
+    }
     const Fit bf_given = bf;  // the unaugmented refit on the as-given simulation
     // Re-centring. The fit moves the simulated curve by similarity (x b, F a), which is exact only for
     // a self-similar model: the DEM's geometry (the straw wall the blade crosses) does not scale with

@@ -32,7 +32,8 @@ struct Noise {
     double sigma_N = 0;   ///< SD of the measurement noise
     double rho1 = 0;      ///< lag-1 autocorrelation (filtering in the machine), 0 when unknown
     std::size_t samples = 0;
-    std::string source;   ///< "pre-contact baseline (N samples)" or "second differences"
+    std::string source;   ///< "pre-contact baseline (N samples)" or "second differences ..."
+    bool from_baseline = false;  ///< from the pre-contact baseline (else from second differences)
     /// Effective samples per sample for an AR(1) noise: (1 - rho) / (1 + rho), in [0.05, 1].
     double efficiency() const;
 };
@@ -55,6 +56,14 @@ struct AlignedRecording {
 
 /// Throws RecordingError when the recording never reaches contact.
 AlignedRecording align_recording(const Recording& r, const AlignOptions& o = {});
+
+/// Robust SD of white noise from second differences: d2 = e[i+1] - 2e[i] + e[i-1] has variance
+/// 6 s^2, and the MAD of d2 over sqrt(6) estimates s. 0 with fewer than 5 differences. Of a
+/// recording's own samples it is biased high at a coarse sampling, where the curve's bends (toe,
+/// peak, drop) are a large share of the differences; of its residual against a smooth simulation
+/// of the same test, whose bends take out the recording's, much less (docs/DIAGNOSE.md, Noise).
+///   double s = diagnose::second_difference_sigma(residual_N);
+double second_difference_sigma(const std::vector<double>& f);
 
 /// Linear interpolation of (x, y) at the points of `at` (x made non-decreasing; outside: end values).
 std::vector<double> interpolate(const std::vector<double>& x, const std::vector<double>& y, const std::vector<double>& at);

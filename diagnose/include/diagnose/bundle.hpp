@@ -49,6 +49,7 @@ struct BenchOptions {
     bool verbose = false; ///< each case's verdict, evidence and candidate table on stderr
     int only_case = 0;    ///< > 0: diagnose this case alone (its recordings as in the full run of the seed)
     bool curvature_intervals = false;  ///< Options::profile_interval off: the estimate and interval of the similarity fit
+    bool recording_noise = false;      ///< Options::refit_noise off: the noise SD from each recording alone
 };
 struct BenchCase {
     std::string truth, verdict;
@@ -59,6 +60,7 @@ struct BenchCase {
     std::string parameter_at_range_end;  ///< of the fit's other parameters, one on its bound (parameter_at_range_end)
     double nrmse_before = 0, nrmse_after = 0;
     double noise_percent = 0, sampling_hz = 0;
+    double noise_sd_ratio = 0;  ///< the diagnosis's noise SD over the one added, mean over the recordings
     int recordings = 1;
 };
 struct BenchResult {

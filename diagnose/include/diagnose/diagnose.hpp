@@ -86,6 +86,11 @@ struct Options {
     /// The winner's magnitude gets a profile-likelihood interval on curves simulated again at each
     /// profiled value (a few simulations per speed); false: the curvature of chi-square alone.
     bool profile_interval = true;
+    /// Where a recording's pre-contact baseline is too short for its noise SD, and the simulation
+    /// has no fine structure: the SD is taken again from the second differences of the unaugmented
+    /// refit's residual where that is lower than the recording's own, which read the curve's bends
+    /// as noise at a coarse sampling (docs/DIAGNOSE.md, Noise). false: the recording's own.
+    bool refit_noise = true;
     /// Other specimens simulated per speed (where the simulator can make them): their pointwise
     /// scatter is the model's specimen-to-specimen variance, added to the noise's (a recording is
     /// another specimen than the simulated one). 0 (the default): the noise alone. See
