@@ -149,8 +149,14 @@ static BenchCase bench_case(std::uint64_t seed, int only_case) {
 // value 0.3823 lies outside the profile's interval, whose minimum is at 0.4435; but the full
 // simulation there fits worse (chi-square 173.0 against 172.5 at the fit's value), so the move is not
 // kept (docs/DIAGNOSE.md, "the move is verified"). Without that check the estimate would be 0.4435.
+// The refit-in-full check no longer names this seating (ΔBIC -2.2 refitted in full; docs/DIAGNOSE.md,
+// verdict rules), so the profile is reached with that check off, as before it.
 TEST_CASE("a profile move that the full simulation does not confirm is not kept (benchmark seed 1, case 7)") {
-    const BenchCase c = bench_case(1, 7);
+    BenchOptions o;
+    o.seed = 1;
+    o.only_case = 7;
+    o.no_refit_in_full = true;
+    const BenchCase c = run_bench(o).cases.at(0);
     REQUIRE(c.truth == "seating_offset");
     CHECK(c.verdict == "seating_offset");
     CHECK(c.magnitude_true == doctest::Approx(0.4363).epsilon(0.001).scale(0));  // the case as the full run draws it
@@ -222,6 +228,29 @@ TEST_CASE("a winner whose full simulation fits worse than the simulation as give
     // the as-given NRMSE of that run, printed 0.1030 (0.2 % allows its digits): the same case
     CHECK(c.nrmse_before == doctest::Approx(0.1030).epsilon(0.002).scale(0));
     CHECK(c.nrmse_after < c.nrmse_before);  // the after curves shown fit better than before
+}
+
+// Case 33 of the benchmark's seed 61 (a fresh seed): a null, two recordings at 491 Hz with 2 % noise,
+// the true blade contact 6.4 % below nominal. The fits move the contact along a linear sensitivity,
+// and the Hertz contact is not linear in its stiffness: a compliance of 0.0016 mm/N took up that
+// error at ΔBIC -94.3, 65.8 ahead, with no window left and a lower leave-one-out χ², and was named.
+// Simulated again at all of their calibrated parameters and refitted there (docs/DIAGNOSE.md,
+// verdict rules), the compliance's χ² is 4621.3 and the unaugmented refit's 4618.8: not named.
+TEST_CASE("a winner that only takes up the linear sensitivities' error is not named (benchmark seed 61, case 33)") {
+    BenchOptions o;
+    o.seed = 61;
+    o.only_case = 33;
+    SUBCASE("with the check") {
+        const BenchCase c = run_bench(o).cases.at(0);
+        REQUIRE(c.truth == "none");
+        CHECK((c.verdict == "none" || c.verdict == "unexplained"));  // measured: none
+    }
+    SUBCASE("without it, the compliance is named") {
+        o.no_refit_in_full = true;
+        const BenchCase c = run_bench(o).cases.at(0);
+        REQUIRE(c.truth == "none");
+        CHECK(c.verdict == "machine_compliance");
+    }
 }
 
 // Case 18 of the benchmark's seed 32: a rate sensitivity of 0.106, two recordings (240 and 60 mm/min)

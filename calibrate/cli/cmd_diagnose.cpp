@@ -313,6 +313,9 @@ void register_diagnose(CLI::App& app) {
     bd->add_flag("--recording-noise", b->recording_noise,
                  "Each recording's noise SD from the recording alone, not taken again from the unaugmented refit's residual "
                  "(to measure what that changes; see docs/DIAGNOSE.md, Noise)");
+    bd->add_flag("--no-refit-in-full", b->no_refit_in_full,
+                 "Name a winner without simulating it and the unaugmented refit again at all of their calibrated parameters "
+                 "(to measure what that check changes; see docs/DIAGNOSE.md, Verdict rules)");
     bd->add_option("--case", b->only_case, "Diagnose this case alone, as in the full run of the seed (with --verbose: to look into one)")
         ->check(CLI::PositiveNumber);
     bd->callback([b]() { fmt::print("{}", diagnose::run_bench(*b).report()); });

@@ -214,6 +214,7 @@ BenchResult run_bench(const BenchOptions& o) {
         opt.max_evaluations = o.quick ? 600 : 1500;
         opt.profile_interval = !o.curvature_intervals;
         opt.refit_noise = !o.recording_noise;
+        opt.refit_in_full = !o.no_refit_in_full;
         const Diagnosis d = diagnose(opt, in);
         if (o.verbose) {
             fmt::print(stderr, "case {} {}: {} — {}\n", case_no, kind, d.verdict, d.evidence);

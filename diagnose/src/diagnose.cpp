@@ -152,6 +152,11 @@ public:
     /// by the decisive ΔBIC; otherwise the verdict is `unexplained` (or `none`). Returns the winner,
     /// or empty where it was not confirmed.
     std::string confirm_by_full_simulation(const std::string& winner);
+    /// 4c. Without fine structure (Options::rerun, Options::refit_in_full): the winner and the
+    /// unaugmented refit each simulated again at all of their calibrated parameters (the scales and
+    /// the further factors' relative changes) and refitted there; the winner must still be decisive.
+    /// Returns the winner, or empty where it was not confirmed.
+    std::string confirm_by_refit_in_full(const std::string& winner);
     /// 5. The winner's magnitude and its 95 % interval from the profile on simulated curves.
     void profile_winner(const std::string& winner);
     /// Marks where the notes on the named winner begin (before stage 5).
@@ -166,7 +171,8 @@ public:
     Diagnosis take() { return std::move(D); }
 
 private:
-    std::vector<Data> centred_data(double a, double b) const;
+    std::vector<Data> centred_data(double a, double b, const std::vector<double>& relative_changes = {}) const;
+    double refit_in_full(const Candidate* cand, std::size_t ci, const std::vector<double>& th, std::pair<double, double> centre) const;
     bool noise_from_refit_residual(const Fit& f);
     int windows_after(const Model& m, const std::vector<double>& th, std::vector<RecordingResult>* store);
     double pooled_nrmse(const Model& m, const std::vector<double>& th) const;
@@ -176,7 +182,7 @@ private:
     void demote(const std::string& winner, const std::string& row_note, const std::string& reason);
     double cv_error(const Model& m, const std::vector<double>& anchor) const;
     std::map<double, std::vector<CurveXY>> grid_curves(const Candidate& cand, const std::vector<double>& values, double a, double b,
-                                                       const std::vector<Data>& data) const;
+                                                       const std::vector<Data>& data, const Physics& further = {}) const;
     void fit_candidate(std::size_t ci);
     EngineGrid& build_grid(std::size_t ci, const Candidate& cand);
     double signature_score(const Model& m, const std::vector<double>& anchor) const;
@@ -361,19 +367,29 @@ void Diagnoser::compare_as_given() {
 
 // The model a refit moves from: the simulation at scales (a, b) of the calibrated parameters and,
 // per further calibrated parameter, the change for +10 % of it there (one simulation per parameter
-// and speed). First (1, 1): the parameters as given.
-std::vector<Data> Diagnoser::centred_data(double a, double b) const {
+// and speed). First (1, 1): the parameters as given. With relative_changes (one per further
+// parameter) the centre carries them too, and each sensitivity is the change for a further +0.1 of
+// its relative change: a fit from there moves them by offsets from the centre.
+std::vector<Data> Diagnoser::centred_data(double a, double b, const std::vector<double>& relative_changes) const {
     std::vector<Data> out = ds;
     std::map<double, CurveXY> curve;
     std::map<std::pair<double, std::size_t>, CurveXY> pert;
+    const auto& names_j = in.simulator.sensitivities;
+    Physics centre;
+    for (std::size_t j = 0; j < relative_changes.size() && j < names_j.size(); ++j) centre.emplace_back(names_j[j], relative_changes[j]);
+    const bool as_given_shape = centre.empty();
     for (std::size_t r = 0; r < R; ++r) {
         const double v = speeds[r];
-        if (!curve.count(v)) curve[v] = a == 1.0 && b == 1.0 ? to_xy(sims.at(v)) : to_xy(in.simulator.run(v, a, b, {}));
+        if (!curve.count(v))
+            curve[v] = a == 1.0 && b == 1.0 && as_given_shape ? to_xy(sims.at(v)) : to_xy(in.simulator.run(v, a, b, centre));
         out[r].sim = curve.at(v);
         out[r].dF.clear();
-        for (std::size_t j = 0; j < in.simulator.sensitivities.size(); ++j) {
+        for (std::size_t j = 0; j < names_j.size(); ++j) {
             const auto key = std::make_pair(v, j);
-            if (!pert.count(key)) pert[key] = to_xy(in.simulator.run(v, a, b, {{in.simulator.sensitivities[j], kSensitivityStep}}));
+            Physics stepped = centre;
+            if (j < stepped.size()) stepped[j].second += kSensitivityStep;
+            else stepped.emplace_back(names_j[j], kSensitivityStep);
+            if (!pert.count(key)) pert[key] = to_xy(in.simulator.run(v, a, b, stepped));
             std::vector<double> f = interpolate(pert[key].x_mm, pert[key].force_N, out[r].sim.x_mm);
             for (std::size_t i = 0; i < f.size(); ++i) f[i] -= out[r].sim.force_N[i];
             out[r].dF.push_back(std::move(f));
@@ -558,13 +574,20 @@ void Diagnoser::fit_candidates() {
 // An engine candidate's grid: per speed, the simulation at each of its values at scales (a, b);
 // value 0 (the physics off) is the base simulation there, data[r].sim
 std::map<double, std::vector<CurveXY>> Diagnoser::grid_curves(const Candidate& cand, const std::vector<double>& values, double a, double b,
-                                                                const std::vector<Data>& data) const {
+                                                                const std::vector<Data>& data, const Physics& further) const {
     std::map<double, std::vector<CurveXY>> by_speed;
     for (std::size_t r = 0; r < R; ++r) {
         if (by_speed.count(speeds[r])) continue;
         auto& curves = by_speed[speeds[r]];
-        for (double value : values)
-            curves.push_back(value == 0.0 ? data[r].sim : to_xy(in.simulator.run(speeds[r], a, b, cand.engine(&value, vmin, calibrated_speed))));
+        for (double value : values) {
+            if (value == 0.0) {
+                curves.push_back(data[r].sim);
+                continue;
+            }
+            Physics physics = cand.engine(&value, vmin, calibrated_speed);
+            physics.insert(physics.end(), further.begin(), further.end());
+            curves.push_back(to_xy(in.simulator.run(speeds[r], a, b, physics)));
+        }
     }
     return by_speed;
 }
@@ -1148,6 +1171,76 @@ std::string Diagnoser::confirm_by_full_simulation(const std::string& winner) {
     return {};
 }
 
+// The chi-square of a fit th of `cand` (nullptr: the unaugmented model) refitted after simulating
+// again at all of its calibrated parameters: its centre times its scales, and the further factors'
+// relative changes, which the fits move along linear sensitivities taken at the centre (an engine
+// candidate: its grid simulated again there too). The starts are the fit itself, now the centre;
+// repeated from each refit until chi-square gains less than 1, in at most kRefitInFullRounds rounds.
+// The relative changes stay within the fits' range of +-30 % of the calibrated values.
+constexpr int kRefitInFullRounds = 4;
+
+double Diagnoser::refit_in_full(const Candidate* cand, std::size_t ci, const std::vector<double>& th, std::pair<double, double> centre) const {
+    const bool engine = cand && cand->acts_in_engine();
+    Model m = model_of(cand, engine ? &grids[ci] : nullptr);
+    double na = centre.first, nb = centre.second;
+    std::vector<double> rel(m.S(), 0.0), cur = th;
+    double best = std::numeric_limits<double>::infinity();
+    EngineGrid g;
+    // Each round moves the centre to the last refit and refits from there; a linear sensitivity is
+    // accurate only near its centre, so a large move takes a few rounds (kRefitInFullRounds).
+    for (int round = 0; round < kRefitInFullRounds; ++round) {
+        na *= cur[0], nb *= cur[1];
+        for (std::size_t j = 0; j < m.S(); ++j) rel[j] += cur[m.sens0() + j];
+        const std::vector<Data> nd = centred_data(na, nb, rel);
+        m.sens_centre = rel;
+        if (engine) {
+            g = grids[ci];
+            Physics further;
+            for (std::size_t j = 0; j < m.S(); ++j) further.emplace_back(in.simulator.sensitivities[j], rel[j]);
+            const auto by_speed = grid_curves(*cand, g.values, na, nb, nd, further);
+            for (std::size_t r = 0; r < R; ++r)
+                for (std::size_t k = 0; k < g.values.size(); ++k) g.shapes[r][k] = EngineGrid::shape_of(by_speed.at(speeds[r])[k], xi_reach[r]);
+            m.grid = &g;
+        }
+        std::vector<double> start = cur;
+        start[0] = start[1] = 1.0;
+        for (std::size_t j = 0; j < m.S(); ++j) start[m.sens0() + j] = 0.0;
+        // and from the further parameters as calibrated: the fit may hold them where only the linear
+        // sensitivities' error made that a minimum
+        std::vector<double> calibrated = start;
+        for (std::size_t j = 0; j < m.S(); ++j) calibrated[m.sens0() + j] = -rel[j];
+        const Fit f = minimise(m, nd, all, start, std::vector<bool>(m.specs().size(), true), {start, calibrated}, o.max_evaluations);
+        const bool settled = !(f.chi2 < best - 1.0);
+        best = std::min(best, f.chi2);
+        if (settled) break;
+        cur = f.th;
+    }
+    return best;
+}
+
+std::string Diagnoser::confirm_by_refit_in_full(const std::string& winner) {
+    // The fits move the further calibrated parameters (the stand-in's blade contact) along linear
+    // sensitivities, and a Hertz contact is not linear in its stiffness: on two benchmark nulls at
+    // 416 and 491 Hz (seeds 52 and 61) a series compliance of 0.0014-0.0016 mm/N took up the linear
+    // term's error at ΔBIC -373 and -94, no window left (docs/DIAGNOSE.md). Simulated again at all of
+    // their parameters and refitted there, both fits lose that error, and the winner must stay
+    // decisive: the same parameter counts, so ΔBIC moves by the two chi-square changes.
+    const std::size_t wi = std::find(names.begin(), names.end(), winner) - names.begin();
+    const Candidate& wc = candidate(winner);
+    const double chi2_winner = refit_in_full(&wc, wi, fits[wi].th, centres[wi]);
+    const double chi2_base = refit_in_full(nullptr, 0, bf.th, {a0, b0});
+    const double full_delta = D.candidates[wi].delta_bic + (chi2_winner - fits[wi].chi2) - (chi2_base - bf.chi2);
+    const std::string how = fmt::format("simulated again at all of their calibrated parameters and refitted (χ² {:.1f} for {}, {:.1f} unaugmented; "
+                                        "the fits' {:.1f} and {:.1f}), its ΔBIC is {:.1f}",
+                                        chi2_winner, winner, chi2_base, fits[wi].chi2, bf.chi2, full_delta);
+    if (full_delta < -o.decisive_delta_bic) {
+        D.evidence += "; confirmed when " + how;
+        return winner;
+    }
+    demote(winner, fmt::format("not confirmed when {}", how), fmt::format("not confirmed when {} (not beyond −{})", how, o.decisive_delta_bic));
+    return {};
+}
+
 void Diagnoser::profile_winner(const std::string& winner) {
     const std::size_t wi = std::find(names.begin(), names.end(), winner) - names.begin();
     const Candidate& wc = candidate(winner);
@@ -1325,6 +1418,7 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
     run.fit_candidates();
     std::string winner = run.decide();
     if (!winner.empty() && o.rerun && in.simulator.fine_structure) winner = run.confirm_by_full_simulation(winner);
+    else if (!winner.empty() && o.rerun && o.refit_in_full) winner = run.confirm_by_refit_in_full(winner);
     run.mark_verdict_notes();
     if (!winner.empty() && o.profile_interval) run.profile_winner(winner);
     run.after_curves(winner);

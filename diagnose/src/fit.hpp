@@ -92,6 +92,9 @@ struct Model {
     const std::vector<std::string>* sensitivities = nullptr;  // further calibrated parameters, linearised
     double base_range = 1.0;  // N, the baseline correction's range
     double peak_N = 0;        // the smallest recorded peak (N), for bounds tied to the curve's scale
+    // the relative changes the data's centre was simulated at (empty: none); the fit's are offsets from
+    // them, bounded so that centre + offset stays within the range of +-30 %
+    std::vector<double> sens_centre;
     std::size_t S() const { return sensitivities ? sensitivities->size() : 0; }
     std::size_t sens0() const { return 2 + 2 * R; }  // the first relative change
     std::size_t off() const { return 2 + 2 * R + S(); }  // the candidate's first parameter
@@ -100,7 +103,10 @@ struct Model {
         for (std::size_t r = 0; r < R; ++r) s.push_back({fmt::format("onset_shift_{}_mm", r), "mm", -0.2, 0.2, 0.0});
         // the baseline is the median of the pre-contact samples, uncertain by about sigma / sqrt(n): a correction per recording
         for (std::size_t r = 0; r < R; ++r) s.push_back({fmt::format("baseline_shift_{}_N", r), "N", -base_range, base_range, 0.0});
-        for (std::size_t j = 0; j < S(); ++j) s.push_back({"relative_change:" + (*sensitivities)[j], "-", -0.3, 0.3, 0.0});
+        for (std::size_t j = 0; j < S(); ++j) {
+            const double c = j < sens_centre.size() ? sens_centre[j] : 0.0;
+            s.push_back({"relative_change:" + (*sensitivities)[j], "-", -0.3 - c, 0.3 - c, 0.0});
+        }
         if (cand)
             for (std::size_t j = 0; j < cand->parameters.size(); ++j) {
                 const ParameterSpec& p = cand->parameters[j];

@@ -50,6 +50,7 @@ struct BenchOptions {
     int only_case = 0;    ///< > 0: diagnose this case alone (its recordings as in the full run of the seed)
     bool curvature_intervals = false;  ///< Options::profile_interval off: the estimate and interval of the similarity fit
     bool recording_noise = false;      ///< Options::refit_noise off: the noise SD from each recording alone
+    bool no_refit_in_full = false;     ///< Options::refit_in_full off: the winner not checked at all of its parameters simulated again
 };
 struct BenchCase {
     std::string truth, verdict;

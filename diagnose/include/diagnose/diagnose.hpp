@@ -91,6 +91,11 @@ struct Options {
     /// refit's residual where that is lower than the recording's own, which read the curve's bends
     /// as noise at a coarse sampling (docs/DIAGNOSE.md, Noise). false: the recording's own.
     bool refit_noise = true;
+    /// Without fine structure, with the after-run: the winner and the unaugmented refit simulated
+    /// again at all of their calibrated parameters (scales and the further factors' relative
+    /// changes, which the fits move along linear sensitivities) and refitted there; the winner must
+    /// stay decisive (docs/DIAGNOSE.md, Verdict rules). false: not checked.
+    bool refit_in_full = true;
     /// Other specimens simulated per speed (where the simulator can make them): their pointwise
     /// scatter is the model's specimen-to-specimen variance, added to the noise's (a recording is
     /// another specimen than the simulated one). 0 (the default): the noise alone. See
