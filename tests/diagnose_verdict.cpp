@@ -235,7 +235,7 @@ TEST_CASE("a winner whose full simulation fits worse than the simulation as give
 // and the Hertz contact is not linear in its stiffness: a compliance of 0.0016 mm/N took up that
 // error at ΔBIC -94.3, 65.8 ahead, with no window left and a lower leave-one-out χ², and was named.
 // Simulated again at all of their calibrated parameters and refitted there (docs/DIAGNOSE.md,
-// verdict rules), the compliance's χ² is 4621.3 and the unaugmented refit's 4618.8: not named.
+// verdict rules), the compliance's χ² is 4621.3 and the unaugmented refit's 4618.2 (ΔBIC +11.5): not named.
 TEST_CASE("a winner that only takes up the linear sensitivities' error is not named (benchmark seed 61, case 33)") {
     BenchOptions o;
     o.seed = 61;

@@ -82,7 +82,7 @@ struct Options {
     int max_evaluations = 1500;            ///< per start
     double speed_tolerance = 0.05;         ///< a recording's speed vs the config's nominal speed (when not declared)
     double scale_tolerance = 5.0;          ///< recording peak / simulated peak outside [1/x, x]: units or material
-    bool rerun = true;                     ///< the after comparison as a full simulation, which the winner must improve on the as-given one (and, with fine structure, stay decisive in)
+    bool rerun = true;                     ///< the after comparison as a full simulation, which the winner must improve on the as-given one (and stay decisive in: with fine structure as simulated, without it refitted there, refit_in_full)
     /// The winner's magnitude gets a profile-likelihood interval on curves simulated again at each
     /// profiled value (a few simulations per speed); false: the curvature of chi-square alone.
     bool profile_interval = true;
