@@ -183,6 +183,8 @@ private:
     double cv_error(const Model& m, const std::vector<double>& anchor) const;
     std::map<double, std::vector<CurveXY>> grid_curves(const Candidate& cand, const std::vector<double>& values, double a, double b,
                                                        const std::vector<Data>& data, const Physics& further = {}) const;
+    void resimulate_grid(EngineGrid& g, const Candidate& cand, double a, double b, const std::vector<Data>& data,
+                         const Physics& further = {}) const;
     void fit_candidate(std::size_t ci);
     EngineGrid& build_grid(std::size_t ci, const Candidate& cand);
     double signature_score(const Model& m, const std::vector<double>& anchor) const;
@@ -592,6 +594,15 @@ std::map<double, std::vector<CurveXY>> Diagnoser::grid_curves(const Candidate& c
     return by_speed;
 }
 
+// An engine candidate's grid g simulated again at its values, at scales (a, b) with the further
+// physics: its shapes replaced in place (value 0 is data[r].sim, the new centre).
+void Diagnoser::resimulate_grid(EngineGrid& g, const Candidate& cand, double a, double b, const std::vector<Data>& data,
+                                const Physics& further) const {
+    const auto by_speed = grid_curves(cand, g.values, a, b, data, further);
+    for (std::size_t r = 0; r < R; ++r)
+        for (std::size_t k = 0; k < g.values.size(); ++k) g.shapes[r][k] = EngineGrid::shape_of(by_speed.at(speeds[r])[k], xi_reach[r]);
+}
+
 // An engine candidate's surrogate over its parameter: one simulation per grid value and speed at the
 // calibrated parameters as given, the physics in the bonds.
 EngineGrid& Diagnoser::build_grid(std::size_t ci, const Candidate& cand) {
@@ -748,9 +759,7 @@ void Diagnoser::fit_candidate(std::size_t ci) {
         if (cand.acts_in_engine()) {
             EngineGrid& g = grids[ci];
             saved = g;
-            const auto by_speed = grid_curves(cand, g.values, na, nb, nd);
-            for (std::size_t r = 0; r < R; ++r)
-                for (std::size_t k = 0; k < g.values.size(); ++k) g.shapes[r][k] = EngineGrid::shape_of(by_speed.at(speeds[r])[k], xi_reach[r]);
+            resimulate_grid(g, cand, na, nb, nd);
         }
         const auto st = recentred_starts(f.th, na, nb);
         Fit nf = minimise(m, nd, all, st[0], std::vector<bool>(m.specs().size(), true), st, o.max_evaluations);
@@ -1197,9 +1206,7 @@ double Diagnoser::refit_in_full(const Candidate* cand, std::size_t ci, const std
             g = grids[ci];
             Physics further;
             for (std::size_t j = 0; j < m.S(); ++j) further.emplace_back(in.simulator.sensitivities[j], rel[j]);
-            const auto by_speed = grid_curves(*cand, g.values, na, nb, nd, further);
-            for (std::size_t r = 0; r < R; ++r)
-                for (std::size_t k = 0; k < g.values.size(); ++k) g.shapes[r][k] = EngineGrid::shape_of(by_speed.at(speeds[r])[k], xi_reach[r]);
+            resimulate_grid(g, *cand, na, nb, nd, further);
             m.grid = &g;
         }
         std::vector<double> start = cur;
