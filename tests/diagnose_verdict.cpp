@@ -264,6 +264,7 @@ TEST_CASE("a two-speed candidate is not cross-validated on folds that leave one 
     REQUIRE(c.truth == "rate_dependence");
     CHECK(c.magnitude_true == doctest::Approx(0.1061).epsilon(0.001).scale(0));  // the case as the full run draws it
     CHECK(c.verdict == "rate_dependence");
+    CHECK(c.indistinguishable.empty());  // named: nothing is left that it was not told apart from
     // measured 0.0844 (-20.4 %), its profile interval [0.0825, 0.0865]: within 25 % of the truth
     CHECK(c.magnitude_found == doctest::Approx(c.magnitude_true).epsilon(0.25).scale(0));
 }
@@ -286,7 +287,22 @@ TEST_CASE("a clean recording of the model itself: verdict none, NRMSE at the noi
     CHECK(d.recordings[0].nrmse_after < 0.013);
     const auto j = d.to_json();
     CHECK(j["verdict"]["missing_physics"] == "none");
+    CHECK(j["verdict"]["indistinguishable"].is_array());
+    CHECK(j["verdict"]["indistinguishable"].empty());
     CHECK(j["candidates"].size() == 6);
+}
+
+// Case 28 of the benchmark's seed 22: a Weibull heterogeneity of CV 0.329, one recording at 67 Hz
+// with 2.9 % noise. Both bond-law candidates remove the whole located mismatch, at ΔBIC -267.0
+// (heterogeneity) and -266.8 (softening): the margin of 0.3 is short of 10, so neither is named,
+// and both are reported as not told apart, the better first (docs/DIAGNOSE.md, verdict rules).
+TEST_CASE("candidates the recordings do not tell apart are reported, and neither is named (benchmark seed 22, case 28)") {
+    const BenchCase c = bench_case(22, 28);
+    REQUIRE(c.truth == "strength_heterogeneity");
+    CHECK(c.verdict == "unexplained");
+    REQUIRE(c.indistinguishable.size() == 2);
+    CHECK(c.indistinguishable[0] == "strength_heterogeneity");
+    CHECK(c.indistinguishable[1] == "bond_softening");
 }
 
 // Quick options fitting one candidate alone, without the full after-simulation.

@@ -234,6 +234,7 @@ BenchResult run_bench(const BenchOptions& o) {
         BenchCase bc;
         bc.truth = kind;
         bc.verdict = d.verdict;
+        bc.indistinguishable = d.indistinguishable;
         bc.magnitude_true = mag;
         for (const auto& c : d.candidates)
             if (c.name == kind && !c.parameters.empty()) {
@@ -278,6 +279,7 @@ std::string BenchResult::report() const {
     }
     int conc = 0, right = 0, wrong = 0, null = 0, null_ok = 0, null_named = 0, out = 0, out_ok = 0, halved = 0, mags = 0, mag_ok = 0, in_ci = 0;
     int determined = 0, determined_ok = 0;  // magnitudes whose 95 % interval pins them to 20 %
+    int apart = 0, apart_truth = 0, apart_other = 0;  // not named for want of a margin (concealed; the truth among them; null or out-of-library)
     s += "\ncase  truth                   verdict                 noise%   Hz  rec  NRMSE before  after   magnitude true  found  error%\n";
     int i = 0;
     for (const auto& c : cases) {
@@ -289,6 +291,10 @@ std::string BenchResult::report() const {
             halved += c.nrmse_after <= 0.5 * c.nrmse_before;
             err = 100 * (c.magnitude_found - c.magnitude_true) / c.magnitude_true;
             wrong += c.verdict != c.truth && c.verdict != "none" && c.verdict != "unexplained";
+            if (!c.indistinguishable.empty()) {
+                ++apart;
+                apart_truth += std::find(c.indistinguishable.begin(), c.indistinguishable.end(), c.truth) != c.indistinguishable.end();
+            }
             if (c.verdict == c.truth) {
                 ++mags;
                 mag_ok += std::abs(err) <= 20;
@@ -304,10 +310,12 @@ std::string BenchResult::report() const {
                 }
             }
         } else if (c.truth == "none") {
+            apart_other += !c.indistinguishable.empty();
             ++null;
             null_ok += c.verdict == "none";
             null_named += c.verdict != "none" && c.verdict != "unexplained";
         } else {
+            apart_other += !c.indistinguishable.empty();
             ++out;
             out_ok += c.verdict == "unexplained" || c.verdict == "none";
         }
@@ -316,6 +324,9 @@ std::string BenchResult::report() const {
     }
     s += fmt::format("\nright name on concealed cases: {}/{} (target >= 90 %)\n", right, conc);
     s += fmt::format("wrong name on concealed cases: {}/{} (a wrong name is worse than none)\n", wrong, conc);
+    s += fmt::format("not named for want of a margin, the candidates not told apart (concealed cases): {}, the truth among them in {}; "
+                     "null and out-of-library cases with such candidates: {}\n",
+                     apart, apart_truth, apart_other);
     s += fmt::format("verdict none on null cases: {}/{}, a candidate named on {} (target: no name)\n", null_ok, null, null_named);
     s += fmt::format("no wrong name on out-of-library cases (unexplained or none): {}/{} (target all)\n", out_ok, out);
     s += fmt::format("NRMSE at least halved on concealed cases: {}/{}\n", halved, conc);

@@ -1127,19 +1127,43 @@ std::string Diagnoser::decide() {
         if (strong && distinct && explains && misfit && cv_ok && b.eligible) {
             winner = b.name;
             D.parameters = b.parameters;
+        } else if (strong && explains && misfit && cv_ok && b.eligible) {
+            // not named only for want of a margin: which candidates the recordings do not tell apart,
+            // each passing every other rule on its own
+            for (std::size_t k : order) {
+                const CandidateResult& c = D.candidates[k];
+                if (!(c.delta_bic < b.delta_bic + o.decisive_delta_bic)) break;
+                const bool c_cv = !(R >= 2 && c.cv_error >= 0) || c.cv_error < c.cv_error_base;
+                if (c.delta_bic < -o.decisive_delta_bic && c.remaining_area <= o.explained_area && c_cv && c.eligible)
+                    D.indistinguishable.push_back(c.name);
+            }
+            if (D.indistinguishable.size() < 2) D.indistinguishable.clear();
         }
+    }
+    // e.g. "bond_softening and strength_heterogeneity each explain it decisively, but the recordings
+    // do not tell them apart"
+    std::string apart;
+    if (!D.indistinguishable.empty()) {
+        apart = D.indistinguishable.front();
+        for (std::size_t k = 1; k < D.indistinguishable.size(); ++k)
+            apart += (k + 1 == D.indistinguishable.size() ? " and " : ", ") + D.indistinguishable[k];
+        apart += " each explain it decisively, but the recordings do not tell them apart";
     }
     if (!winner.empty()) {
         D.verdict = winner;
         D.evidence = "decisive: " + why;
     } else if (base_windows > 0) {
         D.verdict = "unexplained";
-        D.evidence = fmt::format("{} significant residual window(s) remain after refitting the calibrated parameters, and no candidate "
-                                 "explains them decisively — {}", base_windows, why);
+        D.evidence = apart.empty() ? fmt::format("{} significant residual window(s) remain after refitting the calibrated parameters, and no "
+                                                 "candidate explains them decisively — {}",
+                                                 base_windows, why)
+                                   : fmt::format("{} significant residual window(s) remain after refitting the calibrated parameters; {} — {}",
+                                                 base_windows, apart, why);
     } else {
         D.verdict = "none";
         D.evidence = fmt::format("no significant residual window after refitting the calibrated parameters ({} window(s) against the "
-                                 "as-given simulation); {}", mismatch_windows, why);
+                                 "as-given simulation); {}{}",
+                                 mismatch_windows, apart.empty() ? "" : apart + " — ", why);
     }
     return winner;
 }

@@ -35,6 +35,14 @@ std::string slurp(const fs::path& f) {
     s << i.rdbuf();
     return s.str();
 }
+// " (not told apart: bond_softening, strength_heterogeneity)", or nothing
+std::string not_told_apart(const std::vector<std::string>& names) {
+    if (names.empty()) return {};
+    std::string s = " (not told apart: ";
+    for (std::size_t k = 0; k < names.size(); ++k) s += (k ? ", " : "") + names[k];
+    return s + ")";
+}
+
 std::string esc(const std::string& s) {
     std::string o;
     for (char c : s) o += c == '<' ? std::string("&lt;") : c == '>' ? std::string("&gt;") : c == '&' ? std::string("&amp;") : std::string(1, c);
@@ -44,7 +52,8 @@ std::string esc(const std::string& s) {
 
 json Diagnosis::to_json() const {
     json j;
-    j["verdict"] = {{"missing_physics", verdict}, {"parameters", params_json(parameters)}, {"evidence", evidence}};
+    j["verdict"] = {{"missing_physics", verdict}, {"parameters", params_json(parameters)}, {"evidence", evidence},
+                    {"indistinguishable", indistinguishable}};
     j["mismatch"] = json::array();
     j["recordings"] = json::array();
     for (const auto& r : recordings) {
@@ -101,7 +110,7 @@ std::string Diagnosis::report() const {
         s += fmt::format("{:<24} {:>8.1f}  {:>10.4f}  {:>7.4f}  {:>6}        {:>6.2f}    {}{}\n", c.name, c.delta_bic, c.nrmse_before, c.nrmse_after,
                          c.remaining_windows, c.signature_score, ps, c.note.empty() ? "" : "(" + c.note + ")");
     }
-    s += fmt::format("\nverdict: missing physics = {}\n  {}\n", verdict, evidence);
+    s += fmt::format("\nverdict: missing physics = {}{}\n  {}\n", verdict, not_told_apart(indistinguishable), evidence);
     for (const auto& n : notes) s += "note: " + n + "\n";
     s += fmt::format("wall time {:.1f} s\n", wall_s);
     return s;
@@ -161,7 +170,7 @@ void Diagnosis::write(const fs::path& dir) const {
         "<p>{}</p>\n<h2>Located mismatch (against the as-given simulation)</h2><ul>{}</ul>\n{}"
         "<h2>Candidates</h2><table><tr><th>candidate</th><th>ΔBIC</th><th>NRMSE before</th><th>NRMSE after</th><th>windows left</th><th>signature "
         "score</th><th>parameters (95 % CI)</th></tr>\n{}</table>\n<h2>Figures</h2>{}\n<pre>{}</pre></body></html>\n",
-        esc(verdict), esc(evidence), mism.empty() ? "<li>none</li>" : mism, have_gnuplot ? "" : "<p>gnuplot is not installed: no figures.</p>", rows, figs,
+        esc(verdict + not_told_apart(indistinguishable)), esc(evidence), mism.empty() ? "<li>none</li>" : mism, have_gnuplot ? "" : "<p>gnuplot is not installed: no figures.</p>", rows, figs,
         esc(report()));
     write_atomic(dir / "report" / "index.html", html);
 }

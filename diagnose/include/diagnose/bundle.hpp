@@ -54,6 +54,7 @@ struct BenchOptions {
 };
 struct BenchCase {
     std::string truth, verdict;
+    std::vector<std::string> indistinguishable;  ///< Diagnosis::indistinguishable: not named for want of a margin
     double magnitude_true = 0, magnitude_found = 0;
     double magnitude_ci_low = 0, magnitude_ci_high = 0;  ///< its 95 % interval from the fit
     double magnitude_range_low = -std::numeric_limits<double>::infinity();  ///< the range it was fitted within

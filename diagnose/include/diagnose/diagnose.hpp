@@ -176,6 +176,10 @@ struct RecordingResult {
 struct Diagnosis {
     std::string verdict;  ///< a candidate's name, "none" or "unexplained"
     std::string evidence;
+    /// Where no name is given only because the recordings do not tell candidates apart: those that
+    /// each pass every verdict rule but the runner-up's margin, within that margin of the best (by
+    /// ΔBIC, best first; empty otherwise), e.g. {"strength_heterogeneity", "bond_softening"}.
+    std::vector<std::string> indistinguishable;
     std::vector<FittedParameter> parameters;
     std::vector<CandidateResult> candidates;
     std::vector<RecordingResult> recordings;
