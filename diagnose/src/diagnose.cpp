@@ -1108,8 +1108,10 @@ std::string Diagnoser::decide() {
         // specimen scatter in the variance the expectation lies below n by design (the term is
         // conservative), so there the test is not made.
         const bool misfit = n_specimens > 0 || D.base_chi2 > n_eff;
-        const bool cross_validated = R >= 2 && b.cv_error >= 0;  // not for a two-speed candidate whose folds hold one speed
-        const bool cv_ok = !cross_validated || b.cv_error < b.cv_error_base;
+        // its held-out error below the unaugmented one (not for a two-speed candidate whose folds hold one speed)
+        auto cv_ok_of = [&](const CandidateResult& c) { return !(R >= 2 && c.cv_error >= 0) || c.cv_error < c.cv_error_base; };
+        const bool cross_validated = R >= 2 && b.cv_error >= 0;
+        const bool cv_ok = cv_ok_of(b);
         why = fmt::format("best {}: ΔBIC {:.1f} ({} −{}), runner-up {} at {:.1f} (margin {:.1f}, {} {}), {} residual window(s) left after its "
                           "refit ({:.0f} % of the located mismatch){}{}",
                           b.name, b.delta_bic, strong ? "beyond" : "not beyond", o.decisive_delta_bic,
@@ -1133,8 +1135,7 @@ std::string Diagnoser::decide() {
             for (std::size_t k : order) {
                 const CandidateResult& c = D.candidates[k];
                 if (!(c.delta_bic < b.delta_bic + o.decisive_delta_bic)) break;
-                const bool c_cv = !(R >= 2 && c.cv_error >= 0) || c.cv_error < c.cv_error_base;
-                if (c.delta_bic < -o.decisive_delta_bic && c.remaining_area <= o.explained_area && c_cv && c.eligible)
+                if (c.delta_bic < -o.decisive_delta_bic && c.remaining_area <= o.explained_area && cv_ok_of(c) && c.eligible)
                     D.indistinguishable.push_back(c.name);
             }
             if (D.indistinguishable.size() < 2) D.indistinguishable.clear();
