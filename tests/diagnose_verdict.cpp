@@ -145,24 +145,20 @@ static BenchCase bench_case(std::uint64_t seed, int only_case) {
     return run_bench(o).cases.at(0);
 }
 
-// Case 7 of the benchmark's seed 1: a seating toe of 0.4363 mm, one recording at 114 Hz. The fit's
-// value 0.3823 lies outside the profile's interval, whose minimum is at 0.4435; but the full
-// simulation there fits worse (chi-square 173.0 against 172.5 at the fit's value), so the move is not
-// kept (docs/DIAGNOSE.md, "the move is verified"). Without that check the estimate would be 0.4435.
-// The refit-in-full check no longer names this seating (ΔBIC -2.2 refitted in full; docs/DIAGNOSE.md,
-// verdict rules), so the profile is reached with that check off, as before it.
-TEST_CASE("a profile move that the full simulation does not confirm is not kept (benchmark seed 1, case 7)") {
-    BenchOptions o;
-    o.seed = 1;
-    o.only_case = 7;
-    o.no_refit_in_full = true;
-    const BenchCase c = run_bench(o).cases.at(0);
-    REQUIRE(c.truth == "seating_offset");
-    CHECK(c.verdict == "seating_offset");
-    CHECK(c.magnitude_true == doctest::Approx(0.4363).epsilon(0.001).scale(0));  // the case as the full run draws it
-    CHECK(c.magnitude_found == doctest::Approx(0.3823).epsilon(0.005).scale(0));  // the fit's value, not the profile's 0.4435
+// Case 13 of the benchmark's seed 3: a blade friction of 0.2331, two recordings at 91 Hz. The fit's
+// value 0.2320 lies outside the profile's interval, whose minimum is at 0.2413; but the full
+// simulation there fits worse (chi-square 954.0 against 934.1 at the fit's value), so the move is not
+// kept (docs/DIAGNOSE.md, "the move is verified"). Without that check the estimate would be 0.2413.
+// (Until the stand-in's output was anti-aliased this was seed 1, case 7, a seating that is no longer
+// named.)
+TEST_CASE("a profile move that the full simulation does not confirm is not kept (benchmark seed 3, case 13)") {
+    const BenchCase c = bench_case(3, 13);
+    REQUIRE(c.truth == "blade_friction");
+    CHECK(c.verdict == "blade_friction");
+    CHECK(c.magnitude_true == doctest::Approx(0.2331).epsilon(0.001).scale(0));   // the case as the full run draws it
+    CHECK(c.magnitude_found == doctest::Approx(0.2320).epsilon(0.002).scale(0));  // the fit's value, not the profile's 0.2413
     CHECK(c.magnitude_ci_low <= c.magnitude_found);  // the interval still holds the estimate
-    CHECK(c.magnitude_ci_high >= 0.4435);            // and the profile's minimum
+    CHECK(c.magnitude_ci_high >= 0.2413);            // and the profile's minimum
 }
 
 // Case 35 of the benchmark's seed 11 (a seed no rule was set on): a null, two recordings at 1.1 %
@@ -198,15 +194,18 @@ TEST_CASE("the profile's starts reach the simulator's valley (benchmark seed 11,
     CHECK(c.magnitude_ci_high >= c.magnitude_true);
 }
 
-// Case 1 of the benchmark's seed 12: a compliance of 0.0316 mm/N, two recordings at 140 Hz. A profile
-// value's refit moves the scales by similarity once more; simulated in full there, chi-square 387 became
-// 1243, and the estimate stayed at 0.0426 (+35 %). Re-centring the refit at its own scales (docs/
-// DIAGNOSE.md, "the refit is re-centred") puts the profile's minimum at 0.0326. Fails without it.
-TEST_CASE("each profiled refit is simulated again at its own scales (benchmark seed 12, case 1)") {
-    const BenchCase c = bench_case(12, 1);
+// Case 4 of the benchmark's seed 3: a compliance of 0.0306 mm/N, two recordings at 219 Hz. The fit
+// sits at 0.0465 (+52 %) along the compliance / displacement-scale valley; a profile value's refit
+// moves the scales by similarity once more, and without re-centring it there (docs/DIAGNOSE.md, "the
+// refit is re-centred") the estimate stays at 0.0465. Re-centred, the profile's minimum is 0.0316
+// (+3.4 %, interval [0.0300, 0.0338]); its full simulation fits with chi-square 922 against 5305 at
+// the fit's value. Fails without it. (Until the stand-in's output was anti-aliased this was seed 12,
+// case 1, which now comes out at -14 % either way.)
+TEST_CASE("each profiled refit is simulated again at its own scales (benchmark seed 3, case 4)") {
+    const BenchCase c = bench_case(3, 4);
     REQUIRE(c.truth == "machine_compliance");
     CHECK(c.verdict == "machine_compliance");
-    CHECK(c.magnitude_true == doctest::Approx(0.03155).epsilon(0.001).scale(0));  // the case as the full run draws it
+    CHECK(c.magnitude_true == doctest::Approx(0.03058).epsilon(0.001).scale(0));  // the case as the full run draws it
     CHECK(c.magnitude_found == doctest::Approx(c.magnitude_true).epsilon(0.10).scale(0));
     CHECK(c.magnitude_ci_low <= c.magnitude_true);
     CHECK(c.magnitude_ci_high >= c.magnitude_true);

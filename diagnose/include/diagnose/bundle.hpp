@@ -35,7 +35,8 @@ struct BundleParams {
     int bonds = 1500;
 };
 
-/// The curve (1 point per 0.01 mm of travel) at a speed in mm/min.
+/// The curve at a speed in mm/min: 1 point per 0.01 mm of travel, each the mean over its cell (as a
+/// load cell's filter averages), so the 1500 bond breaks are not aliased onto the grid.
 dem::Curve bundle_curve(const BundleParams& p, double speed_mm_min);
 /// The simulator over nominal parameters (a scales the strength, b the break displacement); its
 /// Physics: strength_weibull_modulus, softening_ratio, rate_sensitivity, reference_speed_mm_min.
