@@ -172,6 +172,8 @@ public:
 
 private:
     std::vector<Data> centred_data(double a, double b, const std::vector<double>& relative_changes = {}) const;
+    /// The further calibrated parameters at these relative changes, as the simulator takes them.
+    Physics further_factors(const std::vector<double>& relative_changes) const;
     double refit_in_full(const Candidate* cand, std::size_t ci, const std::vector<double>& th, std::pair<double, double> centre) const;
     bool noise_from_refit_residual(const Fit& f);
     int windows_after(const Model& m, const std::vector<double>& th, std::vector<RecordingResult>* store);
@@ -377,8 +379,7 @@ std::vector<Data> Diagnoser::centred_data(double a, double b, const std::vector<
     std::map<double, CurveXY> curve;
     std::map<std::pair<double, std::size_t>, CurveXY> pert;
     const auto& names_j = in.simulator.sensitivities;
-    Physics centre;
-    for (std::size_t j = 0; j < relative_changes.size() && j < names_j.size(); ++j) centre.emplace_back(names_j[j], relative_changes[j]);
+    Physics centre = further_factors(relative_changes);
     const bool as_given_shape = centre.empty();
     for (std::size_t r = 0; r < R; ++r) {
         const double v = speeds[r];
@@ -804,8 +805,16 @@ Physics Diagnoser::physics_of(const Candidate* cand, const std::vector<double>& 
     const Model m = model_of(nullptr, nullptr);
     Physics physics;
     if (cand && cand->acts_in_engine()) physics = cand->engine(th.data() + m.off(), vmin, calibrated_speed);
-    for (std::size_t j = 0; j < m.S(); ++j) physics.emplace_back(in.simulator.sensitivities[j], th[m.sens0() + j]);
+    const Physics further = further_factors({th.begin() + m.sens0(), th.begin() + m.sens0() + m.S()});
+    physics.insert(physics.end(), further.begin(), further.end());
     return physics;
+}
+
+Physics Diagnoser::further_factors(const std::vector<double>& relative_changes) const {
+    Physics out;
+    const auto& names_j = in.simulator.sensitivities;
+    for (std::size_t j = 0; j < relative_changes.size() && j < names_j.size(); ++j) out.emplace_back(names_j[j], relative_changes[j]);
+    return out;
 }
 
 // Whether a fit th of model m stays with the similarity and the linear sensitivities in a full run:
@@ -1229,9 +1238,7 @@ double Diagnoser::refit_in_full(const Candidate* cand, std::size_t ci, const std
         m.sens_centre = rel;
         if (engine) {
             g = grids[ci];
-            Physics further;
-            for (std::size_t j = 0; j < m.S(); ++j) further.emplace_back(in.simulator.sensitivities[j], rel[j]);
-            resimulate_grid(g, *cand, na, nb, nd, further);
+            resimulate_grid(g, *cand, na, nb, nd, further_factors(rel));
             m.grid = &g;
         }
         std::vector<double> start = cur;
