@@ -231,10 +231,12 @@ TEST_CASE("a winner whose full simulation fits worse than the simulation as give
 
 // Case 33 of the benchmark's seed 61 (a fresh seed): a null, two recordings at 491 Hz with 2 % noise,
 // the true blade contact 6.4 % below nominal. The fits move the contact along a linear sensitivity,
-// and the Hertz contact is not linear in its stiffness: a compliance of 0.0016 mm/N took up that
-// error at ΔBIC -94.3, 65.8 ahead, with no window left and a lower leave-one-out χ², and was named.
+// and the Hertz contact is not linear in its stiffness: a compliance of 0.0014 mm/N took up that
+// error at ΔBIC -62.9, 42.7 ahead, with no window left and a lower leave-one-out χ², and was named.
 // Simulated again at all of their calibrated parameters and refitted there (docs/DIAGNOSE.md,
-// verdict rules), the compliance's χ² is 4621.3 and the unaugmented refit's 4618.2 (ΔBIC +11.5): not named.
+// verdict rules), the compliance's χ² is 4630.5 and the unaugmented refit's 4618.4 (ΔBIC +20.5): not
+// named. (Measured with the stand-in's output anti-aliased; with it point-sampled: 0.0016 mm/N, ΔBIC
+// -94.3 in the fits and +11.5 refitted in full.)
 TEST_CASE("a winner that only takes up the linear sensitivities' error is not named (benchmark seed 61, case 33)") {
     BenchOptions o;
     o.seed = 61;
@@ -264,7 +266,8 @@ TEST_CASE("a two-speed candidate is not cross-validated on folds that leave one 
     CHECK(c.magnitude_true == doctest::Approx(0.1061).epsilon(0.001).scale(0));  // the case as the full run draws it
     CHECK(c.verdict == "rate_dependence");
     CHECK(c.indistinguishable.empty());  // named: nothing is left that it was not told apart from
-    // measured 0.0844 (-20.4 %), its profile interval [0.0825, 0.0865]: within 25 % of the truth
+    // measured 0.101 (-4.8 %) with the stand-in's output anti-aliased; 0.0844 (-20.4 %), its profile
+    // interval [0.0825, 0.0865], with it point-sampled: within 25 % of the truth either way
     CHECK(c.magnitude_found == doctest::Approx(c.magnitude_true).epsilon(0.25).scale(0));
 }
 
@@ -292,9 +295,10 @@ TEST_CASE("a clean recording of the model itself: verdict none, NRMSE at the noi
 }
 
 // Case 28 of the benchmark's seed 22: a Weibull heterogeneity of CV 0.329, one recording at 67 Hz
-// with 2.9 % noise. Both bond-law candidates remove the whole located mismatch, at ΔBIC -267.0
-// (heterogeneity) and -266.8 (softening): the margin of 0.3 is short of 10, so neither is named,
-// and both are reported as not told apart, the better first (docs/DIAGNOSE.md, verdict rules).
+// with 2.9 % noise. Both bond-law candidates remove the whole located mismatch, at ΔBIC -303.4 each
+// (the stand-in's output anti-aliased; point-sampled, -267.0 and -266.8): the margin is short of 10,
+// so neither is named, and both are reported as not told apart, the better first (docs/DIAGNOSE.md,
+// verdict rules).
 TEST_CASE("candidates the recordings do not tell apart are reported, and neither is named (benchmark seed 22, case 28)") {
     const BenchCase c = bench_case(22, 28);
     REQUIRE(c.truth == "strength_heterogeneity");
