@@ -745,6 +745,16 @@ void Diagnoser::fit_candidate(std::size_t ci) {
     cr.signature_score = signature_score(m, anchor);
     const auto starts = candidate_starts(m, cand, anchor);
     Fit f = minimise(m, ds, all, anchor, std::vector<bool>(m.specs().size(), true), starts, o.max_evaluations);
+    if (m.S() > 0) {
+        // Once more from the fit with the further calibrated parameters as calibrated: every start
+        // but the peak's carries the unaugmented refit's, which took up what the missing physics
+        // left, and the fit can hold them there (benchmark seed 11, case 10: a seating fitted with
+        // the blade contact 20 % softer at chi-square 7293; from the contact as calibrated, 5777).
+        std::vector<double> calibrated = f.th;
+        for (std::size_t j = 0; j < m.S(); ++j) calibrated[m.sens0() + j] = 0.0;
+        const Fit g = minimise(m, ds, all, calibrated, std::vector<bool>(m.specs().size(), true), {calibrated}, o.max_evaluations);
+        if (g.chi2 < f.chi2) f = g;
+    }
     // Re-centring on this candidate's own scales (see the unaugmented refit's): its scales can lie far
     // from the unaugmented ones (a softening moves the peak), and there the similarity is no longer
     // a small correction. Simulated again at them (an engine candidate: its whole grid), then
@@ -1118,8 +1128,9 @@ std::string Diagnoser::decide() {
         // conservative), so there the test is not made.
         const bool misfit = n_specimens > 0 || D.base_chi2 > n_eff;
         // its held-out error below the unaugmented one (not for a two-speed candidate whose folds hold one speed)
-        auto cv_ok_of = [&](const CandidateResult& c) { return !(R >= 2 && c.cv_error >= 0) || c.cv_error < c.cv_error_base; };
-        const bool cross_validated = R >= 2 && b.cv_error >= 0;
+        auto cross_validated_of = [&](const CandidateResult& c) { return R >= 2 && c.cv_error >= 0; };
+        auto cv_ok_of = [&](const CandidateResult& c) { return !cross_validated_of(c) || c.cv_error < c.cv_error_base; };
+        const bool cross_validated = cross_validated_of(b);
         const bool cv_ok = cv_ok_of(b);
         why = fmt::format("best {}: ΔBIC {:.1f} ({} −{}), runner-up {} at {:.1f} (margin {:.1f}, {} {}), {} residual window(s) left after its "
                           "refit ({:.0f} % of the located mismatch){}{}",
