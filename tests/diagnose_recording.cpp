@@ -174,3 +174,56 @@ TEST_CASE("residual windows: none in pure noise, one located offset") {
     CHECK(std::abs(w[0].from_mm - 3.2) < 0.05);
     CHECK(w[0].describe().find("the recording carries") != std::string::npos);
 }
+
+TEST_CASE("significance_z: min_z, or the two-sided Bonferroni z where that is larger") {
+    // Normal quantiles (Abramowitz & Stegun, table 26.1): z(1 - 0.001/2) = 3.2905, z(1 - 0.001/4) =
+    // 3.4808; both below min_z = 4, so 4 stands. With min_z 3: the quantiles themselves, to 1e-3.
+    CHECK(significance_z(1) == doctest::Approx(4.0).epsilon(1e-12));
+    CHECK(significance_z(2) == doctest::Approx(4.0).epsilon(1e-12));
+    AlignOptions o;
+    o.min_z = 3.0;
+    CHECK(significance_z(1, o) == doctest::Approx(3.2905).epsilon(1e-3));
+    CHECK(significance_z(2, o) == doctest::Approx(3.4808).epsilon(1e-3));
+    CHECK(significance_z(0, o) == doctest::Approx(3.2905).epsilon(1e-3));  // no tests counts as one
+}
+
+TEST_CASE("tail_trend: the least-squares slope over the tail, its standard error, and no trend in noise") {
+    // A test of 6 mm whose force drops below 20 % of its peak at 3 mm; the residual beyond carries
+    // white noise (SD 0.2 N) and, in the second case, a drift of 0.3 N/mm. The slope's SE is
+    // sigma / sqrt(sum (x - mean x)^2), with 1500 samples over 3 mm: 0.2 / sqrt(1500 x 3^2 / 12) =
+    // 0.00596 N/mm (the variance of a uniform spacing), so a 0.3 N/mm drift has z near 50.
+    std::mt19937_64 g(5);
+    std::normal_distribution<double> e(0.0, 0.2);
+    std::vector<double> x, f, flat, drift;
+    for (int i = 0; i < 3000; ++i) {
+        x.push_back(i * 0.002);
+        f.push_back(x.back() < 3.0 ? 10 * std::min(x.back(), 2.0) : 1.0);
+        const double n = e(g);
+        flat.push_back(n + 0.5);  // an offset is no trend
+        drift.push_back(n + 0.3 * x.back());
+    }
+    Noise noise;
+    noise.sigma_N = 0.2;
+    const Phases ph = phases_of(x, f);
+    const TailTrend t0 = tail_trend(x, flat, noise, ph);
+    // the samples beyond the drop's end (phases_of smooths the force, so it ends just after 3 mm)
+    std::size_t beyond = 0;
+    for (double xi : x) beyond += xi > ph.drop_end_mm;
+    REQUIRE(ph.drop_end_mm == doctest::Approx(3.0).epsilon(0.02));
+    CHECK(t0.samples == beyond);
+    CHECK(t0.from_mm > ph.drop_end_mm);
+    CHECK(t0.from_mm - ph.drop_end_mm < 0.0021);
+    const double span = t0.to_mm - t0.from_mm;
+    CHECK(t0.se_N_per_mm == doctest::Approx(0.2 / std::sqrt(beyond * span * span / 12)).epsilon(0.01));
+    CHECK(std::abs(t0.z) < significance_z(1));  // 4 SE: noise alone crosses it with p < 1e-4
+    const TailTrend t1 = tail_trend(x, drift, noise, ph);
+    CHECK(t1.slope_N_per_mm == doctest::Approx(0.3).epsilon(0.05));  // 0.3 +- 3 SE (0.018)
+    CHECK(t1.z > 40);
+    CHECK(t1.describe().find("mm, by 0.3") != std::string::npos);
+    // AR(1) noise carries fewer independent samples: at rho 0.6 the efficiency is 0.25, the SE doubles
+    noise.rho1 = 0.6;
+    CHECK(tail_trend(x, drift, noise, ph).se_N_per_mm == doctest::Approx(2 * t0.se_N_per_mm).epsilon(1e-9));
+    // too short a tail: no estimate
+    const std::vector<double> xs(x.begin(), x.begin() + 1505), fs(f.begin(), f.begin() + 1505), rs(drift.begin(), drift.begin() + 1505);
+    CHECK(tail_trend(xs, rs, noise, phases_of(xs, fs)).samples == 0);
+}

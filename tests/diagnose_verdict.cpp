@@ -175,6 +175,18 @@ TEST_CASE("a candidate fit restarts from the calibrated contact (benchmark seed 
     CHECK(c.magnitude_found == doctest::Approx(c.magnitude_true).epsilon(0.05).scale(0));
 }
 
+// Case 37 of the benchmark's seed 31: outside the library, a load-cell drift (a force growing linearly
+// with the displacement), two recordings at 33 Hz with 2.3 % noise. Blade friction took it up at
+// ΔBIC -114.5, 108.7 ahead of the runner-up, with no window left and a lower leave-one-out chi-square
+// (250.0 against 374.3), and was named. But the tail of its residual still slopes, by 0.42 N/mm at
+// z 4.3 against the 4.0 a window needs, and no candidate of the library makes a slope there
+// (docs/DIAGNOSE.md, verdict rules): `unexplained`. Fails without the tail-trend rule.
+TEST_CASE("a trend left in the tail of the winner's residual is a mismatch from outside the library (benchmark seed 31, case 37)") {
+    const BenchCase c = bench_case(31, 37);
+    REQUIRE(c.truth == "out:drift");
+    CHECK(c.verdict == "unexplained");
+}
+
 // Case 35 of the benchmark's seed 11 (a seed no rule was set on): a null, two recordings at 1.1 %
 // noise. The unaugmented refit leaves no window and its chi-square is below its noise expectation,
 // yet seating_offset gained ΔBIC -42.7 by fitting noise, and was named before the misfit rule

@@ -245,7 +245,7 @@ std::vector<Window> residual_windows(const std::vector<double>& x, const std::ve
             a = i;
         }
     }
-    const double zc = std::max(o.min_z, z_upper(o.family_alpha / (2.0 * std::max<std::size_t>(1, runs.size()))));
+    const double zc = significance_z(runs.size(), o);
     const double eff = noise.efficiency();
     for (const Run& run : runs) {
         const std::size_t m = run.b - run.a;
@@ -268,6 +268,40 @@ std::vector<Window> residual_windows(const std::vector<double>& x, const std::ve
         out.push_back(w);
     }
     return out;
+}
+
+double significance_z(std::size_t tests, const AlignOptions& o) {
+    return std::max(o.min_z, z_upper(o.family_alpha / (2.0 * static_cast<double>(std::max<std::size_t>(1, tests)))));
+}
+
+TailTrend tail_trend(const std::vector<double>& x, const std::vector<double>& r, const Noise& noise, const Phases& ph,
+                     const AlignOptions& o) {
+    TailTrend t;
+    const std::size_t n = std::min(x.size(), r.size());
+    double sx = 0, sy = 0;
+    std::size_t m = 0, first = n;
+    for (std::size_t i = 0; i < n; ++i)
+        if (x[i] > ph.drop_end_mm) {
+            if (first == n) first = i;
+            sx += x[i], sy += r[i], ++m;
+        }
+    if (m < 2 * static_cast<std::size_t>(o.min_window_samples) || !(noise.sigma_N > 0)) return t;
+    const double mx = sx / m, my = sy / m;
+    double sxx = 0, sxy = 0;
+    for (std::size_t i = first; i < n; ++i)
+        if (x[i] > ph.drop_end_mm) sxx += (x[i] - mx) * (x[i] - mx), sxy += (x[i] - mx) * (r[i] - my);
+    if (!(sxx > 0)) return t;
+    t.samples = m;
+    t.from_mm = x[first];
+    t.to_mm = x[n - 1];
+    t.slope_N_per_mm = sxy / sxx;
+    t.se_N_per_mm = noise.sigma_N / std::sqrt(noise.efficiency() * sxx);
+    t.z = t.slope_N_per_mm / t.se_N_per_mm;
+    return t;
+}
+
+std::string TailTrend::describe() const {
+    return fmt::format("tail, {:.3g}–{:.3g} mm, by {:.2g} ± {:.2g} N/mm", from_mm, to_mm, slope_N_per_mm, se_N_per_mm);
 }
 
 }  // namespace diagnose

@@ -177,6 +177,10 @@ private:
     double refit_in_full(const Candidate* cand, std::size_t ci, const std::vector<double>& th, std::pair<double, double> centre) const;
     bool noise_from_refit_residual(const Fit& f);
     int windows_after(const Model& m, const std::vector<double>& th, std::vector<RecordingResult>* store);
+    /// A tail trend's z beyond the significance of one test per recording (align.hpp).
+    bool trend_significant(double z) const { return std::abs(z) > significance_z(R, o.align); }
+    /// A mismatch the unaugmented refit leaves: a significant window, or a significant tail trend.
+    bool mismatch_left() const { return base_windows > 0 || trend_significant(base_trend.z); }
     double pooled_nrmse(const Model& m, const std::vector<double>& th) const;
     void ic(double chi2, std::size_t k, double& bic, double& aicc) const;
     Model model_of(const Candidate* cand, const EngineGrid* grid) const;
@@ -221,12 +225,14 @@ private:
     bool two_speeds = false;
     bool fold_two_speeds = false;  // every leave-one-recording-out fold still holds two speeds
     double last_area = 0;                                 // the located mismatch of the last windows_after()
+    TailTrend last_trend;                                 // and its steepest tail trend (largest |z| over the recordings)
     // the unaugmented refit (stage 2)
     Model base;
     Fit bf;
     std::vector<double> base_th_given;  // its parameters on the as-given simulation
     double base_aicc = 0, base_area = 0, base_cv = 0, base_nrmse = 0;
     int base_windows = 0;
+    TailTrend base_trend;  // the unaugmented refit's steepest tail trend
     std::vector<double> base_res;                   // pooled residual of the base refit, for the signature scores
     std::vector<std::vector<double>> base_pred;
     // the candidates (stage 3)
@@ -404,14 +410,21 @@ std::vector<Data> Diagnoser::centred_data(double a, double b, const std::vector<
 int Diagnoser::windows_after(const Model& m, const std::vector<double>& th, std::vector<RecordingResult>* store) {
     int count = 0;
     last_area = 0;
+    last_trend = {};
     for (std::size_t r = 0; r < R; ++r) {
         const auto p = m.predict(ds[r], r, th);
         std::vector<double> res(p.size());
         for (std::size_t i = 0; i < p.size(); ++i) res[i] = ds[r].y[i] - p[i];
-        const auto w = residual_windows(ds[r].grid, res, ds[r].a->noise, phases_of(ds[r].grid, ds[r].y), o.align,
-                                        ds[r].vm.empty() ? nullptr : &ds[r].vm);
+        const Phases phases = phases_of(ds[r].grid, ds[r].y);
+        const auto w = residual_windows(ds[r].grid, res, ds[r].a->noise, phases, o.align, ds[r].vm.empty() ? nullptr : &ds[r].vm);
         count += static_cast<int>(w.size());
         last_area += area_of(w, ds[r].a->peak_N);
+        // not with the specimen scatter: another specimen's tail can slope, and the scatter term
+        // describes it only as a variance per sample
+        if (ds[r].vm.empty()) {
+            const TailTrend t = tail_trend(ds[r].grid, res, ds[r].a->noise, phases, o.align);
+            if (std::abs(t.z) > std::abs(last_trend.z)) last_trend = t;
+        }
         if (store) {
             (*store)[r].windows_refit = w;
         }
@@ -547,6 +560,7 @@ void Diagnoser::refit_unaugmented() {
     D.base_parameters = absolute_scales(intervals(base, ds, all, bf.th), a0, b0);
     base_windows = windows_after(base, bf.th, &D.recordings);
     base_area = last_area;
+    base_trend = last_trend;
     base_pred.assign(R, {});
     for (std::size_t r = 0; r < R; ++r) {
         base_pred[r] = base.predict(ds[r], r, bf.th);
@@ -733,6 +747,8 @@ void Diagnoser::fit_candidate(std::size_t ci) {
         for (const auto& rr : D.recordings) cr.nrmse_before += rr.nrmse_before / R;
         cr.nrmse_after = base_nrmse;
         cr.remaining_windows = base_windows;
+        cr.tail_trend_z = base_trend.z;
+        cr.tail_trend_N_per_mm = base_trend.slope_N_per_mm;
         fits.push_back(bf);
         D.candidates.push_back(cr);
         return;
@@ -792,6 +808,8 @@ void Diagnoser::fit_candidate(std::size_t ci) {
     for (const auto& rr : D.recordings) cr.nrmse_before += rr.nrmse_before / R;
     cr.nrmse_after = pooled_nrmse(m, f.th);
     cr.remaining_windows = windows_after(m, f.th, nullptr);
+    cr.tail_trend_z = last_trend.z;
+    cr.tail_trend_N_per_mm = last_trend.slope_N_per_mm;
     cr.remaining_area = base_area > 0 ? last_area / base_area : (last_area > 0 ? 1.0 : 0.0);
     cr.explained_fraction = explained(f.chi2);
     cr.parameters = absolute_scales(intervals(m, ds, all, f.th), ac, bc);
@@ -1132,6 +1150,10 @@ std::string Diagnoser::decide() {
         auto cv_ok_of = [&](const CandidateResult& c) { return !cross_validated_of(c) || c.cv_error < c.cv_error_base; };
         const bool cross_validated = cross_validated_of(b);
         const bool cv_ok = cv_ok_of(b);
+        // and it leaves the tail of its residual flat: none of the library's physics makes a slope
+        // there (align.hpp, tail_trend), so one it leaves is a mismatch from outside the library (a
+        // drifting load cell; benchmark seeds 31 and 51, case 37, which friction took up)
+        const bool flat_tail = !trend_significant(b.tail_trend_z);
         why = fmt::format("best {}: ΔBIC {:.1f} ({} −{}), runner-up {} at {:.1f} (margin {:.1f}, {} {}), {} residual window(s) left after its "
                           "refit ({:.0f} % of the located mismatch){}{}",
                           b.name, b.delta_bic, strong ? "beyond" : "not beyond", o.decisive_delta_bic,
@@ -1146,16 +1168,20 @@ std::string Diagnoser::decide() {
             why += fmt::format("; the unaugmented refit is at the noise level (χ² {:.1f} against its expectation {:.1f}): no significant "
                                "mismatch",
                                D.base_chi2, n_eff);
-        if (strong && distinct && explains && misfit && cv_ok && b.eligible) {
+        if (!flat_tail)
+            why += fmt::format("; the tail of its residual still slopes by {:.2g} N/mm (z {:.1f}, beyond {:.2f}), which no candidate makes",
+                               b.tail_trend_N_per_mm, b.tail_trend_z, significance_z(R, o.align));
+        if (strong && distinct && explains && misfit && cv_ok && b.eligible && flat_tail) {
             winner = b.name;
             D.parameters = b.parameters;
-        } else if (strong && explains && misfit && cv_ok && b.eligible) {
+        } else if (strong && explains && misfit && cv_ok && b.eligible && flat_tail) {
             // not named only for want of a margin: which candidates the recordings do not tell apart,
             // each passing every other rule on its own
             for (std::size_t k : order) {
                 const CandidateResult& c = D.candidates[k];
                 if (!(c.delta_bic < b.delta_bic + o.decisive_delta_bic)) break;
-                if (c.delta_bic < -o.decisive_delta_bic && c.remaining_area <= o.explained_area && cv_ok_of(c) && c.eligible)
+                if (c.delta_bic < -o.decisive_delta_bic && c.remaining_area <= o.explained_area && cv_ok_of(c) && c.eligible &&
+                    !trend_significant(c.tail_trend_z))
                     D.indistinguishable.push_back(c.name);
             }
             if (D.indistinguishable.size() < 2) D.indistinguishable.clear();
@@ -1173,13 +1199,14 @@ std::string Diagnoser::decide() {
     if (!winner.empty()) {
         D.verdict = winner;
         D.evidence = "decisive: " + why;
-    } else if (base_windows > 0) {
+    } else if (mismatch_left()) {
         D.verdict = "unexplained";
-        D.evidence = apart.empty() ? fmt::format("{} significant residual window(s) remain after refitting the calibrated parameters, and no "
-                                                 "candidate explains them decisively — {}",
-                                                 base_windows, why)
-                                   : fmt::format("{} significant residual window(s) remain after refitting the calibrated parameters; {} — {}",
-                                                 base_windows, apart, why);
+        const std::string left = base_windows > 0 ? fmt::format("{} significant residual window(s) remain", base_windows)
+                                                  : fmt::format("the residual slopes over the {} (z {:.1f})", base_trend.describe(), base_trend.z);
+        D.evidence = apart.empty() ? fmt::format("{} after refitting the calibrated parameters, and no candidate explains the mismatch "
+                                                 "decisively — {}",
+                                                 left, why)
+                                   : fmt::format("{} after refitting the calibrated parameters; {} — {}", left, apart, why);
     } else {
         D.verdict = "none";
         D.evidence = fmt::format("no significant residual window after refitting the calibrated parameters ({} window(s) against the "
@@ -1414,7 +1441,7 @@ void Diagnoser::demote(const std::string& winner, const std::string& row_note, c
     D.candidates[wi].note = row_note;  // its table row says why it lost
     D.parameters.clear();
     confirmed_th.clear(), confirmed_run.clear();
-    D.verdict = base_windows > 0 ? "unexplained" : "none";
+    D.verdict = mismatch_left() ? "unexplained" : "none";
     const std::string fitted = D.evidence.rfind("decisive: ", 0) == 0 ? D.evidence.substr(std::string("decisive: ").size()) : D.evidence;
     D.evidence = fmt::format("{} won the fits, but {}; the fits: {}", winner, reason, fitted);
 }

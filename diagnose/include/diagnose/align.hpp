@@ -96,4 +96,27 @@ std::vector<Window> residual_windows(const std::vector<double>& x_mm, const std:
                                      const Phases& phases, const AlignOptions& o = {},
                                      const std::vector<double>* model_variance_N2 = nullptr);
 
+/// The z a residual's mean (or slope) must exceed to be significant, one of `tests` at once:
+/// max(min_z, the two-sided Bonferroni z for family_alpha over the tests).
+///   double zc = diagnose::significance_z(2, {});  // 4.0: min_z, above the 3.48 of alpha 0.001 / 2
+double significance_z(std::size_t tests, const AlignOptions& o = {});
+
+/// A straight line through the residual over the test's tail (beyond the post-peak drop, Phases):
+/// its slope and the slope's standard error for the recording's noise, sigma / sqrt(efficiency x
+/// sum (x - mean x)^2) (least squares, AR(1) efficiency). None of the library's physics leaves the
+/// tail of its residual sloping once it is modelled: friction is a constant there, and the bond laws
+/// have done their work. A drifting load cell does, and the window search misses it, because a
+/// broad trend under noise splits into short runs of either sign (docs/DIAGNOSE.md, Verdict rules).
+/// `samples` is 0 where the tail has fewer than 2 x min_window_samples samples.
+///   auto t = diagnose::tail_trend(x_mm, residual_N, noise, diagnose::phases_of(x_mm, force_N));
+///   if (std::abs(t.z) > diagnose::significance_z(1)) std::puts(t.describe().c_str());
+struct TailTrend {
+    double slope_N_per_mm = 0, se_N_per_mm = 0, z = 0;
+    double from_mm = 0, to_mm = 0;
+    std::size_t samples = 0;
+    std::string describe() const;  ///< "tail, 3.0–7.6 mm, by 0.42 ± 0.10 N/mm"
+};
+TailTrend tail_trend(const std::vector<double>& x_mm, const std::vector<double>& residual_N, const Noise& noise,
+                     const Phases& phases, const AlignOptions& o = {});
+
 }  // namespace diagnose

@@ -19,12 +19,14 @@
 //    (not for rate_dependence where a fold leaves recordings at one speed: it cannot be fitted there);
 //  * rate_dependence needs recordings at two or more speeds (ratio >= 1.5);
 //  * the unaugmented refit's chi-square exceeds its noise expectation (there is a misfit to explain);
+//  * the tail of its residual does not slope significantly (align.hpp, tail_trend): no candidate
+//    makes a slope there, so one that is left comes from outside the library (a drifting load cell);
 //  * with a fine-structure simulator (the DEM) and the after-run, its ΔBIC stays below -10 with
 //    both fits simulated in full (a fit resting on a similarity the DEM does not reproduce is no evidence);
 //  * with any simulator and the after-run, its full simulation fits better (pooled NRMSE) than the
 //    simulation as given: a fit that does not improve in full has not been shown to explain anything.
-//  Winner when all hold; otherwise `unexplained` when a window remains after the unaugmented refit,
-//  `none` when none does.
+//  Winner when all hold; otherwise `unexplained` when a window or a significant tail trend remains
+//  after the unaugmented refit, `none` when neither does.
 //
 // Example:
 //   diagnose::Inputs in{recordings, diagnose::dem_simulator(scenario, overrides)};
@@ -157,6 +159,9 @@ struct CandidateResult {
     /// The located mismatch left after its refit (sum of |mean residual| x width over the remaining
     /// windows) over the one left by the unaugmented refit: 0 removes it all.
     double remaining_area = 1;
+    /// The steepest slope left in the tail of its residual (align.hpp, tail_trend; the recording with
+    /// the largest |z|) and its z: 0 without a tail long enough, or with the specimen scatter.
+    double tail_trend_N_per_mm = 0, tail_trend_z = 0;
     std::vector<FittedParameter> parameters;   ///< its own, then scale_force, scale_displacement
     bool eligible = true;
     std::string note;
