@@ -765,7 +765,8 @@ void Diagnoser::fit_candidate(std::size_t ci) {
         // Once more from the fit with the further calibrated parameters as calibrated: every start
         // but the peak's carries the unaugmented refit's, which took up what the missing physics
         // left, and the fit can hold them there (benchmark seed 11, case 10: a seating fitted with
-        // the blade contact 20 % softer at chi-square 7293; from the contact as calibrated, 5777).
+        // the blade contact 20 % softer at chi-square 7293, where the same search from the true
+        // parameters reaches 5777; restarted here it is named at -1.2 %).
         std::vector<double> calibrated = f.th;
         for (std::size_t j = 0; j < m.S(); ++j) calibrated[m.sens0() + j] = 0.0;
         const Fit g = minimise(m, ds, all, calibrated, std::vector<bool>(m.specs().size(), true), {calibrated}, o.max_evaluations);
