@@ -117,10 +117,15 @@ TEST_CASE("the fit converges along the compliance / displacement-scale valley (b
 // 266.8: the profile is flat over the interval, so the estimate is held to the issue's 20 %, not to
 // the noise's wander inside it.) Both are checked, the first with the profile off, so the test fails
 // if the profile stops moving the estimate.
+// Measured on the fits by similarity alone (no re-centring) and without the calibrated parameters'
+// prior, where this case shows what the profile does: -12.7 % with it, -24.7 % without (as above).
+// The default fits reach -12.6 % before the profile, so there the profile has nothing to move.
 TEST_CASE("the winner's magnitude and interval from the profile on simulated curves (benchmark seed 3, case 2)") {
     BenchOptions o;
     o.seed = 3;
     o.only_case = 2;
+    o.calibrated_sd = 0;
+    o.recentre_rounds = 0;
     const BenchCase with = run_bench(o).cases.at(0);
     o.curvature_intervals = true;
     const BenchCase without = run_bench(o).cases.at(0);
@@ -205,12 +210,18 @@ TEST_CASE("no name where the unaugmented refit is at the noise level (benchmark 
 // Measured with each recording's own noise SD (BenchOptions::recording_noise): taken again from the
 // refit's residual, one recording's SD falls from 0.632 to 0.584 N (the two at 0.745 of the truth on
 // average), and the profile's minimum is at 0.0335 (+29 %, interval [0.0311, 0.0470]): the case then
-// no longer shows what the starts do.
+// no longer shows what the starts do. Since the fits are re-centred at their own scales whatever
+// their chi-square and held by the calibrated parameters' prior (the defaults), the case ends at
+// +32.7 %, interval [0.0316, 0.0359], a loss documented in docs/DIAGNOSE.md; the profile's starts
+// are checked here on the fits by similarity alone without the prior (measured: -1.3 %, interval
+// [0.0179, 0.0343]; one start per value was last measured on the version before these options).
 TEST_CASE("the profile's starts reach the simulator's valley (benchmark seed 11, case 3)") {
     BenchOptions o;
     o.seed = 11;
     o.only_case = 3;
     o.recording_noise = true;
+    o.calibrated_sd = 0;
+    o.recentre_rounds = 0;
     const BenchCase c = run_bench(o).cases.at(0);
     REQUIRE(c.truth == "machine_compliance");
     CHECK(c.verdict == "machine_compliance");
@@ -239,14 +250,44 @@ TEST_CASE("each profiled refit is simulated again at its own scales (benchmark s
     CHECK(c.magnitude_ci_low <= c.magnitude_found);
 }
 
+// Case 4 of the benchmark's seed 52: a compliance of 0.0351 mm/N, two recordings at 447 Hz, the true
+// strength 13 % and break displacement 4 % above the calibrated ones. The recordings hardly tell the
+// compliance from a shorter, stiffer specimen: without a prior on the calibrated parameters the fit
+// takes 0.0460 mm/N (+31 %) with the strength scale at 1.254 and the displacement scale at 0.852.
+// With the calibrated parameters' prior (Options::calibrated_sd, 20 %) it stays nearer the
+// calibration, 0.0396 mm/N (+12.8 %), scales 1.226 and 0.900 (docs/DIAGNOSE.md, "The calibrated
+// parameters in the refit"). The test fails if the prior stops acting.
+TEST_CASE("the calibrated parameters' prior holds a compliance from a shorter, stiffer specimen (benchmark seed 52, case 4)") {
+    BenchOptions o;
+    o.seed = 52;
+    o.only_case = 4;
+    const BenchCase with_prior = run_bench(o).cases.at(0);
+    o.calibrated_sd = 0;
+    const BenchCase without = run_bench(o).cases.at(0);
+    REQUIRE(with_prior.truth == "machine_compliance");
+    CHECK(with_prior.magnitude_true == doctest::Approx(0.03507).epsilon(0.001).scale(0));  // the case as the full run draws it
+    CHECK(with_prior.verdict == "machine_compliance");
+    CHECK(without.verdict == "machine_compliance");
+    CHECK(with_prior.magnitude_found == doctest::Approx(with_prior.magnitude_true).epsilon(0.2).scale(0));
+    CHECK(without.magnitude_found > 1.2 * without.magnitude_true);
+}
+
 // Case 5 of the benchmark's seed 32 (a fresh seed): a compliance of 0.0181 mm/N, one recording at
 // 38 Hz with 3 % noise. The fit slid along the compliance / displacement-scale valley to scale 0.6 and
 // a compliance of 0.0402 (+122 %) at chi-square 41, ΔBIC −95 and 50 ahead, but its full simulation
 // fits worse than the simulation as given (NRMSE 0.226 against 0.103). The rule that the winner's
 // full simulation must fit better than the as-given one (docs/DIAGNOSE.md, verdict rules) leaves it
 // unnamed, and the after curves are the unaugmented refit's, which do fit better. Named without it.
+// The default fits no longer reach that state (re-centred at their own scales whatever their
+// chi-square, and held by the calibrated parameters' prior, this case is named at +36 %), so the
+// rule is checked on the fits by similarity alone, without the prior: the safeguard stays tested.
 TEST_CASE("a winner whose full simulation fits worse than the simulation as given is not named (benchmark seed 32, case 5)") {
-    const BenchCase c = bench_case(32, 5);
+    BenchOptions o;
+    o.seed = 32;
+    o.only_case = 5;
+    o.calibrated_sd = 0;
+    o.recentre_rounds = 0;
+    const BenchCase c = run_bench(o).cases.at(0);
     REQUIRE(c.truth == "machine_compliance");
     // the case as the seed's full run draws it (bench log of commit 53bf1d8: 0.01809; 0.1 % allows
     // its printed digits)
@@ -464,6 +505,9 @@ TEST_CASE("diagnose options: out-of-range rules are refused, naming the option")
     o = Options{};
     o.recentre_rounds = -1;
     CHECK_THROWS_WITH_AS(o.validate(), doctest::Contains("recentre_rounds must be >= 0"), RecordingError);
+    o = Options{};
+    o.calibrated_sd = -0.1;
+    CHECK_THROWS_WITH_AS(o.validate(), doctest::Contains("calibrated_sd must be >= 0"), RecordingError);
 }
 
 namespace {

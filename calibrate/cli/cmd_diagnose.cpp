@@ -34,6 +34,7 @@ struct Args {
     int specimens = 0;
     int recentre_rounds = 2;
     int grid_refinements = 1;
+    double calibrated_sd = diagnose::Options{}.calibrated_sd;
     bool curvature_intervals = false;
 };
 
@@ -218,6 +219,11 @@ void register_diagnose(CLI::App& app) {
                     "(see docs/DIAGNOSE.md)")
         ->check(CLI::NonNegativeNumber)
         ->capture_default_str();
+    sub->add_option("--calibrated-sd", a->calibrated_sd,
+                    "Uncertainty (1 SD, relative) of the calibrated parameters: the fits' scales and relative changes are held to them by "
+                    "a Gaussian prior on their logarithms (0: no prior; see docs/DIAGNOSE.md)")
+        ->check(CLI::NonNegativeNumber)
+        ->capture_default_str();
     sub->add_flag("--curvature-intervals", a->curvature_intervals,
                   "The winner's interval from the curvature of chi-square alone, without simulations again along its profile "
                   "(faster; the estimate stays the similarity fit's; see docs/DIAGNOSE.md)");
@@ -236,6 +242,7 @@ void register_diagnose(CLI::App& app) {
         o.specimens = a->specimens;
         o.recentre_rounds = a->recentre_rounds;
         o.grid_refinements = a->grid_refinements;
+        o.calibrated_sd = a->calibrated_sd;
         o.profile_interval = !a->curvature_intervals;
         const diagnose::Diagnosis d = diagnose::diagnose(o, in);
         d.write(a->out);
@@ -316,6 +323,13 @@ void register_diagnose(CLI::App& app) {
     bd->add_flag("--no-refit-in-full", b->no_refit_in_full,
                  "Name a winner without simulating it and the unaugmented refit again at all of their calibrated parameters "
                  "(to measure what that check changes; see docs/DIAGNOSE.md, Verdict rules)");
+    bd->add_option("--calibrated-sd", b->calibrated_sd,
+                   "As calibrate diagnose --calibrated-sd (0: no prior on the calibrated parameters, to measure what it changes)")
+        ->check(CLI::NonNegativeNumber)
+        ->capture_default_str();
+    bd->add_option("--recentre-rounds", b->recentre_rounds, "As calibrate diagnose --recentre-rounds (0: the fits by similarity alone)")
+        ->check(CLI::NonNegativeNumber)
+        ->capture_default_str();
     bd->add_option("--case", b->only_case, "Diagnose this case alone, as in the full run of the seed (with --verbose: to look into one)")
         ->check(CLI::PositiveNumber);
     bd->callback([b]() { fmt::print("{}", diagnose::run_bench(*b).report()); });

@@ -235,6 +235,8 @@ BenchResult run_bench(const BenchOptions& o) {
         opt.profile_interval = !o.curvature_intervals;
         opt.refit_noise = !o.recording_noise;
         opt.refit_in_full = !o.no_refit_in_full;
+        opt.calibrated_sd = o.calibrated_sd;
+        opt.recentre_rounds = o.recentre_rounds;
         const Diagnosis d = diagnose(opt, in);
         if (o.verbose) {
             fmt::print(stderr, "case {} {}: {} — {}\n", case_no, kind, d.verdict, d.evidence);

@@ -71,6 +71,7 @@ void Options::validate() const {
         throw RecordingError(fmt::format("diagnose options: explained_area must be in [0, 1) (got {})", explained_area));
     if (profile_points < 1) throw RecordingError(fmt::format("diagnose options: profile_points must be >= 1 (got {})", profile_points));
     if (grid_refinements < 0) throw RecordingError(fmt::format("diagnose options: grid_refinements must be >= 0 (got {})", grid_refinements));
+    if (!(calibrated_sd >= 0)) throw RecordingError(fmt::format("diagnose options: calibrated_sd must be >= 0 (got {})", calibrated_sd));
     if (recentre_rounds < 0) throw RecordingError(fmt::format("diagnose options: recentre_rounds must be >= 0 (got {})", recentre_rounds));
     if (specimens < 0) throw RecordingError(fmt::format("diagnose options: specimens must be >= 0 (got {})", specimens));
     if (starts < 1) throw RecordingError(fmt::format("diagnose options: starts must be >= 1 (got {})", starts));
@@ -392,6 +393,7 @@ std::vector<Data> Diagnoser::centred_data(double a, double b, const std::vector<
         if (!curve.count(v))
             curve[v] = a == 1.0 && b == 1.0 && as_given_shape ? to_xy(sims.at(v)) : to_xy(in.simulator.run(v, a, b, centre));
         out[r].sim = curve.at(v);
+        out[r].centre_a = a, out[r].centre_b = b, out[r].centre_relative = relative_changes;
         out[r].dF.clear();
         for (std::size_t j = 0; j < names_j.size(); ++j) {
             const auto key = std::make_pair(v, j);
@@ -453,6 +455,7 @@ Model Diagnoser::model_of(const Candidate* cand, const EngineGrid* grid) const {
     m.base_range = base_range;
     m.peak_N = min_peak;
     m.sensitivities = &in.simulator.sensitivities;
+    m.calibrated_sd = o.calibrated_sd;
     return m;
 }
 
@@ -474,7 +477,7 @@ double Diagnoser::cv_error(const Model& m, const std::vector<double>& anchor) co
         std::vector<bool> only(m.specs().size(), false);
         only[2 + k] = only[2 + R + k] = true;
         const Fit g = minimise(m, ds, {k}, f.th, only, {f.th}, o.max_evaluations);
-        total += g.chi2;
+        total += g.chi2 - prior_chi2(m, ds[k], g.th);  // the held-out recording's misfit alone
     }
     return total;
 }
@@ -542,17 +545,21 @@ void Diagnoser::refit_unaugmented() {
     // its bond parameters, so a 10 % change of them is not a 10 % stretch of the curve. Simulating again
     // at the fitted scales and refitting from there leaves the similarity only the small change that
     // remains (second order), so a candidate no longer absorbs the calibrated parameters' error.
-    // The new centre is kept only where it fits better: for a recording of the model itself (the same
-    // packing) the as-given simulation carries the recording's fine structure, single bond breaks, and
-    // a new simulation at other scales breaks its bonds in its own order (on the DEM a 7 % move raised
-    // chi-square fivefold for that alone); the similarity fit then stands.
+    // Where the curves carry fine structure the new centre is kept only where it fits better: for a
+    // recording of the model itself (the same packing) the as-given simulation carries the
+    // recording's fine structure, single bond breaks, and a new simulation at other scales breaks its
+    // bonds in its own order (on the DEM a 7 % move raised chi-square fivefold for that alone); the
+    // similarity fit then stands. Without fine structure the new centre is kept whatever its
+    // chi-square: the similarity's chi-square far from its centre is not the simulator's (benchmark
+    // seed 52, case 4: a compliance fit at 1744 by similarity, displacement scale 0.81, was 24929
+    // simulated there), and the refit at the new centre starts from that simulation.
     for (int it = 0; it < o.recentre_rounds; ++it) {
         if (std::abs(bf.th[0] - 1) < 1e-3 && std::abs(bf.th[1] - 1) < 1e-3) break;
         const double na = a0 * bf.th[0], nb = b0 * bf.th[1];
         std::vector<Data> nd = centred_data(na, nb);
         const auto st = recentred_starts(bf.th, na, nb);
         Fit nf = minimise(base, nd, all, st[0], free_base, st, o.max_evaluations);
-        if (!(nf.chi2 < bf.chi2)) break;
+        if (!(nf.chi2 < bf.chi2) && in.simulator.fine_structure) break;
         a0 = na, b0 = nb, ds = std::move(nd), bf = std::move(nf);
     }
     ic(bf.chi2, base.specs().size(), D.base_bic, base_aicc);
@@ -791,7 +798,7 @@ void Diagnoser::fit_candidate(std::size_t ci) {
         }
         const auto st = recentred_starts(f.th, na, nb);
         Fit nf = minimise(m, nd, all, st[0], std::vector<bool>(m.specs().size(), true), st, o.max_evaluations);
-        if (!(nf.chi2 < f.chi2)) {  // the similarity fit stands (see the unaugmented refit's)
+        if (!(nf.chi2 < f.chi2) && in.simulator.fine_structure) {  // the similarity fit stands (see the unaugmented refit's)
             if (cand.acts_in_engine()) grids[ci] = std::move(saved);
             break;
         }
@@ -881,6 +888,8 @@ std::vector<std::vector<double>> Diagnoser::full_run(const Candidate* cand, cons
     for (std::size_t r = 0; r < R; ++r) {
         if (!again.count(speeds[r])) again[speeds[r]] = to_xy(in.simulator.run(speeds[r], a, b, physics));
         d2[r].sim = again.at(speeds[r]);
+        d2[r].centre_a = a, d2[r].centre_b = b;
+        if (!near) d2[r].centre_relative.assign(th.begin() + chain.sens0(), th.begin() + chain.sens0() + chain.S());
         for (auto& df : d2[r].dF) df = interpolate(wd[r].sim.x_mm, df, d2[r].sim.x_mm);  // on the new curve's samples
         out[r] = chain.predict(d2[r], r, th2);
     }
@@ -968,6 +977,7 @@ private:
                 const double v = dg.speeds[r];
                 if (!by_speed.count(v)) by_speed[v] = to_xy(dg.in.simulator.run(v, na, nb, physics));
                 nd[r].sim = by_speed.at(v);
+                nd[r].centre_a = na, nd[r].centre_b = nb;
                 // the sensitivities stay those of the centre (first-order terms), on the new curve's samples
                 for (auto& df : nd[r].dF) df = interpolate(cds[r].sim.x_mm, df, nd[r].sim.x_mm);
             }

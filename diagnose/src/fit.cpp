@@ -19,8 +19,19 @@ double first_crossing(const std::vector<double>& x, const std::vector<double>& f
     return x.empty() ? 0.0 : x.back();
 }
 
+double prior_chi2(const Model& m, const Data& d, const std::vector<double>& th) {
+    if (!(m.calibrated_sd > 0)) return 0.0;
+    double s = std::pow(std::log(d.centre_a * th[0]), 2) + std::pow(std::log(d.centre_b * th[1]), 2);
+    for (std::size_t j = 0; j < m.S(); ++j) {
+        const double c = j < d.centre_relative.size() ? d.centre_relative[j] : 0.0;
+        s += std::pow(std::log(std::max(1e-6, 1 + c + th[m.sens0() + j])), 2);
+    }
+    return s / (m.calibrated_sd * m.calibrated_sd);
+}
+
 double wchi2(const Model& m, const std::vector<Data>& ds, const std::vector<std::size_t>& use, const std::vector<double>& th) {
-    double s = 0;
+    // the prior once, whichever recordings are used (they share the calibrated parameters)
+    double s = use.empty() ? 0.0 : prior_chi2(m, ds[use.front()], th);
     for (std::size_t r : use) {
         const auto p = m.predict(ds[r], r, th);
         const Data& d = ds[r];

@@ -33,6 +33,10 @@ struct Data {
     double level_N = 0, x_at_level = 0;   // the recording crosses level_N (30 % of its peak) on its rise at x_at_level
     double baseline_se_N = 1;             // standard error of the recording's baseline (median of its pre-contact samples)
     std::vector<double> vm;               // N^2 per compared sample: the model's specimen-to-specimen variance (empty: none)
+    // the calibrated parameters sim was simulated at, relative to those given: the scales (a, b) and
+    // the further parameters' relative changes (empty: none); the fit's are relative to them
+    double centre_a = 1, centre_b = 1;
+    std::vector<double> centre_relative;
 };
 
 /// Where a curve first reaches `level` (linear between samples); the last x when it never does.
@@ -92,6 +96,7 @@ struct Model {
     const std::vector<std::string>* sensitivities = nullptr;  // further calibrated parameters, linearised
     double base_range = 1.0;  // N, the baseline correction's range
     double peak_N = 0;        // the smallest recorded peak (N), for bounds tied to the curve's scale
+    double calibrated_sd = 0; // the calibrated parameters' prior SD on the log scale (0: no prior; Options::calibrated_sd)
     // the relative changes the data's centre was simulated at (empty: none); the fit's are offsets from
     // them, bounded so that centre + offset stays within the range of +-30 %
     std::vector<double> sens_centre;
@@ -145,6 +150,11 @@ struct Model {
 };
 
 double wchi2(const Model& m, const std::vector<Data>& ds, const std::vector<std::size_t>& use, const std::vector<double>& th);
+
+/// The calibrated parameters' Gaussian prior as chi-square: (ln a)^2 + (ln b)^2 + sum (ln(1 + d_j))^2
+/// over calibrated_sd^2, at the fit's parameters (its scales and relative changes times the data's
+/// centre). 0 where m.calibrated_sd is 0.
+double prior_chi2(const Model& m, const Data& d, const std::vector<double>& th);
 
 struct Fit {
     std::vector<double> th;

@@ -103,6 +103,11 @@ struct Options {
     /// another specimen than the simulated one). 0 (the default): the noise alone. See
     /// docs/DIAGNOSE.md for what it gains and risks (measured on recordings of other packings).
     int specimens = 0;
+    /// The calibrated parameters' uncertainty (1 SD, relative): every fit's scales and relative
+    /// changes are held to them by a Gaussian prior on their logarithms, so that where the
+    /// recordings do not tell a magnitude from a change of the calibrated parameters (a compliance
+    /// against a shorter, stiffer specimen) the calibration decides (docs/DIAGNOSE.md). 0: no prior.
+    double calibrated_sd = 0.2;
     void validate() const;
 };
 
