@@ -109,6 +109,17 @@ TEST_CASE("the fit converges along the compliance / displacement-scale valley (b
     CHECK(c.magnitude_found == doctest::Approx(c.magnitude_true).epsilon(0.15).scale(0));
 }
 
+/// One case of a benchmark seed with the fits by similarity alone (no re-centring) and no prior on
+/// the calibrated parameters: the state some rules were pinned in, which the defaults no longer reach.
+static BenchOptions similarity_only(std::uint64_t seed, int only_case) {
+    BenchOptions o;
+    o.seed = seed;
+    o.only_case = only_case;
+    o.calibrated_sd = 0;
+    o.recentre_rounds = 0;
+    return o;
+}
+
 // Case 2 of the benchmark's seed 3: a compliance of 0.0283 mm/N, two recordings at 46 Hz. The fit's
 // similarity around its centre puts the optimum at 0.0215 mm/N (-24 %), with a curvature interval of
 // [0.0209, 0.0222] that misses the truth. Simulated again along the profile, the minimum lies at
@@ -121,11 +132,7 @@ TEST_CASE("the fit converges along the compliance / displacement-scale valley (b
 // prior, where this case shows what the profile does: -12.7 % with it, -24.7 % without (as above).
 // The default fits reach -12.6 % before the profile, so there the profile has nothing to move.
 TEST_CASE("the winner's magnitude and interval from the profile on simulated curves (benchmark seed 3, case 2)") {
-    BenchOptions o;
-    o.seed = 3;
-    o.only_case = 2;
-    o.calibrated_sd = 0;
-    o.recentre_rounds = 0;
+    BenchOptions o = similarity_only(3, 2);
     const BenchCase with = run_bench(o).cases.at(0);
     o.curvature_intervals = true;
     const BenchCase without = run_bench(o).cases.at(0);
@@ -216,12 +223,8 @@ TEST_CASE("no name where the unaugmented refit is at the noise level (benchmark 
 // are checked here on the fits by similarity alone without the prior (measured: -1.3 %, interval
 // [0.0179, 0.0343]; one start per value was last measured on the version before these options).
 TEST_CASE("the profile's starts reach the simulator's valley (benchmark seed 11, case 3)") {
-    BenchOptions o;
-    o.seed = 11;
-    o.only_case = 3;
+    BenchOptions o = similarity_only(11, 3);
     o.recording_noise = true;
-    o.calibrated_sd = 0;
-    o.recentre_rounds = 0;
     const BenchCase c = run_bench(o).cases.at(0);
     REQUIRE(c.truth == "machine_compliance");
     CHECK(c.verdict == "machine_compliance");
@@ -282,12 +285,7 @@ TEST_CASE("the calibrated parameters' prior holds a compliance from a shorter, s
 // chi-square, and held by the calibrated parameters' prior, this case is named at +36 %), so the
 // rule is checked on the fits by similarity alone, without the prior: the safeguard stays tested.
 TEST_CASE("a winner whose full simulation fits worse than the simulation as given is not named (benchmark seed 32, case 5)") {
-    BenchOptions o;
-    o.seed = 32;
-    o.only_case = 5;
-    o.calibrated_sd = 0;
-    o.recentre_rounds = 0;
-    const BenchCase c = run_bench(o).cases.at(0);
+    const BenchCase c = run_bench(similarity_only(32, 5)).cases.at(0);
     REQUIRE(c.truth == "machine_compliance");
     // the case as the seed's full run draws it (bench log of commit 53bf1d8: 0.01809; 0.1 % allows
     // its printed digits)
