@@ -19,6 +19,7 @@
 #include <fstream>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <regex>
 #include <sstream>
 
@@ -34,7 +35,7 @@ struct Args {
     int specimens = 0;
     int recentre_rounds = 2;
     int grid_refinements = 1;
-    double calibrated_sd = diagnose::Options{}.calibrated_sd;
+    std::optional<double> calibrated_sd;
     bool curvature_intervals = false;
 };
 
@@ -221,9 +222,9 @@ void register_diagnose(CLI::App& app) {
         ->capture_default_str();
     sub->add_option("--calibrated-sd", a->calibrated_sd,
                     "Uncertainty (1 SD, relative) of the calibrated parameters: the fits' scales and relative changes are held to them by "
-                    "a Gaussian prior on their logarithms (0: no prior; see docs/DIAGNOSE.md)")
-        ->check(CLI::NonNegativeNumber)
-        ->capture_default_str();
+                    "a Gaussian prior on their logarithms (default: none with the DEM, where it was measured to cost a wrong name; "
+                    "see docs/DIAGNOSE.md)")
+        ->check(CLI::NonNegativeNumber);
     sub->add_flag("--curvature-intervals", a->curvature_intervals,
                   "The winner's interval from the curvature of chi-square alone, without simulations again along its profile "
                   "(faster; the estimate stays the similarity fit's; see docs/DIAGNOSE.md)");
@@ -324,9 +325,9 @@ void register_diagnose(CLI::App& app) {
                  "Name a winner without simulating it and the unaugmented refit again at all of their calibrated parameters "
                  "(to measure what that check changes; see docs/DIAGNOSE.md, Verdict rules)");
     bd->add_option("--calibrated-sd", b->calibrated_sd,
-                   "As calibrate diagnose --calibrated-sd (0: no prior on the calibrated parameters, to measure what it changes)")
-        ->check(CLI::NonNegativeNumber)
-        ->capture_default_str();
+                   "As calibrate diagnose --calibrated-sd (default on the stand-in 0.2; 0: no prior on the calibrated parameters, "
+                   "to measure what it changes)")
+        ->check(CLI::NonNegativeNumber);
     bd->add_option("--recentre-rounds", b->recentre_rounds, "As calibrate diagnose --recentre-rounds (0: the fits by similarity alone)")
         ->check(CLI::NonNegativeNumber)
         ->capture_default_str();

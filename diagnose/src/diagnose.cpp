@@ -71,7 +71,7 @@ void Options::validate() const {
         throw RecordingError(fmt::format("diagnose options: explained_area must be in [0, 1) (got {})", explained_area));
     if (profile_points < 1) throw RecordingError(fmt::format("diagnose options: profile_points must be >= 1 (got {})", profile_points));
     if (grid_refinements < 0) throw RecordingError(fmt::format("diagnose options: grid_refinements must be >= 0 (got {})", grid_refinements));
-    if (!(calibrated_sd >= 0)) throw RecordingError(fmt::format("diagnose options: calibrated_sd must be >= 0 (got {})", calibrated_sd));
+    if (calibrated_sd && !(*calibrated_sd >= 0)) throw RecordingError(fmt::format("diagnose options: calibrated_sd must be >= 0 (got {})", *calibrated_sd));
     if (recentre_rounds < 0) throw RecordingError(fmt::format("diagnose options: recentre_rounds must be >= 0 (got {})", recentre_rounds));
     if (specimens < 0) throw RecordingError(fmt::format("diagnose options: specimens must be >= 0 (got {})", specimens));
     if (starts < 1) throw RecordingError(fmt::format("diagnose options: starts must be >= 1 (got {})", starts));
@@ -135,7 +135,9 @@ struct ProfileInterval {
 /// unaugmented refit and each candidate's fit; each stage's comment says what it adds.
 class Diagnoser {
 public:
-    Diagnoser(const Options& options, const Inputs& inputs) : o(options), in(inputs), R(inputs.recordings.size()) {}
+    Diagnoser(const Options& options, const Inputs& inputs)
+        : o(options), in(inputs), R(inputs.recordings.size()),
+          calibrated_sd(options.calibrated_sd ? *options.calibrated_sd : inputs.simulator.fine_structure ? 0.0 : kDefaultCalibratedSd) {}
     /// 1. Each recording aligned, simulated at its speed with the calibrated parameters as given, its
     /// noise and weights, and the windows where the as-given simulation differs significantly.
     void compare_as_given();
@@ -209,6 +211,7 @@ private:
     const Inputs& in;
     Diagnosis D;
     const std::size_t R;
+    const double calibrated_sd;  // the prior's SD in effect (Options::calibrated_sd, or its default for this simulator)
     // the recordings as compared (stage 1)
     std::vector<AlignedRecording> aligned;
     std::vector<double> speeds;
@@ -455,7 +458,7 @@ Model Diagnoser::model_of(const Candidate* cand, const EngineGrid* grid) const {
     m.base_range = base_range;
     m.peak_N = min_peak;
     m.sensitivities = &in.simulator.sensitivities;
-    m.calibrated_sd = o.calibrated_sd;
+    m.calibrated_sd = calibrated_sd;
     return m;
 }
 
@@ -522,6 +525,10 @@ bool Diagnoser::noise_from_refit_residual(const Fit& f) {
 }
 
 void Diagnoser::refit_unaugmented() {
+    if (calibrated_sd > 0)
+        D.notes.push_back(fmt::format("every fit holds the calibrated parameters to a Gaussian prior on their logarithms, SD {:.3g} "
+                                      "(--calibrated-sd): its chi-square, and so each ΔBIC, includes it (docs/DIAGNOSE.md)",
+                                      calibrated_sd));
     base = model_of(nullptr, nullptr);
     const std::vector<bool> free_base(base.specs().size(), true);
     // starts: the calibrated parameters as given, and the scales 15 % off them each way (the fit is

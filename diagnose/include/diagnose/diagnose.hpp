@@ -45,6 +45,7 @@
 #include <functional>
 #include <limits>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -70,6 +71,10 @@ struct Simulator {
     /// The profile on simulated curves then leaves small moves to the similarity (docs/DIAGNOSE.md).
     bool fine_structure = false;
 };
+
+/// The calibrated parameters' prior SD where Options::calibrated_sd is unset and the curves have no
+/// fine structure (the fibre-bundle stand-in).
+inline constexpr double kDefaultCalibratedSd = 0.2;
 
 struct Options {
     std::vector<std::string> candidates;   ///< empty: all of the registry
@@ -107,7 +112,10 @@ struct Options {
     /// changes are held to them by a Gaussian prior on their logarithms, so that where the
     /// recordings do not tell a magnitude from a change of the calibrated parameters (a compliance
     /// against a shorter, stiffer specimen) the calibration decides (docs/DIAGNOSE.md). 0: no prior.
-    double calibrated_sd = 0.2;
+    /// Unset: kDefaultCalibratedSd where the simulator's curves have no fine structure, and no
+    /// prior where they have (the DEM: there it turned an independent seating recording into a
+    /// wrong name, docs/DIAGNOSE.md).
+    std::optional<double> calibrated_sd;
     void validate() const;
 };
 
