@@ -9,7 +9,7 @@ target_include_directories(diagnose PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOU
 # calibrate_lib (config loader, report helpers) is defined after this directory; CMake resolves the
 # name at generation time.
 target_link_libraries(diagnose PUBLIC dem_core nlohmann_json::nlohmann_json
-                      PRIVATE calibrate_lib doe surrogate Eigen3::Eigen NLopt::nlopt fmt::fmt tomlplusplus::tomlplusplus)
+                      PRIVATE calibrate_lib doe surrogate Eigen3::Eigen GSL::gsl NLopt::nlopt fmt::fmt tomlplusplus::tomlplusplus)
 demcal_warnings(diagnose)
 install(TARGETS diagnose EXPORT demcalTargets)
 install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

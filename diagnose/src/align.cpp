@@ -2,6 +2,8 @@
 #include "diagnose/align.hpp"
 
 #include <fmt/format.h>
+#include <gsl/gsl_cdf.h>
+#include <gsl/gsl_fit.h>
 
 #include <algorithm>
 #include <cmath>
@@ -20,14 +22,7 @@ double median(std::vector<double> v) {
 }
 
 /// Upper-tail normal quantile by bisection on erfc.
-double z_upper(double p) {
-    double lo = 0, hi = 40;
-    for (int i = 0; i < 200; ++i) {
-        const double mid = 0.5 * (lo + hi);
-        (0.5 * std::erfc(mid / std::sqrt(2.0)) > p ? lo : hi) = mid;
-    }
-    return 0.5 * (lo + hi);
-}
+double z_upper(double p) { return gsl_cdf_ugaussian_Qinv(p); }
 
 }  // namespace
 
@@ -278,24 +273,20 @@ TailTrend tail_trend(const std::vector<double>& x, const std::vector<double>& r,
                      const AlignOptions& o) {
     TailTrend t;
     const std::size_t n = std::min(x.size(), r.size());
-    double sx = 0, sy = 0;
-    std::size_t m = 0, first = n;
+    std::vector<double> tx, ty;
     for (std::size_t i = 0; i < n; ++i)
-        if (x[i] > ph.drop_end_mm) {
-            if (first == n) first = i;
-            sx += x[i], sy += r[i], ++m;
-        }
-    if (m < 2 * static_cast<std::size_t>(o.min_window_samples) || !(noise.sigma_N > 0)) return t;
-    const double mx = sx / m, my = sy / m;
-    double sxx = 0, sxy = 0;
-    for (std::size_t i = first; i < n; ++i)
-        if (x[i] > ph.drop_end_mm) sxx += (x[i] - mx) * (x[i] - mx), sxy += (x[i] - mx) * (r[i] - my);
-    if (!(sxx > 0)) return t;
-    t.samples = m;
-    t.from_mm = x[first];
-    t.to_mm = x[n - 1];
-    t.slope_N_per_mm = sxy / sxx;
-    t.se_N_per_mm = noise.sigma_N / std::sqrt(noise.efficiency() * sxx);
+        if (x[i] > ph.drop_end_mm) tx.push_back(x[i]), ty.push_back(r[i]);
+    if (tx.size() < 2 * static_cast<std::size_t>(o.min_window_samples) || !(noise.sigma_N > 0)) return t;
+    // weighted least squares with the noise's weight 1/sigma^2: cov11 = sigma^2 / sum (x - mean x)^2
+    const std::vector<double> w(tx.size(), 1.0 / (noise.sigma_N * noise.sigma_N));
+    double c0 = 0, c1 = 0, cov00 = 0, cov01 = 0, cov11 = 0, chisq = 0;
+    gsl_fit_wlinear(tx.data(), 1, w.data(), 1, ty.data(), 1, tx.size(), &c0, &c1, &cov00, &cov01, &cov11, &chisq);
+    if (!(std::isfinite(cov11) && cov11 > 0)) return t;
+    t.samples = tx.size();
+    t.from_mm = tx.front();
+    t.to_mm = tx.back();
+    t.slope_N_per_mm = c1;
+    t.se_N_per_mm = std::sqrt(cov11 / noise.efficiency());
     t.z = t.slope_N_per_mm / t.se_N_per_mm;
     return t;
 }
