@@ -3,8 +3,9 @@
 # compliance, two other seating laws, friction on the running maximum, a load-cell drift, coloured
 # noise, a load resolution, Instron CSV and Zwick TSV in kN) from quick.toml curves, as given or
 # with the bond parameters 2-6 % off. The figures are in docs/DIAGNOSE.md ("Independent
-# recordings"). About 11 minutes on 2 cores; pass --specimens 4 (or other diagnose options) after
-# the directories to diagnose with them. Needs python3 (standard library only; on Debian
+# recordings"). About 11 minutes on 2 cores; pass diagnose options after the directories to
+# diagnose with them (e.g. --specimens 0 --calibrated-sd 0: without the specimen scatter and the
+# prior, both on by default with the DEM). Needs python3 (standard library only; on Debian
 # `apt-get install python3`), which the test suite does not.
 #   scripts/diagnose-independent.sh [BUILD_DIR] [OUT_DIR] [DIAGNOSE_OPTION ...]
 set -euo pipefail

@@ -55,34 +55,55 @@ TEST_CASE("diagnose with the DEM: a concealed machine compliance is named, its s
     CHECK(full <= 0.5 * before);
     CHECK(full <= 1.5 * fitted);
     CHECK(j["candidates"].size() == 6);
-    CHECK(!j["mismatch"].empty());
+    // the windows' SE carries the specimen scatter as a stretch-correlated term (docs/DIAGNOSE.md):
+    // against it the compliance's residual (a few N on the rise) is not a significant window, and
+    // the fits decide; without the scatter it is located (the stand-in tests)
+    CHECK(j["mismatch"].is_array());
+    // by default with the DEM and a seeded packing (quick.toml), four other specimens give the
+    // specimen scatter (Options::specimens, docs/DIAGNOSE.md)
+    bool scatter_note = false;
+    for (const auto& n : j["notes"]) scatter_note |= n.get<std::string>().find("specimen scatter: 4 other specimen(s) simulated per speed") == 0;
+    CHECK(scatter_note);
+    CHECK(rec["specimen_scatter_rms_N"].get<double>() > 0.1);
     CHECK(fs::exists(dir / "diag" / "report" / "index.html"));
     CHECK(slurp(dir / "diag" / "parameters.toml").find("bonds.critical_normal_stress_Pa") != std::string::npos);
 }
 
 // A recording made outside demcal's code (scripts/independent_recording.py): the model as given
 // with a load-cell drift of 1.5 N/s, an effect outside the library. The fits take it for blade
-// friction (ΔBIC -210, no window left), but only with the scales 5.6 % from the candidate's centre,
-// a move the similarity makes and the DEM does not: simulated there, the friction fits worse than
-// the recording before any fit. The full-simulation check turns the name into `unexplained`
-// (docs/DIAGNOSE.md, independent recordings; issue: unexplained rather than a wrong name).
+// friction (ΔBIC -35.4 by default, with the specimen scatter and the calibrated parameters' prior;
+// -210 with neither; no window left), but only with the scales moved from the candidate's centre, a
+// move the similarity makes and the DEM does not: simulated there, the friction fits worse than the
+// unaugmented model, and the full-simulation check takes the name away (docs/DIAGNOSE.md, Verdict
+// rules and independent recordings; issue: unexplained rather than a wrong name).
 TEST_CASE("diagnose with the DEM: a load-cell drift is not named blade friction once the full simulation is checked") {
     const fs::path dir = scratch("diagnose_dem_drift");
     const std::string rec = std::string(DEMCAL_TEST_DATA) + "/diagnose_dem_drift_240.csv";
-    auto o = cli("diagnose --config " + quick + " --params " + params + " --recording " + rec + " --out " + (dir / "diag").string());
-    REQUIRE_MESSAGE(o.exit_code == 0, o.err);
-    const auto j = nlohmann::json::parse(slurp(dir / "diag" / "diagnosis.json"));
-    CHECK(j["verdict"]["missing_physics"] == "unexplained");
-    const std::string evidence = j["verdict"]["evidence"].get<std::string>();
-    CHECK(evidence.find("blade_friction won the fits, but the full simulation does not confirm it") != std::string::npos);
-    CHECK(j["verdict"]["parameters"].empty());
     // the fits still take it for friction, so the check is what decides (if a change to dem_core
     // makes this recording another packing, this fails first: regenerate it, its header says how)
-    bool friction_decisive_in_fits = false;
-    for (const auto& c : j["candidates"])
-        if (c["name"] == "blade_friction")
-            friction_decisive_in_fits = c["delta_bic"].get<double>() < -10 && c.value("note", "").find("not confirmed") != std::string::npos;
-    CHECK(friction_decisive_in_fits);
+    auto check_not_named = [](const nlohmann::json& j) {
+        const std::string verdict = j["verdict"]["missing_physics"].get<std::string>();
+        CHECK_MESSAGE((verdict == "none" || verdict == "unexplained"), verdict);
+        CHECK(j["verdict"]["evidence"].get<std::string>().find("blade_friction won the fits, but the full simulation does not confirm it") !=
+              std::string::npos);
+        CHECK(j["verdict"]["parameters"].empty());
+        bool friction_decisive_in_fits = false;
+        for (const auto& c : j["candidates"])
+            if (c["name"] == "blade_friction")
+                friction_decisive_in_fits = c["delta_bic"].get<double>() < -10 && c.value("note", "").find("not confirmed") != std::string::npos;
+        CHECK(friction_decisive_in_fits);
+    };
+    auto o = cli("diagnose --config " + quick + " --params " + params + " --recording " + rec + " --out " + (dir / "diag").string());
+    REQUIRE_MESSAGE(o.exit_code == 0, o.err);
+    check_not_named(nlohmann::json::parse(slurp(dir / "diag" / "diagnosis.json")));
+    // Without the prior the unaugmented refit moves beyond the similarity's reach, and its own full
+    // run (its bonds broken in another order, χ² 319.7) fits worse than the friction's (197.9): the
+    // check compares the winner with the better of that run and the simulation as given (98.9)
+    o = cli("diagnose --config " + quick + " --params " + params + " --recording " + rec + " --calibrated-sd 0 --out " + (dir / "no_prior").string());
+    REQUIRE_MESSAGE(o.exit_code == 0, o.err);
+    const auto j = nlohmann::json::parse(slurp(dir / "no_prior" / "diagnosis.json"));
+    check_not_named(j);
+    CHECK(j["verdict"]["evidence"].get<std::string>().find("unaugmented, as given") != std::string::npos);
 }
 
 // The command's own switches reach the diagnosis: --curvature-intervals leaves the winner's interval

@@ -32,7 +32,7 @@ struct Args {
     double speed = 0;
     bool no_rerun = false;
     int threads = 0;
-    int specimens = 0;
+    std::optional<int> specimens;
     int recentre_rounds = 2;
     int grid_refinements = 1;
     std::optional<double> calibrated_sd;
@@ -208,8 +208,10 @@ void register_diagnose(CLI::App& app) {
     sub->add_option("--candidates", a->candidates, "Candidates to test (default: all)")->delimiter(',');
     sub->add_option("--threads", a->threads, "DEM threads (0: the scenario's)");
     sub->add_flag("--no-rerun", a->no_rerun, "Skip the full after-simulation, and with it the checks that the winner's full simulation fits better than the as-given one and (with the DEM) stays decisive");
-    sub->add_option("--specimens", a->specimens, "Other specimens (packings, through the config's noise.seed_key) simulated per speed; their scatter is added to the noise (0: none; see docs/DIAGNOSE.md)")
-        ->capture_default_str()
+    sub->add_option("--specimens", a->specimens,
+                    "Other specimens (packings, through the config's noise.seed_key) simulated per speed; their scatter is added to the "
+                    "noise (default: 4 where the packing is seeded, a real recording being another specimen than the simulated one; "
+                    "0: none; see docs/DIAGNOSE.md)")
         ->check(CLI::NonNegativeNumber);
     sub->add_option("--recentre-rounds", a->recentre_rounds,
                     "Simulations again at the unaugmented refit's fitted scales, and a refit from there (0: similarity only; see docs/DIAGNOSE.md)")
@@ -222,8 +224,7 @@ void register_diagnose(CLI::App& app) {
         ->capture_default_str();
     sub->add_option("--calibrated-sd", a->calibrated_sd,
                     "Uncertainty (1 SD, relative) of the calibrated parameters: the fits' scales and relative changes are held to them by "
-                    "a Gaussian prior on their logarithms (default: none with the DEM, where it was measured to cost a wrong name; "
-                    "see docs/DIAGNOSE.md)")
+                    "a Gaussian prior on their logarithms (default 0.2; 0: no prior; see docs/DIAGNOSE.md)")
         ->check(CLI::NonNegativeNumber);
     sub->add_flag("--curvature-intervals", a->curvature_intervals,
                   "The winner's interval from the curvature of chi-square alone, without simulations again along its profile "
@@ -243,7 +244,7 @@ void register_diagnose(CLI::App& app) {
         o.specimens = a->specimens;
         o.recentre_rounds = a->recentre_rounds;
         o.grid_refinements = a->grid_refinements;
-        o.calibrated_sd = a->calibrated_sd;
+        if (a->calibrated_sd) o.calibrated_sd = *a->calibrated_sd;
         o.profile_interval = !a->curvature_intervals;
         const diagnose::Diagnosis d = diagnose::diagnose(o, in);
         d.write(a->out);
@@ -325,9 +326,9 @@ void register_diagnose(CLI::App& app) {
                  "Name a winner without simulating it and the unaugmented refit again at all of their calibrated parameters "
                  "(to measure what that check changes; see docs/DIAGNOSE.md, Verdict rules)");
     bd->add_option("--calibrated-sd", b->calibrated_sd,
-                   "As calibrate diagnose --calibrated-sd (default on the stand-in 0.2; 0: no prior on the calibrated parameters, "
-                   "to measure what it changes)")
-        ->check(CLI::NonNegativeNumber);
+                   "As calibrate diagnose --calibrated-sd (0: no prior on the calibrated parameters, to measure what it changes)")
+        ->check(CLI::NonNegativeNumber)
+        ->capture_default_str();
     bd->add_option("--recentre-rounds", b->recentre_rounds, "As calibrate diagnose --recentre-rounds (0: the fits by similarity alone)")
         ->check(CLI::NonNegativeNumber)
         ->capture_default_str();

@@ -71,9 +71,9 @@ void Options::validate() const {
         throw RecordingError(fmt::format("diagnose options: explained_area must be in [0, 1) (got {})", explained_area));
     if (profile_points < 1) throw RecordingError(fmt::format("diagnose options: profile_points must be >= 1 (got {})", profile_points));
     if (grid_refinements < 0) throw RecordingError(fmt::format("diagnose options: grid_refinements must be >= 0 (got {})", grid_refinements));
-    if (calibrated_sd && !(*calibrated_sd >= 0)) throw RecordingError(fmt::format("diagnose options: calibrated_sd must be >= 0 (got {})", *calibrated_sd));
+    if (!(calibrated_sd >= 0)) throw RecordingError(fmt::format("diagnose options: calibrated_sd must be >= 0 (got {})", calibrated_sd));
     if (recentre_rounds < 0) throw RecordingError(fmt::format("diagnose options: recentre_rounds must be >= 0 (got {})", recentre_rounds));
-    if (specimens < 0) throw RecordingError(fmt::format("diagnose options: specimens must be >= 0 (got {})", specimens));
+    if (specimens && *specimens < 0) throw RecordingError(fmt::format("diagnose options: specimens must be >= 0 (got {})", *specimens));
     if (starts < 1) throw RecordingError(fmt::format("diagnose options: starts must be >= 1 (got {})", starts));
     if (max_evaluations < 10) throw RecordingError(fmt::format("diagnose options: max_evaluations must be >= 10 (got {})", max_evaluations));
     if (!(scale_tolerance > 1)) throw RecordingError(fmt::format("diagnose options: scale_tolerance must be > 1 (got {})", scale_tolerance));
@@ -137,7 +137,7 @@ class Diagnoser {
 public:
     Diagnoser(const Options& options, const Inputs& inputs)
         : o(options), in(inputs), R(inputs.recordings.size()),
-          calibrated_sd(options.calibrated_sd ? *options.calibrated_sd : inputs.simulator.fine_structure ? 0.0 : kDefaultCalibratedSd) {}
+          specimens_asked(options.specimens ? *options.specimens : inputs.simulator.fine_structure ? kDefaultSpecimens : 0) {}
     /// 1. Each recording aligned, simulated at its speed with the calibrated parameters as given, its
     /// noise and weights, and the windows where the as-given simulation differs significantly.
     void compare_as_given();
@@ -203,6 +203,7 @@ private:
     std::vector<std::vector<double>> full_run(const Candidate* cand, const std::vector<double>& th, std::pair<double, double> centre,
                                               const std::vector<Data>& wd, double* chi2, bool* near_out = nullptr) const;
     bool near_centre(const Model& m, const std::vector<double>& th) const;
+    double as_given_chi2() const;
     class Profile;  // the profile's values, refits and interval (profile_interval)
     ProfileInterval profile_interval(const Model& m, const std::vector<double>& th_hat, const std::vector<Data>& cds, std::pair<double, double> centre,
                                      double n_effective, const FittedParameter& curvature) const;
@@ -211,7 +212,7 @@ private:
     const Inputs& in;
     Diagnosis D;
     const std::size_t R;
-    const double calibrated_sd;  // the prior's SD in effect (Options::calibrated_sd, or its default for this simulator)
+    const int specimens_asked;   // other specimens per speed (Options::specimens, or its default for this simulator)
     // the recordings as compared (stage 1)
     std::vector<AlignedRecording> aligned;
     std::vector<double> speeds;
@@ -285,7 +286,7 @@ void Diagnoser::compare_as_given() {
     for (double v : speeds)
         if (!sims.count(v)) sims[v] = in.simulator.run(v, 1.0, 1.0, {});
     // other specimens at each speed: the model's specimen-to-specimen scatter
-    n_specimens = std::min(o.specimens, in.simulator.specimens);
+    n_specimens = std::min(specimens_asked, in.simulator.specimens);
     if (n_specimens > 0)
         for (double v : speeds)
             if (!specimens.count(v))
@@ -334,9 +335,10 @@ void Diagnoser::compare_as_given() {
         for (std::size_t i = 0; i < d.grid.size(); ++i) rr.residual_before_N[i] = d.y[i] - rr.sim_before_N[i];
         rr.nrmse_before = nrmse(d.y, rr.sim_before_N, a.peak_N);
     }
-    if (o.specimens > 0 && n_specimens == 0)
-        D.notes.push_back(fmt::format("specimen scatter: {} other specimen(s) asked for, but {} makes one specimen only (a packing without a seed "
-                                      "key, or an unseeded lattice): the noise alone", o.specimens, in.simulator.name));
+    if (specimens_asked > 0 && n_specimens == 0)
+        D.notes.push_back(fmt::format("specimen scatter: {} other specimen(s) {}, but {} makes one specimen only (a packing without a seed "
+                                      "key, or an unseeded lattice): the noise alone", specimens_asked,
+                                      o.specimens ? "asked for" : "by default with fine structure", in.simulator.name));
     if (n_specimens > 0)
         D.notes.push_back(fmt::format("specimen scatter: {} other specimen(s) simulated per speed; their pointwise variance (x 2: the recording "
                                       "is another specimen than the model) is added to the noise's in every chi-square and window test",
@@ -458,7 +460,7 @@ Model Diagnoser::model_of(const Candidate* cand, const EngineGrid* grid) const {
     m.base_range = base_range;
     m.peak_N = min_peak;
     m.sensitivities = &in.simulator.sensitivities;
-    m.calibrated_sd = calibrated_sd;
+    m.calibrated_sd = o.calibrated_sd;
     return m;
 }
 
@@ -525,10 +527,10 @@ bool Diagnoser::noise_from_refit_residual(const Fit& f) {
 }
 
 void Diagnoser::refit_unaugmented() {
-    if (calibrated_sd > 0)
+    if (o.calibrated_sd > 0)
         D.notes.push_back(fmt::format("every fit holds the calibrated parameters to a Gaussian prior on their logarithms, SD {:.3g} "
                                       "(--calibrated-sd): its chi-square, and so each ΔBIC, includes it (docs/DIAGNOSE.md)",
-                                      calibrated_sd));
+                                      o.calibrated_sd));
     base = model_of(nullptr, nullptr);
     const std::vector<bool> free_base(base.specs().size(), true);
     // starts: the calibrated parameters as given, and the scales 15 % off them each way (the fit is
@@ -1257,10 +1259,18 @@ std::string Diagnoser::confirm_by_full_simulation(const std::string& winner) {
     // compared already: the same chi-square, without running it again
     const bool near_base = near_centre(base, bf.th);
     if (!near_base) full_run(nullptr, bf.th, {a0, b0}, ds_base, &chi2_base);
+    // The unaugmented model's full simulation is the better of that run and the simulation as given
+    // (its onsets and baselines refitted): both are simulations of it, and a refit run that breaks
+    // its bonds in another order is no evidence for the winner. A load-cell drift (tests/data/
+    // diagnose_dem_drift_240.csv, with the specimen scatter) was taken for friction at χ² 197.9 in
+    // full against 319.7 for the unaugmented refit's run, both fitted near 34 and 61.
+    const double chi2_given = as_given_chi2();
+    const bool given_better = chi2_given < chi2_base;
+    chi2_base = std::min(chi2_base, chi2_given);
     const double full_delta = D.candidates[wi].delta_bic + (chi2_winner - fits[wi].chi2) - (chi2_base - bf.chi2);
     const std::string how = fmt::format("in full simulations (χ² {:.1f} for {}{}, {:.1f} unaugmented{}; the fits' {:.1f} and {:.1f}) its ΔBIC is {:.1f}",
-                                        chi2_winner, winner, near_winner ? ", near its centre" : "", chi2_base, near_base ? ", near its centre" : "",
-                                        fits[wi].chi2, bf.chi2, full_delta);
+                                        chi2_winner, winner, near_winner ? ", near its centre" : "", chi2_base,
+                                        given_better ? ", as given" : near_base ? ", near its centre" : "", fits[wi].chi2, bf.chi2, full_delta);
     if (full_delta < -o.decisive_delta_bic) {
         D.evidence += "; confirmed by the full simulation: " + how;
         return winner;
@@ -1268,6 +1278,15 @@ std::string Diagnoser::confirm_by_full_simulation(const std::string& winner) {
     demote(winner, fmt::format("not confirmed by the full simulation: {}", how),
            fmt::format("the full simulation does not confirm it: {} (not beyond −{})", how, o.decisive_delta_bic));
     return {};
+}
+
+// The unaugmented model's chi-square on the simulation as given: the scales and relative changes as
+// calibrated, only the onsets and baselines fitted.
+double Diagnoser::as_given_chi2() const {
+    const std::vector<double> th = default_theta(base);
+    std::vector<bool> free(th.size(), false);
+    for (std::size_t r = 0; r < R; ++r) free[2 + r] = free[2 + R + r] = true;
+    return minimise(base, ds_given, all, th, free, {th}, o.max_evaluations).chi2;
 }
 
 // The chi-square of a fit th of `cand` (nullptr: the unaugmented model) refitted after simulating

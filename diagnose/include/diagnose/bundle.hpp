@@ -10,7 +10,6 @@
 
 #include <cstdint>
 #include <limits>
-#include <optional>
 #include <string>
 #include <vector>
 
@@ -53,7 +52,7 @@ struct BenchOptions {
     bool curvature_intervals = false;  ///< Options::profile_interval off: the estimate and interval of the similarity fit
     bool recording_noise = false;      ///< Options::refit_noise off: the noise SD from each recording alone
     bool no_refit_in_full = false;     ///< Options::refit_in_full off: the winner not checked at all of its parameters simulated again
-    std::optional<double> calibrated_sd;  ///< Options::calibrated_sd (unset: its default; 0: no prior on the calibrated parameters)
+    double calibrated_sd = Options{}.calibrated_sd;  ///< Options::calibrated_sd (0: no prior on the calibrated parameters)
     int recentre_rounds = Options{}.recentre_rounds; ///< Options::recentre_rounds (0: the fits by similarity alone)
 };
 struct BenchCase {

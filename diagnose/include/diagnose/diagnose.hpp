@@ -72,9 +72,11 @@ struct Simulator {
     bool fine_structure = false;
 };
 
-/// The calibrated parameters' prior SD where Options::calibrated_sd is unset and the curves have no
-/// fine structure (the fibre-bundle stand-in).
+/// The calibrated parameters' prior SD where Options::calibrated_sd is unset.
 inline constexpr double kDefaultCalibratedSd = 0.2;
+/// Other specimens simulated per speed where Options::specimens is unset and the simulator's curves
+/// have fine structure (the DEM) and it can make other specimens (a seeded packing).
+inline constexpr int kDefaultSpecimens = 4;
 
 struct Options {
     std::vector<std::string> candidates;   ///< empty: all of the registry
@@ -105,17 +107,19 @@ struct Options {
     bool refit_in_full = true;
     /// Other specimens simulated per speed (where the simulator can make them): their pointwise
     /// scatter is the model's specimen-to-specimen variance, added to the noise's (a recording is
-    /// another specimen than the simulated one). 0 (the default): the noise alone. See
-    /// docs/DIAGNOSE.md for what it gains and risks (measured on recordings of other packings).
-    int specimens = 0;
+    /// another specimen than the simulated one). 0: the noise alone. Unset: kDefaultSpecimens where
+    /// the simulator's curves have fine structure (the DEM, whose single bond breaks differ from
+    /// one specimen to the next), none where they have not (the stand-in: one smooth specimen).
+    /// See docs/DIAGNOSE.md, "Specimen scatter", for what it gains and costs.
+    std::optional<int> specimens;
     /// The calibrated parameters' uncertainty (1 SD, relative): every fit's scales and relative
     /// changes are held to them by a Gaussian prior on their logarithms, so that where the
     /// recordings do not tell a magnitude from a change of the calibrated parameters (a compliance
     /// against a shorter, stiffer specimen) the calibration decides (docs/DIAGNOSE.md). 0: no prior.
-    /// Unset: kDefaultCalibratedSd where the simulator's curves have no fine structure, and no
-    /// prior where they have (the DEM: there it turned an independent seating recording into a
-    /// wrong name, docs/DIAGNOSE.md).
-    std::optional<double> calibrated_sd;
+    /// (With the DEM it was off by default while the specimen scatter was: without that term it
+    /// turned an independent seating recording into a wrong name, and with it, it takes a wrong
+    /// name away; docs/DIAGNOSE.md.)
+    double calibrated_sd = kDefaultCalibratedSd;
     void validate() const;
 };
 
