@@ -42,10 +42,18 @@ TEST_CASE("diagnose with the DEM: a concealed machine compliance is named, its s
     CHECK(j["verdict"]["missing_physics"] == "machine_compliance");
     const double C = j["verdict"]["parameters"][0]["value"].get<double>();
     CHECK(C == doctest::Approx(0.03).epsilon(0.20).scale(0));  // issue: recovered magnitudes within 20 %
-    // the winner's interval: the profile on simulated curves (DIAGNOSE.md), holding its own estimate
-    CHECK(j["verdict"]["parameters"][0]["ci95_method"] == "profile");
-    CHECK(j["verdict"]["parameters"][0]["ci95"][0].get<double>() <= C);
-    CHECK(j["verdict"]["parameters"][0]["ci95"][1].get<double>() >= C);
+    // the winner's interval: the profile on simulated curves, widened by the other specimens' refits
+    // (DIAGNOSE.md, "The winner's magnitude"), holding its own estimate and the truth
+    const auto& mag = j["verdict"]["parameters"][0];
+    CHECK(mag["ci95_method"] == "profile+specimens");
+    CHECK(mag["ci95"][0].get<double>() <= C);
+    CHECK(mag["ci95"][1].get<double>() >= C);
+    CHECK(mag["ci95"][0].get<double>() <= 0.03);
+    CHECK(mag["ci95"][1].get<double>() >= 0.03);
+    bool spread_note = false;
+    for (const auto& n : j["notes"])
+        spread_note |= n.get<std::string>().find("compliance_mm_per_N: refitted on the 4 other specimens' versions of the recordings") == 0;
+    CHECK(spread_note);
     // the full simulation with the corrected parameters: NRMSE at least halved (issue), and it confirms
     // the fit's curve (DIAGNOSE.md, the after-run: before the centre rule a run 0.4 % off the
     // recording's packing gave 0.054 against the fit's 0.020)

@@ -4,6 +4,7 @@
 #include "fit.hpp"
 
 #include <fmt/format.h>
+#include <gsl/gsl_cdf.h>
 
 #include <algorithm>
 #include <chrono>
@@ -25,6 +26,15 @@ constexpr double kSimilarityTrusted = 0.05;
 constexpr int kProfileRecentreRounds = 3;
 
 namespace {
+
+/// Where a recording's samples fall on a simulated curve's displacement axis, with the as-given
+/// alignment: the curves put on one another where they cross 30 % of the recorded peak.
+std::vector<double> sample_points(const Data& d, const CurveXY& sim) {
+    const double anchor = first_crossing(sim.x_mm, sim.force_N, d.level_N) - d.x_at_level;
+    std::vector<double> q(d.grid.size());
+    for (std::size_t i = 0; i < q.size(); ++i) q[i] = d.grid[i] + anchor;
+    return q;
+}
 
 /// The model's specimen-to-specimen variance on a recording's samples (N^2). The simulated specimen
 /// and `others` (other packings, a = b = 1) give a pointwise sample variance on the simulation's
@@ -55,10 +65,7 @@ std::vector<double> specimen_variance(const Data& d, const std::vector<CurveXY>&
     }
     const std::size_t ip = std::max_element(d.sim.force_N.begin(), d.sim.force_N.end()) - d.sim.force_N.begin();
     var = smoothed(x, var, 0.05 * std::max(1e-6, x[ip]));
-    const double anchor = first_crossing(x, d.sim.force_N, d.level_N) - d.x_at_level;
-    std::vector<double> q(d.grid.size());
-    for (std::size_t i = 0; i < q.size(); ++i) q[i] = d.grid[i] + anchor;
-    return interpolate(x, var, q);
+    return interpolate(x, var, sample_points(d, d.sim));
 }
 
 }  // namespace
@@ -207,6 +214,9 @@ private:
     class Profile;  // the profile's values, refits and interval (profile_interval)
     ProfileInterval profile_interval(const Model& m, const std::vector<double>& th_hat, const std::vector<Data>& cds, std::pair<double, double> centre,
                                      double n_effective, const FittedParameter& curvature) const;
+    /// The winner's magnitude refitted on each other specimen's version of the recordings; returns
+    /// the refits' errors (see specimen_spread's comment).
+    std::vector<double> specimen_errors(const Model& m, std::size_t wi) const;
 
     const Options& o;
     const Inputs& in;
@@ -1355,6 +1365,37 @@ std::string Diagnoser::confirm_by_refit_in_full(const std::string& winner) {
     return {};
 }
 
+// A real recording is another specimen than the simulated one. The profile's interval knows the
+// noise and the specimen scatter as a variance per sample, as if independent from sample to sample,
+// but a specimen's difference runs along the whole curve (a peak a little higher, a drop a little
+// later), and it moves the magnitude as one. Here each other specimen stands in for the recording's:
+// the winner's fitted curves plus that specimen's difference from the simulated one (both at the
+// calibrated parameters as given, put on the recordings' samples as the scatter is), refitted from
+// the fit. Against the same refit of the fitted curves alone (which the prior moves a little), the
+// magnitude's change is what one specimen difference makes of it: a parametric bootstrap over the
+// specimens, one draw each. No new simulation: an engine winner keeps its grid.
+std::vector<double> Diagnoser::specimen_errors(const Model& m, std::size_t wi) const {
+    const std::vector<Data>& cds = cand_data[wi];
+    const std::vector<double>& th = fits[wi].th;
+    const std::vector<bool> free(m.specs().size(), true);
+    std::vector<Data> dk = cds;
+    std::vector<std::vector<double>> pred(R);
+    for (std::size_t r = 0; r < R; ++r) dk[r].y = pred[r] = m.predict(cds[r], r, th);
+    const double control = minimise(m, dk, all, th, free, {th}, o.max_evaluations).th[m.off()];
+    std::vector<double> err;
+    for (int k = 0; k < n_specimens; ++k) {
+        for (std::size_t r = 0; r < R; ++r) {
+            const CurveXY& own = ds_given[r].sim;
+            const CurveXY& other = specimens.at(speeds[r])[static_cast<std::size_t>(k)];
+            const std::vector<double> q = sample_points(cds[r], own);
+            const std::vector<double> fo = interpolate(other.x_mm, other.force_N, q), fs = interpolate(own.x_mm, own.force_N, q);
+            for (std::size_t i = 0; i < q.size(); ++i) dk[r].y[i] = pred[r][i] + fo[i] - fs[i];
+        }
+        err.push_back(minimise(m, dk, all, th, free, {th}, o.max_evaluations).th[m.off()] - control);
+    }
+    return err;
+}
+
 void Diagnoser::profile_winner(const std::string& winner) {
     const std::size_t wi = std::find(names.begin(), names.end(), winner) - names.begin();
     const Candidate& wc = candidate(winner);
@@ -1403,11 +1444,35 @@ void Diagnoser::profile_winner(const std::string& winner) {
         D.notes.push_back(fmt::format("{}: the profile has its minimum at {:.4g} (chi-square {:.1f}), beyond the threshold below the fit's {:.4g} "
                                       "(profiled: {:.1f}); the estimate and the corrected parameters are taken there",
                                       D.parameters.front().name, fits[wi].th[m.off()], iv.best_chi2, moved_from, iv.hat_chi2));
+    if (n_specimens > 0) {
+        // the profile's interval on the noise and the pointwise scatter, widened by what a specimen
+        // difference alone does to the magnitude (specimen_errors): their RMS times Student's t for
+        // as many draws, added in quadrature to each side
+        const std::vector<double> err = specimen_errors(m, wi);
+        double ss = 0;
+        for (double e : err) ss += e * e;
+        const double rms = std::sqrt(ss / static_cast<double>(err.size()));
+        const double t = gsl_cdf_tdist_Pinv(0.975, static_cast<double>(err.size()));
+        const FittedParameter before = D.parameters.front();
+        for (auto* ps : {&D.parameters, &D.candidates[wi].parameters}) {
+            FittedParameter& p = ps->front();
+            p.ci_low = std::max(p.range_low, p.value - std::hypot(p.value - p.ci_low, t * rms));
+            p.ci_high = std::min(p.range_high, p.value + std::hypot(p.ci_high - p.value, t * rms));
+            p.interval = "profile+specimens";
+        }
+        std::string es;
+        for (double e : err) es += fmt::format("{}{:+.3g}", es.empty() ? "" : ", ", e);
+        D.notes.push_back(fmt::format("{}: refitted on the {} other specimens' versions of the recordings (the fit's curves plus each specimen's "
+                                      "difference from the simulated one), it moves by {} (RMS {:.3g}); the profile's interval [{:.4g}, {:.4g}] "
+                                      "widened by {:.3g} x that RMS in quadrature: [{:.4g}, {:.4g}]",
+                                      before.name, err.size(), es, rms, before.ci_low, before.ci_high, t, D.parameters.front().ci_low,
+                                      D.parameters.front().ci_high));
+    }
     // how well the recordings determine the magnitude, relative to the estimate
     const FittedParameter& mag = D.parameters.front();
     const double rel_low = mag.value != 0 ? 100 * (mag.ci_low / mag.value - 1) : 0.0, rel_high = mag.value != 0 ? 100 * (mag.ci_high / mag.value - 1) : 0.0;
     const std::string bound = parameter_at_range_end(D.parameters);
-    D.notes.push_back(fmt::format("{}: 95 % interval [{:.4g}, {:.4g}] ({:+.0f} %/{:+.0f} % of the estimate{}) from the profile likelihood, the "
+    D.notes.push_back(fmt::format("{}: 95 % interval [{:.4g}, {:.4g}] ({:+.0f} %/{:+.0f} % of the estimate{}) from the profile likelihood{}, the "
                                   "rest refitted at each value ({} simulated again; chi-square rise {:.3g}: 3.84 x the reduced chi-square "
                                   "{:.3g}); from the curvature alone it was [{:.4g}, {:.4g}]",
                                   mag.name, mag.ci_low, mag.ci_high, rel_low, rel_high,
@@ -1418,7 +1483,7 @@ void Diagnoser::profile_winner(const std::string& winner) {
                                   : interval_determines(mag.value, mag.ci_low, mag.ci_high, 0.2, mag.range_low, mag.range_high)
                                       ? ": the recordings determine it to 20 %"
                                       : ": the recordings do not determine it to 20 %",
-                                  iv.evaluations, iv.threshold, iv.threshold / 3.84, iv.curvature_low, iv.curvature_high));
+                                  n_specimens > 0 ? " widened by the other specimens' refits" : "", iv.evaluations, iv.threshold, iv.threshold / 3.84, iv.curvature_low, iv.curvature_high));
 }
 
 void Diagnoser::after_curves(const std::string& winner) {

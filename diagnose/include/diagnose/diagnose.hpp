@@ -110,6 +110,8 @@ struct Options {
     /// another specimen than the simulated one). 0: the noise alone. Unset: kDefaultSpecimens where
     /// the simulator's curves have fine structure (the DEM, whose single bond breaks differ from
     /// one specimen to the next), none where they have not (the stand-in: one smooth specimen).
+    /// With them the winner's profile interval is also widened by how far its magnitude moves when
+    /// refitted on each specimen's version of the recordings ("profile+specimens").
     /// See docs/DIAGNOSE.md, "Specimen scatter", for what it gains and costs.
     std::optional<int> specimens;
     /// The calibrated parameters' uncertainty (1 SD, relative): every fit's scales and relative
@@ -132,7 +134,8 @@ struct Inputs {
 struct FittedParameter {
     std::string name, unit;
     double value = 0, ci_low = 0, ci_high = 0;  ///< 95 %
-    std::string interval = "curvature";          ///< how: "curvature" of chi-square, or "profile" (simulated again)
+    std::string interval = "curvature";          ///< how: "curvature" of chi-square, "profile" (simulated again), or
+                                                 ///< "profile+specimens" (widened by the other specimens' refits)
     double range_low = -std::numeric_limits<double>::infinity();  ///< the bounds it was fitted within
     double range_high = std::numeric_limits<double>::infinity();
 };
