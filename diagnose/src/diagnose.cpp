@@ -215,7 +215,7 @@ private:
     ProfileInterval profile_interval(const Model& m, const std::vector<double>& th_hat, const std::vector<Data>& cds, std::pair<double, double> centre,
                                      double n_effective, const FittedParameter& curvature) const;
     /// The winner's magnitude refitted on each other specimen's version of the recordings; returns
-    /// the refits' errors (see specimen_spread's comment).
+    /// the refits' errors (see its definition).
     std::vector<double> specimen_errors(const Model& m, std::size_t wi) const;
 
     const Options& o;
