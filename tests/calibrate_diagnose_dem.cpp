@@ -114,6 +114,40 @@ TEST_CASE("diagnose with the DEM: a load-cell drift is not named blade friction 
     CHECK(j["verdict"]["evidence"].get<std::string>().find("unaugmented, as given") != std::string::npos);
 }
 
+// A Weibull spread of bond strength (modulus 3, CV 0.363) in the model's own packing, 2 % noise at
+// 150 Hz (scripts/diagnose-same-packing.sh's weibull_3). Blade friction fits it as well (ΔBIC -43.9
+// against -41.2), but only on the friction's own centre, a simulation at other scales whose bonds
+// break in another order: against the unaugmented model refitted on that centre it gains 3.9. The
+// rule that counts a candidate only where that gain is decisive too (docs/DIAGNOSE.md, Verdict
+// rules) leaves the heterogeneity, confirmed in full simulations; without it the pair was not told
+// apart and the verdict `none`.
+TEST_CASE("diagnose with the DEM: a candidate whose gain is its centre's simulation is not counted") {
+    const fs::path dir = scratch("diagnose_dem_centre");
+    auto o = cli("simulate " + src + "/examples/rice_straw/shear.toml" + model + " --set bonds.strength_weibull_modulus=3 --out " +
+                 (dir / "sim").string());
+    REQUIRE_MESSAGE(o.exit_code == 0, o.err);
+    o = cli("synthesize-recording --curve " + (dir / "sim" / "curve.csv").string() + " --speed 240 --noise-percent 2 --hz 150 --seed 11 --out " +
+            (dir / "rec.csv").string());
+    REQUIRE_MESSAGE(o.exit_code == 0, o.err);
+    o = cli("diagnose --config " + quick + " --params " + params + " --recording " + (dir / "rec.csv").string() + " --out " + (dir / "diag").string());
+    REQUIRE_MESSAGE(o.exit_code == 0, o.err);
+    const auto j = nlohmann::json::parse(slurp(dir / "diag" / "diagnosis.json"));
+    CHECK(j["verdict"]["missing_physics"] == "strength_heterogeneity");
+    // the truth 0.363 (weibull_cv(3)) within 20 % of the estimate (issue) and inside its interval
+    const auto& cv = j["verdict"]["parameters"][0];
+    CHECK(cv["value"].get<double>() == doctest::Approx(0.363).epsilon(0.20).scale(0));
+    CHECK(cv["ci95"][0].get<double>() <= 0.363);
+    CHECK(cv["ci95"][1].get<double>() >= 0.363);
+    bool friction_not_counted = false;
+    for (const auto& c : j["candidates"]) {
+        if (c["eligible"].get<bool>()) REQUIRE(c.contains("delta_bic_at_own_centre"));  // with the DEM every fitted candidate's
+        if (c["name"] == "blade_friction")
+            friction_not_counted = c["delta_bic"].get<double>() < -10 && c["delta_bic_at_own_centre"].get<double>() > -10 &&
+                                   c.value("note", "").find("not counted") != std::string::npos;
+    }
+    CHECK(friction_not_counted);
+}
+
 // The command's own switches reach the diagnosis: --curvature-intervals leaves the winner's interval
 // to the curvature of chi-square, and --no-rerun skips the full after-simulation (its NRMSE absent).
 // One candidate only, to keep it short (~10 s).

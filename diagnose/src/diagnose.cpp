@@ -831,6 +831,23 @@ void Diagnoser::fit_candidate(std::size_t ci) {
     cr.chi2 = f.chi2;
     ic(f.chi2, m.specs().size(), cr.bic, cr.aicc);
     cr.delta_bic = cr.bic - D.base_bic;
+    if (in.simulator.fine_structure) {
+        // With fine structure the candidate's centre is another simulation than the unaugmented
+        // refit's, its bonds broken in another order, and that alone can fit a recording of another
+        // specimen better or worse. So the unaugmented model is refitted on the candidate's own centre
+        // too: the candidate's gain over it there is its physics' alone (decide() counts a candidate
+        // only where that gain is decisive as well).
+        const std::vector<bool> free_base(base.specs().size(), true);
+        const std::vector<double> from_fit(f.th.begin(), f.th.begin() + static_cast<std::ptrdiff_t>(base.specs().size()));
+        std::vector<double> from_base(bf.th);
+        from_base[0] = a0 * bf.th[0] / ac, from_base[1] = b0 * bf.th[1] / bc;
+        const Fit at_centre = minimise(base, cand_data[ci], all, from_fit, free_base,
+                                       {from_fit, from_base, recentred_starts(base_th_given, ac, bc)[1]}, o.max_evaluations);
+        double bic_there = 0, aicc_there = 0;
+        ic(at_centre.chi2, base.specs().size(), bic_there, aicc_there);
+        cr.delta_bic_own_centre = cr.bic - bic_there;
+        cr.own_centre_checked = true;
+    }
     cr.nrmse_before = 0;
     for (const auto& rr : D.recordings) cr.nrmse_before += rr.nrmse_before / R;
     cr.nrmse_after = pooled_nrmse(m, f.th);
@@ -1151,8 +1168,19 @@ ProfileInterval Diagnoser::profile_interval(const Model& m, const std::vector<do
 }
 
 std::string Diagnoser::decide() {
-    std::vector<std::size_t> order(D.candidates.size());
-    std::iota(order.begin(), order.end(), 0);
+    std::vector<std::size_t> order;
+    std::vector<std::string> centre_only;  // the candidates whose gain is their centre's (fit_candidate)
+    for (std::size_t k = 0; k < D.candidates.size(); ++k) {
+        CandidateResult& c = D.candidates[k];
+        if (c.eligible && c.own_centre_checked && c.delta_bic < -o.decisive_delta_bic && !(c.delta_bic_own_centre < -o.decisive_delta_bic)) {
+            c.note = (c.note.empty() ? "" : c.note + "; ") + fmt::format("not counted: against the unaugmented model refitted on its own centre it gains ΔBIC {:.1f} (not beyond −{}): "
+                                 "its ΔBIC {:.1f} is its centre's simulation, not its physics",
+                                 c.delta_bic_own_centre, o.decisive_delta_bic, c.delta_bic);
+            centre_only.push_back(fmt::format("{} ({:.1f}; {:.1f} at its own centre)", c.name, c.delta_bic, c.delta_bic_own_centre));
+            continue;
+        }
+        order.push_back(k);
+    }
     std::sort(order.begin(), order.end(), [&](auto i, auto j) { return D.candidates[i].delta_bic < D.candidates[j].delta_bic; });
     int mismatch_windows = 0;
     for (const auto& rr : D.recordings) mismatch_windows += static_cast<int>(rr.windows.size());
@@ -1216,6 +1244,12 @@ std::string Diagnoser::decide() {
             }
             if (D.indistinguishable.size() < 2) D.indistinguishable.clear();
         }
+    }
+    if (!centre_only.empty()) {
+        std::string list;
+        for (const auto& c : centre_only) list += (list.empty() ? "" : ", ") + c;
+        why += fmt::format("{}not counted, their gain against the unaugmented model refitted on their own centre not decisive: {}",
+                           why.empty() ? "" : "; ", list);
     }
     // e.g. "bond_softening and strength_heterogeneity each explain it decisively, but the recordings
     // do not tell them apart"

@@ -183,6 +183,11 @@ struct CandidateResult {
     /// the largest |z|) and its z: 0 without a tail long enough, or with the specimen scatter.
     double tail_trend_N_per_mm = 0, tail_trend_z = 0;
     std::vector<FittedParameter> parameters;   ///< its own, then scale_force, scale_displacement
+    /// With fine structure (the DEM): its ΔBIC against the unaugmented model refitted on the
+    /// candidate's own centre simulation, the gain of its physics alone (docs/DIAGNOSE.md, Verdict
+    /// rules); a candidate is counted only where this is decisive too.
+    double delta_bic_own_centre = 0;
+    bool own_centre_checked = false;
     bool eligible = true;
     std::string note;
 };
