@@ -846,7 +846,6 @@ void Diagnoser::fit_candidate(std::size_t ci) {
         double bic_there = 0, aicc_there = 0;
         ic(at_centre.chi2, base.specs().size(), bic_there, aicc_there);
         cr.delta_bic_own_centre = cr.bic - bic_there;
-        cr.own_centre_checked = true;
     }
     cr.nrmse_before = 0;
     for (const auto& rr : D.recordings) cr.nrmse_before += rr.nrmse_before / R;
@@ -1172,11 +1171,11 @@ std::string Diagnoser::decide() {
     std::vector<std::string> centre_only;  // the candidates whose gain is their centre's (fit_candidate)
     for (std::size_t k = 0; k < D.candidates.size(); ++k) {
         CandidateResult& c = D.candidates[k];
-        if (c.eligible && c.own_centre_checked && c.delta_bic < -o.decisive_delta_bic && !(c.delta_bic_own_centre < -o.decisive_delta_bic)) {
+        if (c.delta_bic_own_centre && c.delta_bic < -o.decisive_delta_bic && !(*c.delta_bic_own_centre < -o.decisive_delta_bic)) {
             c.note = (c.note.empty() ? "" : c.note + "; ") + fmt::format("not counted: against the unaugmented model refitted on its own centre it gains ΔBIC {:.1f} (not beyond −{}): "
                                  "its ΔBIC {:.1f} is its centre's simulation, not its physics",
-                                 c.delta_bic_own_centre, o.decisive_delta_bic, c.delta_bic);
-            centre_only.push_back(fmt::format("{} ({:.1f}; {:.1f} at its own centre)", c.name, c.delta_bic, c.delta_bic_own_centre));
+                                 *c.delta_bic_own_centre, o.decisive_delta_bic, c.delta_bic);
+            centre_only.push_back(fmt::format("{} ({:.1f}; {:.1f} at its own centre)", c.name, c.delta_bic, *c.delta_bic_own_centre));
             continue;
         }
         order.push_back(k);

@@ -76,7 +76,7 @@ json Diagnosis::to_json() const {
         json cj = {{"name", c.name}, {"delta_bic", c.delta_bic}, {"bic", c.bic}, {"aicc", c.aicc}, {"chi2", c.chi2},
                    {"nrmse_before", c.nrmse_before}, {"nrmse_after", c.nrmse_after}, {"parameters", params_json(c.parameters)},
                    {"signature_score", c.signature_score}, {"remaining_windows", c.remaining_windows}, {"explained_fraction", c.explained_fraction}, {"remaining_area", c.remaining_area}, {"tail_trend_N_per_mm", c.tail_trend_N_per_mm}, {"tail_trend_z", c.tail_trend_z}, {"eligible", c.eligible}};
-        if (c.own_centre_checked) cj["delta_bic_at_own_centre"] = c.delta_bic_own_centre;
+        if (c.delta_bic_own_centre) cj["delta_bic_at_own_centre"] = *c.delta_bic_own_centre;
         if (c.cv_error >= 0) cj["cross_validation"] = {{"chi2_held_out", c.cv_error}, {"chi2_held_out_unaugmented", c.cv_error_base}};
         if (!c.note.empty()) cj["note"] = c.note;
         j["candidates"].push_back(cj);

@@ -185,9 +185,8 @@ struct CandidateResult {
     std::vector<FittedParameter> parameters;   ///< its own, then scale_force, scale_displacement
     /// With fine structure (the DEM): its ΔBIC against the unaugmented model refitted on the
     /// candidate's own centre simulation, the gain of its physics alone (docs/DIAGNOSE.md, Verdict
-    /// rules); a candidate is counted only where this is decisive too.
-    double delta_bic_own_centre = 0;
-    bool own_centre_checked = false;
+    /// rules); a candidate is counted only where this is decisive too. Unset without fine structure.
+    std::optional<double> delta_bic_own_centre;
     bool eligible = true;
     std::string note;
 };
