@@ -296,6 +296,27 @@ TEST_CASE("a winner whose full simulation fits worse than the simulation as give
     CHECK(c.nrmse_after < c.nrmse_before);  // the after curves shown fit better than before
 }
 
+// Case 1 of the benchmark's seed 42: a compliance of 0.0148 mm/N, one recording at 27 Hz with 2.8 %
+// noise. The compliance's snap-back drops within one 0.01 mm output cell, and one recorded sample lies
+// on the drop (13.1 N at 2.955 mm). The fit's similarity put the drop there; the full simulation at
+// the fit's parameters put it a sample earlier (-0.4 N there), and that sample alone took the after
+// curves' NRMSE from the fit's 0.027 to 0.0575, more than half the 0.0649 before. The onsets and
+// baselines are now refitted on a full run at moved parameters, as for the simulation as given
+// (docs/DIAGNOSE.md, "The after-run"): 0.0271.
+TEST_CASE("a full run at the fit's parameters is aligned again before it is compared (benchmark seed 42, case 1)") {
+    BenchOptions o;
+    o.seed = 42;
+    o.only_case = 1;
+    const BenchCase c = run_bench(o).cases.at(0);
+    REQUIRE(c.truth == "machine_compliance");
+    // the case as the seed's full run draws it (bench log: 0.01476 and NRMSE 0.0649 before; 0.1 % and
+    // 0.2 % allow their printed digits)
+    CHECK(c.magnitude_true == doctest::Approx(0.01476).epsilon(0.001).scale(0));
+    CHECK(c.nrmse_before == doctest::Approx(0.0649).epsilon(0.002).scale(0));
+    CHECK(c.verdict == "machine_compliance");
+    CHECK(c.nrmse_after < 0.5 * c.nrmse_before);  // measured 0.0271; 0.0575 without the realignment
+}
+
 // Case 33 of the benchmark's seed 61 (a fresh seed): a null, two recordings at 491 Hz with 2 % noise,
 // the true blade contact 6.4 % below nominal. The fits move the contact along a linear sensitivity,
 // and the Hertz contact is not linear in its stiffness: a compliance of 0.0014 mm/N took up that
