@@ -927,7 +927,7 @@ std::vector<std::vector<double>> Diagnoser::full_run(const Candidate* cand, cons
         if (!near) d2[r].centre_relative.assign(th.begin() + chain.sens0(), th.begin() + chain.sens0() + chain.S());
         for (auto& df : d2[r].dF) df = interpolate(wd[r].sim.x_mm, df, d2[r].sim.x_mm);  // on the new curve's samples
     }
-    if (!near && !in.simulator.fine_structure) {
+    if (!near) {
         // The fit placed the curve's features where its similarity put them, and the simulation at its
         // parameters puts them a fraction of a per cent elsewhere. Where the curve is steep that alone
         // costs chi-square: a compliance's snap-back drops within one output cell, and a recorded
@@ -935,7 +935,8 @@ std::vector<std::vector<double>> Diagnoser::full_run(const Candidate* cand, cons
         // 13.1 N recorded and -0.4 N simulated, took the after curves' NRMSE from the fit's 0.027 to
         // 0.0575). So the per-recording alignment, the onset and baseline corrections, is refitted on
         // the new simulation, as it is for the simulation as given (as_given_chi2); the physics and the
-        // calibrated parameters stay the fit's. With fine structure (the DEM) not measured: not applied.
+        // calibrated parameters stay the fit's. (Near the centre, with fine structure, the run is the
+        // fit's own model and keeps its alignment.)
         std::vector<bool> alignment(th2.size(), false);
         for (std::size_t r = 0; r < R; ++r) alignment[2 + r] = alignment[2 + R + r] = true;
         th2 = minimise(chain, d2, all, th2, alignment, {th2}, o.max_evaluations).th;
