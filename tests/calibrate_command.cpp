@@ -4,6 +4,7 @@
 // executor with identical results.
 #include <doctest/doctest.h>
 
+#include "calibrate_support.hpp"
 #include "calibrate/command_evaluator.hpp"
 #include "calibrate/config.hpp"
 #include "calibrate/store.hpp"
@@ -26,28 +27,11 @@ using nlohmann::json;
 
 namespace {
 
-std::string slurp(const fs::path& p) {
-    std::ifstream in(p);
-    std::stringstream s;
-    s << in.rdbuf();
-    return s.str();
-}
-
-void spit(const fs::path& p, const std::string& text) {
-    fs::create_directories(p.parent_path());
-    std::ofstream(p) << text;
-}
+using support::slurp;
+using support::spit;
 
 fs::path base() {
-    static const fs::path dir = [] {
-        fs::path d = fs::temp_directory_path() / ("demcal_command_test_" + std::to_string(::getpid()));
-        fs::remove_all(d);
-        fs::create_directories(d);
-        for (const char* tool : {"sbatch", "squeue", "sacct"})
-            fs::permissions(fs::path(DEMCAL_TEST_DATA) / "fake_slurm" / tool, fs::perms::owner_all | fs::perms::group_read |
-                            fs::perms::group_exec | fs::perms::others_read | fs::perms::others_exec);
-        return d;
-    }();
+    static const fs::path dir = support::fake_slurm_root("demcal_command_test_");
     return dir;
 }
 

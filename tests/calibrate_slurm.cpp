@@ -5,6 +5,7 @@
 // one-node cluster is scripts/slurm-test.sh.
 #include <doctest/doctest.h>
 
+#include "calibrate_support.hpp"
 #include "calibrate/config.hpp"
 #include "calibrate/slurm.hpp"
 
@@ -24,29 +25,11 @@ using nlohmann::json;
 
 namespace {
 
-std::string slurp(const fs::path& p) {
-    std::ifstream in(p);
-    std::stringstream s;
-    s << in.rdbuf();
-    return s.str();
-}
-
-void spit(const fs::path& p, const std::string& text) {
-    fs::create_directories(p.parent_path());
-    std::ofstream(p) << text;
-}
+using support::slurp;
+using support::spit;
 
 fs::path base() {
-    static const fs::path dir = [] {
-        fs::path d = fs::temp_directory_path() / ("demcal_slurm_test_" + std::to_string(::getpid()));
-        fs::remove_all(d);
-        fs::create_directories(d);
-        // The fake scheduler must be executable whatever the checkout did with the mode bits.
-        for (const char* tool : {"sbatch", "squeue", "sacct"})
-            fs::permissions(fs::path(DEMCAL_TEST_DATA) / "fake_slurm" / tool, fs::perms::owner_all | fs::perms::group_read |
-                            fs::perms::group_exec | fs::perms::others_read | fs::perms::others_exec);
-        return d;
-    }();
+    static const fs::path dir = support::fake_slurm_root("demcal_slurm_test_");
     return dir;
 }
 

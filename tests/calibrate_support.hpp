@@ -23,6 +23,24 @@ inline std::string slurp(const fs::path& p) {
     return s.str();
 }
 
+/// Writes `text` to p, creating its folder.
+inline void spit(const fs::path& p, const std::string& text) {
+    fs::create_directories(p.parent_path());
+    std::ofstream(p) << text;
+}
+
+/// A fresh scratch root for one test binary (`prefix` + its pid), with the fake scheduler of
+/// tests/data/fake_slurm made executable: a checkout need not keep the mode bits.
+inline fs::path fake_slurm_root(const std::string& prefix) {
+    const fs::path d = fs::temp_directory_path() / (prefix + std::to_string(::getpid()));
+    fs::remove_all(d);
+    fs::create_directories(d);
+    for (const char* tool : {"sbatch", "squeue", "sacct"})
+        fs::permissions(fs::path(DEMCAL_TEST_DATA) / "fake_slurm" / tool, fs::perms::owner_all | fs::perms::group_read | fs::perms::group_exec |
+                                                                            fs::perms::others_read | fs::perms::others_exec);
+    return d;
+}
+
 inline fs::path scratch(const std::string& name) {
     const fs::path d = fs::temp_directory_path() / ("demcal_pipe_" + std::to_string(::getpid())) / name;
     fs::remove_all(d);
