@@ -902,7 +902,8 @@ bool Diagnoser::near_centre(const Model& m, const std::vector<double>& th) const
 // the candidate's centre stay with the similarity and the linear sensitivities, as in the profile:
 // for a recording of the same packing a run 0.4 % off reorders the bond breaks, and its curve
 // then differs from the recording by as much as the missing physics did (a friction's full-run
-// NRMSE 0.129 against 0.128 before and 0.020 fitted). `*near` tells which was done.
+// NRMSE 0.129 against 0.128 before and 0.020 fitted). `*near` tells which was done. A run at the
+// moved parameters has its onsets and baselines refitted (below); the rest of th stands.
 std::vector<std::vector<double>> Diagnoser::full_run(const Candidate* cand, const std::vector<double>& th, std::pair<double, double> centre,
                                                      const std::vector<Data>& wd, double* chi2, bool* near_out) const {
     const Model chain = model_of(cand && !cand->acts_in_engine() ? cand : nullptr, nullptr);
