@@ -210,6 +210,13 @@ private:
     std::vector<std::vector<double>> full_run(const Candidate* cand, const std::vector<double>& th, std::pair<double, double> centre,
                                               const std::vector<Data>& wd, double* chi2, bool* near_out = nullptr) const;
     bool near_centre(const Model& m, const std::vector<double>& th) const;
+    /// A free mask over n fit parameters (Model::specs) with only the per-recording alignment free:
+    /// the onset and baseline corrections.
+    std::vector<bool> alignment_only(std::size_t n) const {
+        std::vector<bool> free(n, false);
+        for (std::size_t r = 0; r < R; ++r) free[2 + r] = free[2 + R + r] = true;
+        return free;
+    }
     double as_given_chi2() const;
     class Profile;  // the profile's values, refits and interval (profile_interval)
     ProfileInterval profile_interval(const Model& m, const std::vector<double>& th_hat, const std::vector<Data>& cds, std::pair<double, double> centre,
@@ -938,9 +945,7 @@ std::vector<std::vector<double>> Diagnoser::full_run(const Candidate* cand, cons
         // the new simulation, as it is for the simulation as given (as_given_chi2); the physics and the
         // calibrated parameters stay the fit's. (Near the centre, with fine structure, the run is the
         // fit's own model and keeps its alignment.)
-        std::vector<bool> alignment(th2.size(), false);
-        for (std::size_t r = 0; r < R; ++r) alignment[2 + r] = alignment[2 + R + r] = true;
-        th2 = minimise(chain, d2, all, th2, alignment, {th2}, o.max_evaluations).th;
+        th2 = minimise(chain, d2, all, th2, alignment_only(th2.size()), {th2}, o.max_evaluations).th;
     }
     for (std::size_t r = 0; r < R; ++r) out[r] = chain.predict(d2[r], r, th2);
     if (chi2) *chi2 = wchi2(chain, d2, all, th2);
@@ -1342,9 +1347,7 @@ std::string Diagnoser::confirm_by_full_simulation(const std::string& winner) {
 // calibrated, only the onsets and baselines fitted.
 double Diagnoser::as_given_chi2() const {
     const std::vector<double> th = default_theta(base);
-    std::vector<bool> free(th.size(), false);
-    for (std::size_t r = 0; r < R; ++r) free[2 + r] = free[2 + R + r] = true;
-    return minimise(base, ds_given, all, th, free, {th}, o.max_evaluations).chi2;
+    return minimise(base, ds_given, all, th, alignment_only(th.size()), {th}, o.max_evaluations).chi2;
 }
 
 // The chi-square of a fit th of `cand` (nullptr: the unaugmented model) refitted after simulating
