@@ -5,12 +5,18 @@
 #include "diagnose/diagnose.hpp"
 
 #include <doctest/doctest.h>
+#include <nlohmann/json.hpp>
+#include <unistd.h>
 
 #include <cmath>
 #include <cstdint>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <numbers>
 #include <random>
 #include <set>
+#include <string>
 
 using namespace diagnose;
 
@@ -317,6 +323,50 @@ TEST_CASE("a full run at the fit's parameters is aligned again before it is comp
     CHECK(c.nrmse_after < 0.5 * c.nrmse_before);  // measured 0.0271; 0.0575 without the realignment
 }
 
+// Case 28 of the benchmark's seed 2: a heterogeneity of CV 0.306, two recordings at 46 Hz with 2.65 %
+// noise. Heterogeneity (ΔBIC -613.8) and softening (-605.5) each explain it decisively, 8.2 apart:
+// not told apart, so not named. The after curves used to be the unaugmented refit's, NRMSE 0.0538
+// of 0.1018 as given, not halved; now they are the heterogeneity's fit, a tentative correction
+// (docs/DIAGNOSE.md, Verdict rules), measured 0.0270.
+TEST_CASE("candidates not told apart: the after curves are a tentative correction with the best of them (benchmark seed 2, case 28)") {
+    BenchOptions o;
+    o.seed = 2;
+    o.only_case = 28;
+    SUBCASE("with it") {
+        const std::filesystem::path out = std::filesystem::temp_directory_path() / ("demcal_tentative_" + std::to_string(::getpid()));
+        std::filesystem::remove_all(out);
+        o.out_dir = out.string();
+        const BenchCase c = run_bench(o).cases.at(0);
+        REQUIRE(c.truth == "strength_heterogeneity");
+        // the case as the seed's full run draws it (bench log: CV 0.3057, NRMSE 0.1018 as given)
+        CHECK(c.magnitude_true == doctest::Approx(0.3057).epsilon(0.001).scale(0));
+        CHECK(c.nrmse_before == doctest::Approx(0.1018).epsilon(0.002).scale(0));
+        CHECK(c.verdict == "unexplained");  // still no name: the recordings do not tell the pair apart
+        REQUIRE(c.indistinguishable.size() == 2);
+        CHECK(c.tentative_correction == c.indistinguishable.front());
+        CHECK(c.nrmse_after < 0.5 * c.nrmse_before);  // measured 0.0270
+        // what the user gets: the JSON marks it, parameters.toml says it is not a verdict and gives
+        // the tentative physics' fitted magnitude
+        std::ifstream js(out / "case28" / "diagnosis.json");
+        const nlohmann::json j = nlohmann::json::parse(js);
+        CHECK(j["verdict"]["missing_physics"] == "unexplained");
+        CHECK(j["verdict"]["tentative_correction"] == c.tentative_correction);
+        std::ifstream ps(out / "case28" / "parameters.toml");
+        const std::string toml((std::istreambuf_iterator<char>(ps)), std::istreambuf_iterator<char>());
+        CHECK(toml.find("# diagnose: a tentative correction with " + c.tentative_correction) != std::string::npos);
+        CHECK(toml.find("(not a verdict)") != std::string::npos);
+        CHECK(toml.find("# diagnose.tentative.strength_cv = ") != std::string::npos);
+        std::filesystem::remove_all(out);
+    }
+    SUBCASE("without it, the unaugmented refit's after curves do not halve NRMSE") {
+        o.no_tentative_correction = true;
+        const BenchCase c = run_bench(o).cases.at(0);
+        CHECK(c.verdict == "unexplained");
+        CHECK(c.tentative_correction.empty());
+        CHECK(c.nrmse_after > 0.5 * c.nrmse_before);  // measured 0.0538
+    }
+}
+
 // Case 33 of the benchmark's seed 61 (a fresh seed): a null, two recordings at 491 Hz with 2 % noise,
 // the true blade contact 6.4 % below nominal. The fits move the contact along a linear sensitivity,
 // and the Hertz contact is not linear in its stiffness: a compliance of 0.0014 mm/N took up that
@@ -379,6 +429,7 @@ TEST_CASE("a clean recording of the model itself: verdict none, NRMSE at the noi
     CHECK(j["verdict"]["missing_physics"] == "none");
     CHECK(j["verdict"]["indistinguishable"].is_array());
     CHECK(j["verdict"]["indistinguishable"].empty());
+    CHECK(j["verdict"]["tentative_correction"].is_null());
     CHECK(j["candidates"].size() == 6);
 }
 

@@ -37,6 +37,7 @@ struct Args {
     int grid_refinements = 1;
     std::optional<double> calibrated_sd;
     bool curvature_intervals = false;
+    bool no_tentative_correction = false;
 };
 
 void flatten(const toml::table& t, const std::string& prefix, std::map<std::string, std::string>& out) {
@@ -229,6 +230,9 @@ void register_diagnose(CLI::App& app) {
     sub->add_flag("--curvature-intervals", a->curvature_intervals,
                   "The winner's interval from the curvature of chi-square alone, without simulations again along its profile "
                   "(faster; the estimate stays the similarity fit's; see docs/DIAGNOSE.md)");
+    sub->add_flag("--no-tentative-correction", a->no_tentative_correction,
+                  "Where no name is given only because candidates were not told apart, draw the after curves and write the corrected "
+                  "parameters from the unaugmented refit rather than from the best of them (see docs/DIAGNOSE.md)");
     sub->callback([a]() {
         const calibrate::Config cfg = calibrate::load_config(a->config);
         const auto params = load_params(a->params, cfg);
@@ -246,6 +250,7 @@ void register_diagnose(CLI::App& app) {
         o.grid_refinements = a->grid_refinements;
         if (a->calibrated_sd) o.calibrated_sd = *a->calibrated_sd;
         o.profile_interval = !a->curvature_intervals;
+        o.tentative_correction = !a->no_tentative_correction;
         const diagnose::Diagnosis d = diagnose::diagnose(o, in);
         d.write(a->out);
         fmt::print("{}", d.report());
@@ -325,6 +330,8 @@ void register_diagnose(CLI::App& app) {
     bd->add_flag("--no-refit-in-full", b->no_refit_in_full,
                  "Name a winner without simulating it and the unaugmented refit again at all of their calibrated parameters "
                  "(to measure what that check changes; see docs/DIAGNOSE.md, Verdict rules)");
+    bd->add_flag("--no-tentative-correction", b->no_tentative_correction,
+                 "As calibrate diagnose --no-tentative-correction (to measure what the tentative corrections change)");
     bd->add_option("--calibrated-sd", b->calibrated_sd,
                    "As calibrate diagnose --calibrated-sd (0: no prior on the calibrated parameters, to measure what it changes)")
         ->check(CLI::NonNegativeNumber)
@@ -334,5 +341,6 @@ void register_diagnose(CLI::App& app) {
         ->capture_default_str();
     bd->add_option("--case", b->only_case, "Diagnose this case alone, as in the full run of the seed (with --verbose: to look into one)")
         ->check(CLI::PositiveNumber);
+    bd->add_option("--out", b->out_dir, "Write each case's diagnosis to DIR/case<N> as calibrate diagnose --out does (to look into one)");
     bd->callback([b]() { fmt::print("{}", diagnose::run_bench(*b).report()); });
 }

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <filesystem>
 #include <map>
 #include <random>
 #include <stdexcept>
@@ -235,9 +236,11 @@ BenchResult run_bench(const BenchOptions& o) {
         opt.profile_interval = !o.curvature_intervals;
         opt.refit_noise = !o.recording_noise;
         opt.refit_in_full = !o.no_refit_in_full;
+        opt.tentative_correction = !o.no_tentative_correction;
         opt.calibrated_sd = o.calibrated_sd;
         opt.recentre_rounds = o.recentre_rounds;
         const Diagnosis d = diagnose(opt, in);
+        if (!o.out_dir.empty()) d.write(std::filesystem::path(o.out_dir) / fmt::format("case{}", case_no));
         if (o.verbose) {
             fmt::print(stderr, "case {} {}: {} — {}\n", case_no, kind, d.verdict, d.evidence);
             for (const auto& n : d.notes) fmt::print(stderr, "    note: {}\n", n);
@@ -257,6 +260,7 @@ BenchResult run_bench(const BenchOptions& o) {
         bc.truth = kind;
         bc.verdict = d.verdict;
         bc.indistinguishable = d.indistinguishable;
+        bc.tentative_correction = d.tentative_correction;
         bc.magnitude_true = mag;
         for (const auto& c : d.candidates)
             if (c.name == kind && !c.parameters.empty()) {
@@ -300,6 +304,7 @@ std::string BenchResult::report() const {
         s += "\n";
     }
     int conc = 0, right = 0, wrong = 0, null = 0, null_ok = 0, null_named = 0, out = 0, out_ok = 0, halved = 0, mags = 0, mag_ok = 0, in_ci = 0;
+    int halved_tentative = 0;  // halved by a tentative correction (the candidates not told apart)
     int determined = 0, determined_ok = 0;  // magnitudes whose 95 % interval pins them to 20 %
     int apart = 0, apart_truth = 0, apart_other = 0;  // not named for want of a margin (concealed; the truth among them; null or out-of-library)
     s += "\ncase  truth                   verdict                 noise%   Hz  rec  NRMSE before  after   magnitude true  found  error%\n";
@@ -311,6 +316,7 @@ std::string BenchResult::report() const {
             ++conc;
             right += c.verdict == c.truth;
             halved += c.nrmse_after <= 0.5 * c.nrmse_before;
+            halved_tentative += c.nrmse_after <= 0.5 * c.nrmse_before && !c.tentative_correction.empty();
             err = 100 * (c.magnitude_found - c.magnitude_true) / c.magnitude_true;
             wrong += c.verdict != c.truth && c.verdict != "none" && c.verdict != "unexplained";
             if (!c.indistinguishable.empty()) {
@@ -351,7 +357,9 @@ std::string BenchResult::report() const {
                      apart, apart_truth, apart_other);
     s += fmt::format("verdict none on null cases: {}/{}, a candidate named on {} (target: no name)\n", null_ok, null, null_named);
     s += fmt::format("no wrong name on out-of-library cases (unexplained or none): {}/{} (target all)\n", out_ok, out);
-    s += fmt::format("NRMSE at least halved on concealed cases: {}/{}\n", halved, conc);
+    s += fmt::format("NRMSE at least halved on concealed cases: {}/{} ({} of them by a tentative correction, where the candidates were "
+                     "not told apart)\n",
+                     halved, conc, halved_tentative);
     s += fmt::format("magnitude within 20 % (where named right): {}/{}\n", mag_ok, mags);
     s += fmt::format("  of them, where the 95 % interval lies within -17 %/+25 % of the estimate, short of the range's ends, with no other parameter on its bound (the recordings determine it to 20 %): {}/{}; "
                      "where it is wider: {}/{}\n",

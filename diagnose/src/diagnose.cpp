@@ -178,6 +178,10 @@ public:
     /// in full, the verdict is `unexplained` (or `none`) and the caller draws the after curves
     /// again for the unaugmented refit.
     bool worse_in_full_than_given(const std::string& winner);
+    /// 6c. Where the verdict is `unexplained` only because candidates were not told apart: the after
+    /// curves and the corrected parameter set of the best of them, marked tentative, where its full
+    /// simulation fits better than the unaugmented refit's (Options::tentative_correction).
+    void tentative_correction();
     Diagnosis take() { return std::move(D); }
 
 private:
@@ -1616,6 +1620,51 @@ bool Diagnoser::worse_in_full_than_given(const std::string& winner) {
     return true;
 }
 
+void Diagnoser::tentative_correction() {
+    // The pair not told apart both explain the mismatch decisively (decide: each passes every rule
+    // but the margin), so the unaugmented refit's after curves, the default for `unexplained`, show a
+    // fit that neither needs: on benchmark seed 2, case 28 (a heterogeneity with softening within
+    // 8.2 of it) they left NRMSE 0.054 of 0.102 as given. The best of the pair fits, whichever
+    // physics it is; which one, the recordings do not say, so it is shown as tentative and the verdict
+    // stays `unexplained`.
+    if (!o.tentative_correction || D.verdict != "unexplained" || D.indistinguishable.empty()) return;
+    auto pooled = [&] {
+        double s = 0;
+        for (const auto& rr : D.recordings) s += (rr.nrmse_rerun >= 0 ? rr.nrmse_rerun : rr.nrmse_after) / R;
+        return s;
+    };
+    const double unaugmented = pooled();
+    const std::vector<RecordingResult> kept = D.recordings;
+    const std::string kept_parameters = D.corrected_parameters;
+    const std::size_t kept_notes = D.notes.size();
+    const std::string& best = D.indistinguishable.front();
+    after_curves(best);
+    const double tentative = pooled();
+    if (!(tentative < unaugmented)) {
+        D.recordings = kept, D.corrected_parameters = kept_parameters, D.notes.resize(kept_notes);
+        D.notes.push_back(fmt::format("the after curves are the unaugmented refit's: those of {}, the best of the candidates not told apart, "
+                                      "fit no better in full (NRMSE {:.4f} against {:.4f})",
+                                      best, tentative, unaugmented));
+        return;
+    }
+    D.tentative_correction = best;
+    std::string others;
+    for (std::size_t k = 1; k < D.indistinguishable.size(); ++k) others += (k > 1 ? ", " : "") + D.indistinguishable[k];
+    const std::size_t wi = std::find(names.begin(), names.end(), best) - names.begin();
+    if (!D.corrected_parameters.empty()) {
+        D.corrected_parameters += fmt::format("# diagnose: a tentative correction with {}, which the recordings do not tell apart from {} "
+                                              "(not a verdict)\n",
+                                              best, others);
+        for (const auto& p : D.candidates[wi].parameters)
+            D.corrected_parameters += fmt::format("# diagnose.tentative.{} = {:.6g}  # {}, 95 % CI [{:.4g}, {:.4g}] ({})\n", p.name, p.value, p.unit,
+                                                  p.ci_low, p.ci_high, p.interval);
+    }
+    D.notes.push_back(fmt::format("the after curves and the corrected parameters are a tentative correction with {}, the best of the candidates "
+                                  "not told apart (NRMSE {:.4f} in full, against {:.4f} for the unaugmented refit); {} fits as well within "
+                                  "the margin, and the recordings do not say which it is",
+                                  best, tentative, unaugmented, others));
+}
+
 }  // namespace
 
 bool interval_at_range_end(double low, double high, double range_low, double range_high) {
@@ -1653,6 +1702,7 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
     if (!winner.empty() && o.profile_interval) run.profile_winner(winner);
     run.after_curves(winner);
     if (!winner.empty() && o.rerun && run.worse_in_full_than_given(winner)) run.after_curves({});
+    if (winner.empty()) run.tentative_correction();
     Diagnosis D = run.take();
     D.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
     return D;

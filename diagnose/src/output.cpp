@@ -53,7 +53,8 @@ std::string esc(const std::string& s) {
 json Diagnosis::to_json() const {
     json j;
     j["verdict"] = {{"missing_physics", verdict}, {"parameters", params_json(parameters)}, {"evidence", evidence},
-                    {"indistinguishable", indistinguishable}};
+                    {"indistinguishable", indistinguishable},
+                    {"tentative_correction", tentative_correction.empty() ? json(nullptr) : json(tentative_correction)}};
     j["mismatch"] = json::array();
     j["recordings"] = json::array();
     for (const auto& r : recordings) {
@@ -113,6 +114,8 @@ std::string Diagnosis::report() const {
                          c.remaining_windows, c.signature_score, ps, c.note.empty() ? "" : "(" + c.note + ")");
     }
     s += fmt::format("\nverdict: missing physics = {}{}\n  {}\n", verdict, not_told_apart(indistinguishable), evidence);
+    if (!tentative_correction.empty())
+        s += fmt::format("after curves and corrected parameters: a tentative correction with {} (not a verdict)\n", tentative_correction);
     for (const auto& n : notes) s += "note: " + n + "\n";
     s += fmt::format("wall time {:.1f} s\n", wall_s);
     return s;
@@ -145,7 +148,7 @@ void Diagnosis::write(const fs::path& dir) const {
             "'#cc3333' t 'simulation (before)', '' u 1:4 w l lw 2 lc rgb '#3366cc' t 'after ({2})'\n{3}set ylabel 'residual (N)'\nset title 'residual "
             "(recording - simulation), located windows shaded'\nplot 'r{0}.dat' u 1:5 w l lc rgb '#cc3333' t 'before', '' u 1:6 w l lc rgb '#3366cc' "
             "t 'after', 0 w l lc rgb 'black' notitle\nunset multiplot\n",
-            r, rr.aligned.source, verdict, shade);
+            r, rr.aligned.source, tentative_correction.empty() ? verdict : tentative_correction + ", tentative", shade);
         std::ofstream(tmp / fmt::format("r{}.gp", r)) << gp;
         const std::string cmd = fmt::format("cd '{}' && gnuplot r{}.gp >/dev/null 2>&1", tmp.string(), r);
         if (std::system(cmd.c_str()) == 0 && fs::exists(tmp / fmt::format("r{}.png", r)))
@@ -169,10 +172,14 @@ void Diagnosis::write(const fs::path& dir) const {
     const std::string html = fmt::format(
         "<!doctype html><html><head><meta charset='utf-8'><title>demcal diagnosis</title><style>body{{font-family:sans-serif;max-width:1000px;margin:auto}}"
         "td,th{{border:1px solid #ccc;padding:3px 6px}}table{{border-collapse:collapse}}</style></head><body>\n<h1>Diagnosis: missing physics = {}</h1>\n"
-        "<p>{}</p>\n<h2>Located mismatch (against the as-given simulation)</h2><ul>{}</ul>\n{}"
+        "<p>{}</p>\n{}<h2>Located mismatch (against the as-given simulation)</h2><ul>{}</ul>\n{}"
         "<h2>Candidates</h2><table><tr><th>candidate</th><th>ΔBIC</th><th>NRMSE before</th><th>NRMSE after</th><th>windows left</th><th>signature "
         "score</th><th>parameters (95 % CI)</th></tr>\n{}</table>\n<h2>Figures</h2>{}\n<pre>{}</pre></body></html>\n",
-        esc(verdict + not_told_apart(indistinguishable)), esc(evidence), mism.empty() ? "<li>none</li>" : mism, have_gnuplot ? "" : "<p>gnuplot is not installed: no figures.</p>", rows, figs,
+        esc(verdict + not_told_apart(indistinguishable)), esc(evidence),
+        tentative_correction.empty() ? std::string()
+                                     : "<p><b>Tentative correction</b> (not a verdict): the after curves and parameters.toml are " +
+                                           esc(tentative_correction) + "'s fit; the recordings do not tell it apart from the others named above.</p>\n",
+        mism.empty() ? "<li>none</li>" : mism, have_gnuplot ? "" : "<p>gnuplot is not installed: no figures.</p>", rows, figs,
         esc(report()));
     write_atomic(dir / "report" / "index.html", html);
 }

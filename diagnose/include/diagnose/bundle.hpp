@@ -52,12 +52,17 @@ struct BenchOptions {
     bool curvature_intervals = false;  ///< Options::profile_interval off: the estimate and interval of the similarity fit
     bool recording_noise = false;      ///< Options::refit_noise off: the noise SD from each recording alone
     bool no_refit_in_full = false;     ///< Options::refit_in_full off: the winner not checked at all of its parameters simulated again
+    bool no_tentative_correction = false;  ///< Options::tentative_correction off: the after curves the unaugmented refit's where not named
     double calibrated_sd = Options{}.calibrated_sd;  ///< Options::calibrated_sd (0: no prior on the calibrated parameters)
     int recentre_rounds = Options{}.recentre_rounds; ///< Options::recentre_rounds (0: the fits by similarity alone)
+    /// Non-empty: each case's diagnosis written to OUT/case<N> as `calibrate diagnose --out` writes it
+    /// (diagnosis.json, parameters.toml, report/), to look into a case.
+    std::string out_dir;
 };
 struct BenchCase {
     std::string truth, verdict;
     std::vector<std::string> indistinguishable;  ///< Diagnosis::indistinguishable: not named for want of a margin
+    std::string tentative_correction;            ///< Diagnosis::tentative_correction: the after curves' model where not named
     double magnitude_true = 0, magnitude_found = 0;
     double magnitude_ci_low = 0, magnitude_ci_high = 0;  ///< its 95 % interval from the fit
     double magnitude_range_low = -std::numeric_limits<double>::infinity();  ///< the range it was fitted within

@@ -122,6 +122,10 @@ struct Options {
     /// turned an independent seating recording into a wrong name, and with it, it takes a wrong
     /// name away; docs/DIAGNOSE.md.)
     double calibrated_sd = kDefaultCalibratedSd;
+    /// Where no name is given only because candidates were not told apart: the after curves and the
+    /// corrected parameters from the best of them, marked tentative (Diagnosis::tentative_correction).
+    /// false: the unaugmented refit's, as for any `unexplained`.
+    bool tentative_correction = true;
     void validate() const;
 };
 
@@ -209,6 +213,12 @@ struct Diagnosis {
     /// each pass every verdict rule but the runner-up's margin, within that margin of the best (by
     /// ΔBIC, best first; empty otherwise), e.g. {"strength_heterogeneity", "bond_softening"}.
     std::vector<std::string> indistinguishable;
+    /// Where the verdict is `unexplained` only because candidates were not told apart: the best of
+    /// them (indistinguishable.front()), whose fit the after curves and the corrected parameter set
+    /// show, marked tentative, where its full simulation fits the recordings better than the
+    /// unaugmented refit's (Options::tentative_correction). Not a verdict: the recordings do not
+    /// say which of the pair it is, but either fits, and the user sees how. Empty otherwise.
+    std::string tentative_correction;
     std::vector<FittedParameter> parameters;
     std::vector<CandidateResult> candidates;
     std::vector<RecordingResult> recordings;
