@@ -163,7 +163,7 @@ void Diagnosis::write(const fs::path& dir) const {
         for (const auto& p : c.parameters) ps += fmt::format("{} = {:.4g} [{:.3g}, {:.3g}] {}<br>", esc(p.name), p.value, p.ci_low, p.ci_high, esc(p.unit));
         if (!c.note.empty()) ps += "<i>" + esc(c.note) + "</i>";  // why it was not fitted or not named
         rows += fmt::format("<tr{}><td>{}</td><td>{:.1f}</td><td>{:.4f}</td><td>{:.4f}</td><td>{}</td><td>{:.2f}</td><td>{}</td></tr>\n",
-                            c.name == verdict ? " style='background:#dfd'" : "", c.name, c.delta_bic, c.nrmse_before, c.nrmse_after, c.remaining_windows,
+                            c.name == verdict ? " style='background:#dfd'" : c.name == tentative_correction ? " style='background:#ffd'" : "", c.name, c.delta_bic, c.nrmse_before, c.nrmse_after, c.remaining_windows,
                             c.signature_score, ps);
     }
     std::string mism;
