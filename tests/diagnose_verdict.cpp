@@ -335,6 +335,10 @@ TEST_CASE("candidates not told apart: the after curves are a tentative correctio
     SUBCASE("with it") {
         const std::filesystem::path out = std::filesystem::temp_directory_path() / ("demcal_tentative_" + std::to_string(::getpid()));
         std::filesystem::remove_all(out);
+        struct RemoveAtExit {
+            std::filesystem::path p;
+            ~RemoveAtExit() { std::filesystem::remove_all(p); }
+        } cleanup{out};
         o.out_dir = out.string();
         const BenchCase c = run_bench(o).cases.at(0);
         REQUIRE(c.truth == "strength_heterogeneity");
@@ -356,7 +360,6 @@ TEST_CASE("candidates not told apart: the after curves are a tentative correctio
         CHECK(toml.find("# diagnose: a tentative correction with " + c.tentative_correction) != std::string::npos);
         CHECK(toml.find("(not a verdict)") != std::string::npos);
         CHECK(toml.find("# diagnose.tentative.strength_cv = ") != std::string::npos);
-        std::filesystem::remove_all(out);
     }
     SUBCASE("without it, the unaugmented refit's after curves do not halve NRMSE") {
         o.no_tentative_correction = true;

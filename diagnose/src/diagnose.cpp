@@ -180,7 +180,8 @@ public:
     bool worse_in_full_than_given(const std::string& winner);
     /// 6c. Where the verdict is `unexplained` only because candidates were not told apart: the after
     /// curves and the corrected parameter set of the best of them, marked tentative, where its full
-    /// simulation fits better than the unaugmented refit's (Options::tentative_correction).
+    /// simulation fits better than the unaugmented refit's and than the simulation as given (with
+    /// Options::rerun; Options::tentative_correction).
     void tentative_correction();
     Diagnosis take() { return std::move(D); }
 
@@ -275,6 +276,7 @@ private:
     double confirmed_chi2 = 0;
     bool confirmed_near = false;
     std::size_t notes_at_verdict = 0;  // D.notes before the winner's profile and after curves (stage 5)
+    std::size_t notes_at_after_curves = 0;  // D.notes before the last after_curves call (its notes follow)
 };
 
 void Diagnoser::compare_as_given() {
@@ -1542,6 +1544,7 @@ void Diagnoser::profile_winner(const std::string& winner) {
 }
 
 void Diagnoser::after_curves(const std::string& winner) {
+    notes_at_after_curves = D.notes.size();
     // the after curves: the winner's refit, or the unaugmented one
     Model fin = model_of(nullptr, nullptr);
     std::vector<double> th = bf.th;
@@ -1627,26 +1630,29 @@ void Diagnoser::tentative_correction() {
     // 8.2 of it) they left NRMSE 0.054 of 0.102 as given. The best of the pair fits, whichever
     // physics it is; which one, the recordings do not say, so it is shown as tentative and the verdict
     // stays `unexplained`.
-    if (!o.tentative_correction || D.verdict != "unexplained" || D.indistinguishable.empty()) return;
-    auto pooled = [&] {
-        double s = 0;
-        for (const auto& rr : D.recordings) s += (rr.nrmse_rerun >= 0 ? rr.nrmse_rerun : rr.nrmse_after) / R;
-        return s;
-    };
-    const double unaugmented = pooled();
+    // Only as a full simulation (Options::rerun): a fit alone would beat the unaugmented refit by
+    // construction, so the check below would say nothing.
+    if (!o.tentative_correction || !o.rerun || D.verdict != "unexplained" || D.indistinguishable.empty()) return;
+    double unaugmented = 0, as_given = 0;
+    for (const auto& rr : D.recordings) unaugmented += rr.nrmse_rerun / R, as_given += rr.nrmse_before / R;
     const std::vector<RecordingResult> kept = D.recordings;
     const std::string kept_parameters = D.corrected_parameters;
-    const std::size_t kept_notes = D.notes.size();
+    const std::size_t kept_notes = D.notes.size(), unaugmented_notes = notes_at_after_curves;
     const std::string& best = D.indistinguishable.front();
     after_curves(best);
-    const double tentative = pooled();
-    if (!(tentative < unaugmented)) {
+    double tentative = 0;
+    for (const auto& rr : D.recordings) tentative += rr.nrmse_rerun / R;
+    // as for a named winner (worse_in_full_than_given), and better than what it would replace
+    if (!(tentative < unaugmented && tentative < as_given)) {
         D.recordings = kept, D.corrected_parameters = kept_parameters, D.notes.resize(kept_notes);
+        notes_at_after_curves = unaugmented_notes;
         D.notes.push_back(fmt::format("the after curves are the unaugmented refit's: those of {}, the best of the candidates not told apart, "
-                                      "fit no better in full (NRMSE {:.4f} against {:.4f})",
-                                      best, tentative, unaugmented));
+                                      "fit no better in full (NRMSE {:.4f} against {:.4f} for the unaugmented refit and {:.4f} as given)",
+                                      best, tentative, unaugmented, as_given));
         return;
     }
+    // the unaugmented after curves' notes describe curves no longer shown
+    D.notes.erase(D.notes.begin() + static_cast<std::ptrdiff_t>(unaugmented_notes), D.notes.begin() + static_cast<std::ptrdiff_t>(kept_notes));
     D.tentative_correction = best;
     std::string others;
     for (std::size_t k = 1; k < D.indistinguishable.size(); ++k) others += (k > 1 ? ", " : "") + D.indistinguishable[k];
@@ -1656,8 +1662,8 @@ void Diagnoser::tentative_correction() {
                                               "(not a verdict)\n",
                                               best, others);
         for (const auto& p : D.candidates[wi].parameters)
-            D.corrected_parameters += fmt::format("# diagnose.tentative.{} = {:.6g}  # {}, 95 % CI [{:.4g}, {:.4g}] ({})\n", p.name, p.value, p.unit,
-                                                  p.ci_low, p.ci_high, p.interval);
+            D.corrected_parameters += fmt::format("# diagnose.tentative.{} = {:.6g}  # {}95 % CI [{:.4g}, {:.4g}] ({})\n", p.name, p.value,
+                                                  p.unit.empty() || p.unit == "-" ? "" : p.unit + ", ", p.ci_low, p.ci_high, p.interval);
     }
     D.notes.push_back(fmt::format("the after curves and the corrected parameters are a tentative correction with {}, the best of the candidates "
                                   "not told apart (NRMSE {:.4f} in full, against {:.4f} for the unaugmented refit); {} fits as well within "

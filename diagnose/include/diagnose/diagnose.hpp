@@ -123,8 +123,9 @@ struct Options {
     /// name away; docs/DIAGNOSE.md.)
     double calibrated_sd = kDefaultCalibratedSd;
     /// Where no name is given only because candidates were not told apart: the after curves and the
-    /// corrected parameters from the best of them, marked tentative (Diagnosis::tentative_correction).
-    /// false: the unaugmented refit's, as for any `unexplained`.
+    /// corrected parameters from the best of them, marked tentative (Diagnosis::tentative_correction),
+    /// where its full simulation (with `rerun`) fits better than the unaugmented refit's and than the
+    /// simulation as given. false: the unaugmented refit's, as for any `unexplained`.
     bool tentative_correction = true;
     void validate() const;
 };
@@ -216,7 +217,7 @@ struct Diagnosis {
     /// Where the verdict is `unexplained` only because candidates were not told apart: the best of
     /// them (indistinguishable.front()), whose fit the after curves and the corrected parameter set
     /// show, marked tentative, where its full simulation fits the recordings better than the
-    /// unaugmented refit's (Options::tentative_correction). Not a verdict: the recordings do not
+    /// unaugmented refit's and than the simulation as given (Options::tentative_correction). Not a verdict: the recordings do not
     /// say which of the pair it is, but either fits, and the user sees how. Empty otherwise.
     std::string tentative_correction;
     std::vector<FittedParameter> parameters;
