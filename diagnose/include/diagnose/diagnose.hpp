@@ -217,8 +217,9 @@ struct Diagnosis {
     /// Where the verdict is `unexplained` only because candidates were not told apart: the best of
     /// them (indistinguishable.front()), whose fit the after curves and the corrected parameter set
     /// show, marked tentative, where its full simulation fits the recordings better than the
-    /// unaugmented refit's and than the simulation as given (Options::tentative_correction). Not a verdict: the recordings do not
-    /// say which of the pair it is, but either fits, and the user sees how. Empty otherwise.
+    /// unaugmented refit's and than the simulation as given (Options::tentative_correction). Not a
+    /// verdict: the recordings do not say which of the pair it is, but either fits, and the user
+    /// sees how. Empty otherwise.
     std::string tentative_correction;
     std::vector<FittedParameter> parameters;
     std::vector<CandidateResult> candidates;
