@@ -259,6 +259,34 @@ TEST_CASE("each profiled refit is simulated again at its own scales (benchmark s
     CHECK(c.magnitude_ci_low <= c.magnitude_found);
 }
 
+// Case 5 of the benchmark's seed 51: a compliance of 0.02672 mm/N, one recording at 334 Hz with 1.3 %
+// noise. The fit sits at 0.0401 in another valley of the compliance / displacement-scale trade-off
+// (scales 1.04 and 0.96 about the candidate's centre); stepped out from there the profile rose past
+// its threshold 0.0016 to either side and stopped, with its minimum at 0.0387 (+44.7 %, interval
+// [0.0383, 0.0392], "determined"). Also taken at five values spread over the compliance's range
+// (docs/DIAGNOSE.md, "The winner's magnitude"), the profile finds the truth's valley: at 0.025 mm/N
+// the rest refits at chi-square 532 against 593 at that minimum, and the estimate moves to the
+// parabola's 0.02959 (+10.7 %; the full simulation there fits at chi-square 949.7 against 1042.3 at
+// the fit's value). Fails without the scan. (Not the default: over the benchmark it costs 2-2.5 times
+// the time for this one magnitude; docs/DIAGNOSE.md.)
+TEST_CASE("the profile spread over the magnitude's range finds a valley away from the fit (benchmark seed 51, case 5)") {
+    BenchOptions o;
+    o.seed = 51;
+    o.only_case = 5;
+    o.profile_scan_values = 5;
+    const BenchCase with = run_bench(o).cases.at(0);
+    o.profile_scan_values = 0;
+    const BenchCase without = run_bench(o).cases.at(0);
+    for (const BenchCase* c : {&with, &without}) {
+        REQUIRE(c->truth == "machine_compliance");
+        CHECK(c->verdict == "machine_compliance");
+        CHECK(c->magnitude_true == doctest::Approx(0.02672).epsilon(0.001).scale(0));  // the case as the full run draws it
+    }
+    CHECK(with.magnitude_found == doctest::Approx(with.magnitude_true).epsilon(0.20).scale(0));
+    CHECK(with.magnitude_ci_high < 0.0383);  // the interval has left the stepped-out valley behind
+    CHECK(without.magnitude_found > 1.3 * without.magnitude_true);  // measured at +44.7 %
+}
+
 // Case 4 of the benchmark's seed 52: a compliance of 0.0351 mm/N, two recordings at 447 Hz, the true
 // strength 13 % and break displacement 4 % above the calibrated ones. The recordings hardly tell the
 // compliance from a shorter, stiffer specimen: without a prior on the calibrated parameters the fit
@@ -581,6 +609,9 @@ TEST_CASE("diagnose options: out-of-range rules are refused, naming the option")
     o = Options{};
     o.calibrated_sd = -0.1;
     CHECK_THROWS_WITH_AS(o.validate(), doctest::Contains("calibrated_sd must be >= 0"), RecordingError);
+    o = Options{};
+    o.profile_scan_values = -1;
+    CHECK_THROWS_WITH_AS(o.validate(), doctest::Contains("profile_scan_values must be >= 0"), RecordingError);
 }
 
 namespace {

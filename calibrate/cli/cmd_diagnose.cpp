@@ -339,6 +339,12 @@ void register_diagnose(CLI::App& app) {
     bd->add_option("--recentre-rounds", b->recentre_rounds, "As calibrate diagnose --recentre-rounds (0: the fits by similarity alone)")
         ->check(CLI::NonNegativeNumber)
         ->capture_default_str();
+    bd->add_option("--profile-scan", b->profile_scan_values,
+                   "Values spread evenly over the winner's magnitude range at which its profile is also taken, beside those stepped "
+                   "out from the fit's value (0: those alone; 5 finds a valley away from the fit at 2-2.5 times the time; see "
+                   "docs/DIAGNOSE.md)")
+        ->check(CLI::NonNegativeNumber)
+        ->capture_default_str();
     bd->add_option("--case", b->only_case, "Diagnose this case alone, as in the full run of the seed (with --verbose: to look into one)")
         ->check(CLI::PositiveNumber);
     bd->add_option("--out", b->out_dir, "Write each case's diagnosis to DIR/case<N> as calibrate diagnose --out does (to look into one)");

@@ -239,6 +239,7 @@ BenchResult run_bench(const BenchOptions& o) {
         opt.tentative_correction = !o.no_tentative_correction;
         opt.calibrated_sd = o.calibrated_sd;
         opt.recentre_rounds = o.recentre_rounds;
+        opt.profile_scan_values = o.profile_scan_values;
         const Diagnosis d = diagnose(opt, in);
         if (!o.out_dir.empty()) d.write(std::filesystem::path(o.out_dir) / fmt::format("case{}", case_no));
         if (o.verbose) {

@@ -25,6 +25,7 @@ constexpr double kSimilarityTrusted = 0.05;
 /// A profile value's refit is simulated again at its own scales at most this many times (see there).
 constexpr int kProfileRecentreRounds = 3;
 
+
 namespace {
 
 /// Where a recording's samples fall on a simulated curve's displacement axis, with the as-given
@@ -76,6 +77,8 @@ void Options::validate() const {
     if (!(decisive_delta_bic > 0)) throw RecordingError(fmt::format("diagnose options: decisive_delta_bic must be > 0 (got {})", decisive_delta_bic));
     if (!(explained_area >= 0 && explained_area < 1))
         throw RecordingError(fmt::format("diagnose options: explained_area must be in [0, 1) (got {})", explained_area));
+    if (profile_scan_values < 0)
+        throw RecordingError(fmt::format("diagnose options: profile_scan_values must be >= 0 (got {})", profile_scan_values));
     if (profile_points < 1) throw RecordingError(fmt::format("diagnose options: profile_points must be >= 1 (got {})", profile_points));
     if (grid_refinements < 0) throw RecordingError(fmt::format("diagnose options: grid_refinements must be >= 0 (got {})", grid_refinements));
     if (!(calibrated_sd >= 0)) throw RecordingError(fmt::format("diagnose options: calibrated_sd must be >= 0 (got {})", calibrated_sd));
@@ -133,6 +136,7 @@ std::vector<FittedParameter> absolute_scales(std::vector<FittedParameter> ps, do
 struct ProfileInterval {
     double low = 0, high = 0, threshold = 3.84, curvature_low = 0, curvature_high = 0;
     int evaluations = 0;
+    int values = 0, scanned = 0;  // values profiled, and of them those spread over the range (Profile::scan)
     std::vector<double> best_th;  // the fit at the profile's minimum (scales relative to the candidate's centre)
     double best_chi2 = 0, hat_chi2 = 0;  // chi-square there, and at the fit's value simulated again
 };
@@ -984,6 +988,7 @@ public:
     ProfileInterval run() {
         pts.push_back(value_at(th_hat[j]));
         step_out();
+        scan();
         std::sort(pts.begin(), pts.end(), by_value);
         add_parabola_minimum();
         return interval();
@@ -1118,6 +1123,26 @@ private:
         }
     }
 
+    // The profile steps out from the fit's value and stops where it crosses the threshold, so a
+    // valley beyond that rise is never profiled: benchmark seed 51, case 5, a compliance of 0.0267
+    // mm/N fitted at 0.0401 (scales 1.04, 0.96), where the profile crossed the threshold 0.0016
+    // either side, but at 0.025 the rest refits at scales (0.89, 1.31) with chi-square 532 against
+    // 593 at the stepped-out minimum. So, without fine structure, the profile is also taken at
+    // values spread evenly over the magnitude's range (the candidate's declared range, not the
+    // case's), each from the same three starts; the minimum, the parabola and the interval then
+    // see the whole range. With the DEM each value far from the centre costs new simulations (at
+    // the paper's resolution a minute or more each) whose break order, not the magnitude, would
+    // decide their chi-square, so there the profile stays local.
+    void scan() {
+        if (dg.in.simulator.fine_structure) return;
+        const int n = dg.o.profile_scan_values;
+        for (int k = 0; k < n; ++k) {
+            const double p = sj.low + (k + 0.5) / n * (sj.high - sj.low);
+            const bool profiled = std::any_of(pts.begin(), pts.end(), [&](const Point& q) { return std::abs(q.p - p) < first_step; });
+            if (!profiled) pts.push_back(value_at(p)), ++iv.scanned;
+        }
+    }
+
     // The profile's minimum, from a parabola through the lowest value and its neighbours: the
     // estimate on the simulator itself, where the similarity's optimum can lie off it.
     void add_parabola_minimum() {
@@ -1140,6 +1165,7 @@ private:
     ProfileInterval interval() {
         const double ref = reference(), thr = threshold();
         iv.threshold = thr;
+        iv.values = static_cast<int>(pts.size());
         const std::size_t im = std::min_element(pts.begin(), pts.end(), by_chi2) - pts.begin();
         iv.best_th = pts[im].th;
         iv.best_chi2 = pts[im].chi2;
@@ -1530,7 +1556,7 @@ void Diagnoser::profile_winner(const std::string& winner) {
     const double rel_low = mag.value != 0 ? 100 * (mag.ci_low / mag.value - 1) : 0.0, rel_high = mag.value != 0 ? 100 * (mag.ci_high / mag.value - 1) : 0.0;
     const std::string bound = parameter_at_range_end(D.parameters);
     D.notes.push_back(fmt::format("{}: 95 % interval [{:.4g}, {:.4g}] ({:+.0f} %/{:+.0f} % of the estimate{}) from the profile likelihood{}, the "
-                                  "rest refitted at each value ({} simulated again; chi-square rise {:.3g}: 3.84 x the reduced chi-square "
+                                  "rest refitted at each of {} values{} ({} simulated again; chi-square rise {:.3g}: 3.84 x the reduced chi-square "
                                   "{:.3g}); from the curvature alone it was [{:.4g}, {:.4g}]",
                                   mag.name, mag.ci_low, mag.ci_high, rel_low, rel_high,
                                   interval_at_range_end(mag.ci_low, mag.ci_high, mag.range_low, mag.range_high)
@@ -1540,7 +1566,8 @@ void Diagnoser::profile_winner(const std::string& winner) {
                                   : interval_determines(mag.value, mag.ci_low, mag.ci_high, 0.2, mag.range_low, mag.range_high)
                                       ? ": the recordings determine it to 20 %"
                                       : ": the recordings do not determine it to 20 %",
-                                  n_specimens > 0 ? " widened by the other specimens' refits" : "", iv.evaluations, iv.threshold, iv.threshold / 3.84, iv.curvature_low, iv.curvature_high));
+                                  n_specimens > 0 ? " widened by the other specimens' refits" : "", iv.values,
+                                  iv.scanned > 0 ? fmt::format(", {} of them spread over its range", iv.scanned) : "", iv.evaluations, iv.threshold, iv.threshold / 3.84, iv.curvature_low, iv.curvature_high));
 }
 
 void Diagnoser::after_curves(const std::string& winner) {

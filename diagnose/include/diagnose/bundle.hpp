@@ -55,6 +55,7 @@ struct BenchOptions {
     bool no_tentative_correction = false;  ///< Options::tentative_correction off: the after curves the unaugmented refit's where not named
     double calibrated_sd = Options{}.calibrated_sd;  ///< Options::calibrated_sd (0: no prior on the calibrated parameters)
     int recentre_rounds = Options{}.recentre_rounds; ///< Options::recentre_rounds (0: the fits by similarity alone)
+    int profile_scan_values = Options{}.profile_scan_values;  ///< Options::profile_scan_values (0: the profile stepped out from the fit's value only)
     /// Non-empty: each case's diagnosis written to OUT/case<N> as `calibrate diagnose --out` writes it
     /// (diagnosis.json, parameters.toml, report/), to look into a case.
     std::string out_dir;

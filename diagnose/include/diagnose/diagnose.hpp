@@ -95,6 +95,11 @@ struct Options {
     /// The winner's magnitude gets a profile-likelihood interval on curves simulated again at each
     /// profiled value (a few simulations per speed); false: the curvature of chi-square alone.
     bool profile_interval = true;
+    /// Where the curves have no fine structure, the profile is also taken at this many values
+    /// spread evenly over the magnitude's range, so that a valley of the fit away from its value is
+    /// seen (docs/DIAGNOSE.md, "The winner's magnitude"). 0 (the default): only stepped out from the
+    /// fit's value. With 5 the stand-in benchmark took 2-2.5 times as long for one magnitude more.
+    int profile_scan_values = 0;
     /// Where a recording's pre-contact baseline is too short for its noise SD, and the simulation
     /// has no fine structure: the SD is taken again from the second differences of the unaugmented
     /// refit's residual where that is lower than the recording's own, which read the curve's bends
