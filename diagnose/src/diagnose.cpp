@@ -25,7 +25,6 @@ constexpr double kSimilarityTrusted = 0.05;
 /// A profile value's refit is simulated again at its own scales at most this many times (see there).
 constexpr int kProfileRecentreRounds = 3;
 
-
 namespace {
 
 /// Where a recording's samples fall on a simulated curve's displacement axis, with the as-given
@@ -1127,7 +1126,8 @@ private:
     // valley beyond that rise is never profiled: benchmark seed 51, case 5, a compliance of 0.0267
     // mm/N fitted at 0.0401 (scales 1.04, 0.96), where the profile crossed the threshold 0.0016
     // either side, but at 0.025 the rest refits at scales (0.89, 1.31) with chi-square 532 against
-    // 593 at the stepped-out minimum. So, without fine structure, the profile is also taken at
+    // 593 at the stepped-out minimum. So, without fine structure and where asked
+    // (Options::profile_scan_values; not the default, for its cost), the profile is also taken at
     // values spread evenly over the magnitude's range (the candidate's declared range, not the
     // case's), each from the same three starts; the minimum, the parabola and the interval then
     // see the whole range. With the DEM each value far from the centre costs new simulations (at
