@@ -267,8 +267,8 @@ TEST_CASE("each profiled refit is simulated again at its own scales (benchmark s
 // (docs/DIAGNOSE.md, "The winner's magnitude"), the profile finds the truth's valley: at 0.025 mm/N
 // the rest refits at chi-square 532 against 593 at that minimum, and the estimate moves to the
 // parabola's 0.02959 (+10.7 %; the full simulation there fits at chi-square 949.7 against 1042.3 at
-// the fit's value). Fails without the scan. (Not the default: over the benchmark it costs 2-2.5 times
-// the time for this one magnitude; docs/DIAGNOSE.md.)
+// the fit's value). Fails without the scan. (Not the default: over the benchmark it costs about 1.3
+// times the time for no magnitude more; docs/DIAGNOSE.md.)
 TEST_CASE("the profile spread over the magnitude's range finds a valley away from the fit (benchmark seed 51, case 5)") {
     BenchOptions o;
     o.seed = 51;

@@ -341,7 +341,7 @@ void register_diagnose(CLI::App& app) {
         ->capture_default_str();
     bd->add_option("--profile-scan", b->profile_scan_values,
                    "Values spread evenly over the winner's magnitude range at which its profile is also taken, beside those stepped "
-                   "out from the fit's value (0: those alone; 5 finds a valley away from the fit at 2-2.5 times the time; see "
+                   "out from the fit's value (0: those alone; 5 finds a valley away from the fit at about 1.3 times the time; see "
                    "docs/DIAGNOSE.md)")
         ->check(CLI::NonNegativeNumber)
         ->capture_default_str();

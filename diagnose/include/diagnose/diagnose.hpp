@@ -99,7 +99,7 @@ struct Options {
     /// spread evenly over the magnitude's range, so that a valley of the fit away from its value is
     /// seen (docs/DIAGNOSE.md, "The winner's magnitude"). 0 (the default): only stepped out from the
     /// fit's value. With 5, on eleven seeds of the stand-in benchmark: the same count of magnitudes
-    /// within 20 %, three fewer intervals that wrongly claim to determine one, 2-2.5 times the time.
+    /// within 20 %, three fewer intervals that wrongly claim to determine one, about 1.3 times the time.
     int profile_scan_values = 0;
     /// Where a recording's pre-contact baseline is too short for its noise SD, and the simulation
     /// has no fine structure: the SD is taken again from the second differences of the unaugmented
