@@ -5,6 +5,7 @@
 #include "diagnose/diagnose.hpp"
 
 #include <doctest/doctest.h>
+#include <fmt/format.h>
 #include <nlohmann/json.hpp>
 #include <unistd.h>
 
@@ -13,6 +14,8 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <map>
+#include <mutex>
 #include <numbers>
 #include <random>
 #include <set>
@@ -693,4 +696,73 @@ TEST_CASE("specimen scatter: a recording of another specimen is no mismatch once
         for (const auto& c : d.candidates)
             if (c.eligible) CHECK_MESSAGE(c.delta_bic <= penalty, c.name);
     }
+}
+
+// Options::jobs runs independent simulations side by side (diagnose.cpp, Simulations). A simulation
+// is a pure function of its request, so the diagnosis must not depend on the count: the same
+// verdict, parameters, notes and curves with 1 and with 3, each request run once. With
+// fine_structure set, the stand-in takes the DEM's paths too: the other specimens, the
+// full-simulation confirmation and the engine candidate's profile whose next values are simulated
+// ahead (Profile::step_out).
+TEST_CASE("simulations side by side: the same diagnosis for any number of jobs, each simulation run once") {
+    BundleParams truth;
+    truth.softening_ratio = 1.0;
+    std::mutex mutex;
+    std::map<std::string, int> asked;  // each request's runs
+    Inputs in = stand_in(truth, 240);
+    in.simulator = specimen_simulator();
+    in.simulator.fine_structure = true;
+    in.simulator.run = [run = in.simulator.run, &mutex, &asked](double v, double a, double b, const Physics& physics) {
+        std::string key = fmt::format("{} {} {}", v, a, b);
+        for (const auto& [name, value] : physics) key += fmt::format(" {}={}", name, value);
+        {
+            std::lock_guard<std::mutex> lock(mutex);
+            ++asked[key];
+        }
+        return run(v, a, b, physics);
+    };
+    Options o;
+    o.starts = 2;
+    o.max_evaluations = 600;
+    o.specimens = 2;
+    o.candidates = {"bond_softening", "machine_compliance"};
+    auto comparable = [](const Diagnosis& d) {
+        nlohmann::json j = d.to_json();
+        j.erase("wall_s");
+        j.erase("simulations");  // the runs' times and how many ran at once
+        return j;
+    };
+    o.jobs = 1;
+    const Diagnosis one = diagnose::diagnose(o, in);
+    const auto asked_one = asked;
+    asked.clear();
+    o.jobs = 3;
+    const Diagnosis three = diagnose::diagnose(o, in);
+    REQUIRE(one.verdict == "bond_softening");  // so that the profile of an engine candidate ran
+    CHECK(comparable(one) == comparable(three));
+    CHECK(one.simulations_at_once == 1);
+    CHECK(three.simulations_at_once > 1);
+    // each request once; with 3 jobs the profile's values ahead may add runs that were not needed
+    CHECK(one.simulations == static_cast<int>(asked_one.size()));
+    CHECK(three.simulations == static_cast<int>(asked.size()));
+    for (const auto& [key, n] : asked_one) CHECK_MESSAGE(n == 1, key);
+    for (const auto& [key, n] : asked) CHECK_MESSAGE(n == 1, key);
+    for (const auto& [key, n] : asked_one) CHECK_MESSAGE(asked.count(key) == 1, key);
+    CHECK(three.to_json()["simulations"]["runs"].get<int>() == three.simulations);
+}
+
+TEST_CASE("simulations side by side: a simulation's error reaches the caller, with its message") {
+    Inputs in = stand_in(BundleParams{}, 240);
+    in.simulator = specimen_simulator();
+    in.simulator.run = [run = in.simulator.run](double v, double a, double b, const Physics& physics) {
+        for (const auto& [name, value] : physics)
+            if (name == "specimen" && value == 2) throw RecordingError("specimen 2: no packing");
+        return run(v, a, b, physics);
+    };
+    Options o;
+    o.specimens = 3;
+    o.jobs = 2;
+    CHECK_THROWS_WITH_AS(diagnose::diagnose(o, in), doctest::Contains("specimen 2: no packing"), RecordingError);
+    o.jobs = -1;
+    CHECK_THROWS_WITH_AS(o.validate(), doctest::Contains("jobs must be >= 0"), RecordingError);
 }

@@ -22,6 +22,7 @@
 #include <optional>
 #include <regex>
 #include <sstream>
+#include <thread>
 
 namespace {
 
@@ -32,6 +33,7 @@ struct Args {
     double speed = 0;
     bool no_rerun = false;
     int threads = 0;
+    int jobs = 0;
     std::optional<int> specimens;
     int recentre_rounds = 2;
     int grid_refinements = 1;
@@ -208,6 +210,11 @@ void register_diagnose(CLI::App& app) {
     sub->add_option("--speed", a->speed, "Test speed of the recordings, mm/min (overrides their preamble)");
     sub->add_option("--candidates", a->candidates, "Candidates to test (default: all)")->delimiter(',');
     sub->add_option("--threads", a->threads, "DEM threads (0: the scenario's)");
+    sub->add_option("--jobs", a->jobs,
+                    "Simulations run side by side where they do not depend on each other (0: one per core, or the cores over "
+                    "--threads); the diagnosis is the same for any count")
+        ->check(CLI::NonNegativeNumber)
+        ->capture_default_str();
     sub->add_flag("--no-rerun", a->no_rerun, "Skip the full after-simulation, and with it the checks that the winner's full simulation fits better than the as-given one and (with the DEM) stays decisive");
     sub->add_option("--specimens", a->specimens,
                     "Other specimens (packings, through the config's noise.seed_key) simulated per speed; their scatter is added to the "
@@ -251,6 +258,8 @@ void register_diagnose(CLI::App& app) {
         if (a->calibrated_sd) o.calibrated_sd = *a->calibrated_sd;
         o.profile_interval = !a->curvature_intervals;
         o.tentative_correction = !a->no_tentative_correction;
+        // each simulation on --threads of its own: no more side by side than the cores hold
+        o.jobs = a->jobs > 0 || a->threads <= 1 ? a->jobs : std::max(1, static_cast<int>(std::thread::hardware_concurrency()) / a->threads);
         const diagnose::Diagnosis d = diagnose::diagnose(o, in);
         d.write(a->out);
         fmt::print("{}", d.report());
@@ -345,6 +354,7 @@ void register_diagnose(CLI::App& app) {
                    "docs/DIAGNOSE.md)")
         ->check(CLI::NonNegativeNumber)
         ->capture_default_str();
+    bd->add_option("--jobs", b->jobs, "As calibrate diagnose --jobs, for each case (0: one per core)")->check(CLI::NonNegativeNumber)->capture_default_str();
     bd->add_option("--case", b->only_case, "Diagnose this case alone, as in the full run of the seed (with --verbose: to look into one)")
         ->check(CLI::PositiveNumber);
     bd->add_option("--out", b->out_dir, "Write each case's diagnosis to DIR/case<N> as calibrate diagnose --out does (to look into one)");

@@ -240,6 +240,7 @@ BenchResult run_bench(const BenchOptions& o) {
         opt.calibrated_sd = o.calibrated_sd;
         opt.recentre_rounds = o.recentre_rounds;
         opt.profile_scan_values = o.profile_scan_values;
+        opt.jobs = o.jobs;
         const Diagnosis d = diagnose(opt, in);
         if (!o.out_dir.empty()) d.write(std::filesystem::path(o.out_dir) / fmt::format("case{}", case_no));
         if (o.verbose) {

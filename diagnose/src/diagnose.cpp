@@ -7,11 +7,14 @@
 #include <gsl/gsl_cdf.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
+#include <exception>
 #include <limits>
 #include <map>
 #include <numeric>
+#include <thread>
 #include <tuple>
 
 namespace diagnose {
@@ -70,6 +73,89 @@ std::vector<double> specimen_variance(const Data& d, const std::vector<CurveXY>&
 
 }  // namespace
 
+template <class T>
+void append(std::vector<T>& to, std::vector<T> more) {
+    to.insert(to.end(), std::make_move_iterator(more.begin()), std::make_move_iterator(more.end()));
+}
+
+/// The diagnosis's simulations. Each (speed, scales, physics) is run once and kept; where a stage
+/// knows several runs that do not depend on each other (the other specimens, a centre's
+/// sensitivities, a grid's values, the profile's next values either side), prefetch() runs them
+/// side by side, one per thread, up to Options::jobs at a time. A simulation gives the same curve
+/// on any thread and in any order (dem_core with its threads as configured; the stand-in is a pure
+/// function), so the diagnosis does not depend on the count, only its wall time does.
+class Simulations {
+public:
+    struct Request {
+        double speed_mm_min, a, b;
+        Physics physics;
+        bool operator<(const Request& o) const { return std::tie(speed_mm_min, a, b, physics) < std::tie(o.speed_mm_min, o.a, o.b, o.physics); }
+    };
+    Simulations(const Simulator& simulator, int jobs) : jobs(std::max(1, jobs)), simulator(simulator) {}
+
+    /// The curve of one run: from the runs so far, else simulated now.
+    const dem::Curve& run(double speed_mm_min, double a, double b, const Physics& physics) {
+        Request q{speed_mm_min, a, b, physics};
+        if (auto it = done.find(q); it != done.end()) return it->second;
+        prefetch({q});
+        return done.at(q);
+    }
+
+    /// Runs the requests not run yet, up to `jobs` at a time. An error of a run is thrown after all
+    /// have ended (the first in the requests' order), so no thread outlives the call.
+    void prefetch(const std::vector<Request>& requests) {
+        std::vector<Request> todo;
+        for (const auto& q : requests)
+            if (!done.count(q) && std::none_of(todo.begin(), todo.end(), [&](const Request& t) { return !(t < q) && !(q < t); })) todo.push_back(q);
+        if (todo.empty()) return;
+        std::vector<dem::Curve> curves(todo.size());
+        std::vector<double> seconds(todo.size(), 0.0);
+        std::vector<std::exception_ptr> errors(todo.size());
+        std::atomic<std::size_t> next{0};
+        auto work = [&] {
+            for (std::size_t i; (i = next++) < todo.size();) {
+                const auto t0 = std::chrono::steady_clock::now();
+                try {
+                    curves[i] = simulator.run(todo[i].speed_mm_min, todo[i].a, todo[i].b, todo[i].physics);
+                } catch (...) {
+                    errors[i] = std::current_exception();
+                }
+                seconds[i] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+            }
+        };
+        const std::size_t n_threads = std::min<std::size_t>(static_cast<std::size_t>(jobs), todo.size());
+        if (n_threads <= 1) {
+            work();
+        } else {
+            std::vector<std::thread> team;
+            for (std::size_t k = 0; k < n_threads; ++k) team.emplace_back(work);
+            for (auto& t : team) t.join();
+        }
+        for (const auto& e : errors)
+            if (e) std::rethrow_exception(e);
+        for (std::size_t i = 0; i < todo.size(); ++i) {
+            busy_s += seconds[i];
+            done.emplace(std::move(todo[i]), std::move(curves[i]));
+        }
+        runs += static_cast<int>(todo.size());
+        most_at_once = std::max(most_at_once, static_cast<int>(n_threads));
+    }
+
+    /// Whether every one of the requests has been run.
+    bool has(const std::vector<Request>& requests) const {
+        return std::all_of(requests.begin(), requests.end(), [&](const Request& q) { return done.count(q) > 0; });
+    }
+
+    const int jobs;
+    int runs = 0;          // simulations run
+    double busy_s = 0;     // their summed wall time (s)
+    int most_at_once = 0;  // the most run side by side
+
+private:
+    const Simulator& simulator;
+    std::map<Request, dem::Curve> done;
+};
+
 void Options::validate() const {
     align.validate();
     for (const auto& c : candidates) candidate(c);
@@ -82,6 +168,7 @@ void Options::validate() const {
     if (grid_refinements < 0) throw RecordingError(fmt::format("diagnose options: grid_refinements must be >= 0 (got {})", grid_refinements));
     if (!(calibrated_sd >= 0)) throw RecordingError(fmt::format("diagnose options: calibrated_sd must be >= 0 (got {})", calibrated_sd));
     if (recentre_rounds < 0) throw RecordingError(fmt::format("diagnose options: recentre_rounds must be >= 0 (got {})", recentre_rounds));
+    if (jobs < 0) throw RecordingError(fmt::format("diagnose options: jobs must be >= 0 (got {})", jobs));
     if (specimens && *specimens < 0) throw RecordingError(fmt::format("diagnose options: specimens must be >= 0 (got {})", *specimens));
     if (starts < 1) throw RecordingError(fmt::format("diagnose options: starts must be >= 1 (got {})", starts));
     if (max_evaluations < 10) throw RecordingError(fmt::format("diagnose options: max_evaluations must be >= 10 (got {})", max_evaluations));
@@ -147,7 +234,8 @@ class Diagnoser {
 public:
     Diagnoser(const Options& options, const Inputs& inputs)
         : o(options), in(inputs), R(inputs.recordings.size()),
-          specimens_asked(options.specimens ? *options.specimens : inputs.simulator.fine_structure ? kDefaultSpecimens : 0) {}
+          specimens_asked(options.specimens ? *options.specimens : inputs.simulator.fine_structure ? kDefaultSpecimens : 0),
+          simulations(inputs.simulator, options.jobs > 0 ? options.jobs : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()))) {}
     /// 1. Each recording aligned, simulated at its speed with the calibrated parameters as given, its
     /// noise and weights, and the windows where the as-given simulation differs significantly.
     void compare_as_given();
@@ -186,7 +274,10 @@ public:
     /// simulation fits better than the unaugmented refit's and than the simulation as given (with
     /// Options::rerun; Options::tentative_correction).
     void tentative_correction();
-    Diagnosis take() { return std::move(D); }
+    Diagnosis take() {
+        D.simulations = simulations.runs, D.simulation_s = simulations.busy_s, D.simulations_at_once = simulations.most_at_once;
+        return std::move(D);
+    }
 
 private:
     std::vector<Data> centred_data(double a, double b, const std::vector<double>& relative_changes = {}) const;
@@ -215,6 +306,9 @@ private:
     std::vector<std::vector<double>> candidate_starts(const Model& m, const Candidate& cand, const std::vector<double>& anchor) const;
     void refine_grid(std::size_t ci, const Candidate& cand, const Model& m, const std::vector<Data>& data, double ac, double bc, Fit& f);
     Physics physics_of(const Candidate* cand, const std::vector<double>& th) const;
+    /// The simulations full_run does for this fit, one per speed; *near: whether at its centre.
+    std::vector<Simulations::Request> full_run_requests(const Candidate* cand, const std::vector<double>& th, std::pair<double, double> centre,
+                                                        bool* near = nullptr) const;
     std::vector<std::vector<double>> full_run(const Candidate* cand, const std::vector<double>& th, std::pair<double, double> centre,
                                               const std::vector<Data>& wd, double* chi2, bool* near_out = nullptr) const;
     bool near_centre(const Model& m, const std::vector<double>& th) const;
@@ -238,6 +332,7 @@ private:
     Diagnosis D;
     const std::size_t R;
     const int specimens_asked;   // other specimens per speed (Options::specimens, or its default for this simulator)
+    mutable Simulations simulations;  // every run of the simulator, kept; several at once where they are independent
     // the recordings as compared (stage 1)
     std::vector<AlignedRecording> aligned;
     std::vector<double> speeds;
@@ -308,15 +403,23 @@ void Diagnoser::compare_as_given() {
         speeds.push_back(v);
         aligned.push_back(std::move(a));
     }
-    // one simulation per distinct speed
-    for (double v : speeds)
-        if (!sims.count(v)) sims[v] = in.simulator.run(v, 1.0, 1.0, {});
-    // other specimens at each speed: the model's specimen-to-specimen scatter
+    // one simulation per distinct speed, and other specimens at each speed (the model's
+    // specimen-to-specimen scatter), all side by side
     n_specimens = std::min(specimens_asked, in.simulator.specimens);
+    {
+        std::vector<Simulations::Request> batch;
+        for (double v : speeds) {
+            batch.push_back({v, 1.0, 1.0, {}});
+            for (int k = 1; k <= n_specimens; ++k) batch.push_back({v, 1.0, 1.0, {{"specimen", k}}});
+        }
+        simulations.prefetch(batch);
+    }
+    for (double v : speeds)
+        if (!sims.count(v)) sims[v] = simulations.run(v, 1.0, 1.0, {});
     if (n_specimens > 0)
         for (double v : speeds)
             if (!specimens.count(v))
-                for (int k = 1; k <= n_specimens; ++k) specimens[v].push_back(to_xy(in.simulator.run(v, 1.0, 1.0, {{"specimen", k}})));
+                for (int k = 1; k <= n_specimens; ++k) specimens[v].push_back(to_xy(simulations.run(v, 1.0, 1.0, {{"specimen", k}})));
     ds.assign(R, Data{});
     D.recordings.resize(R);
     for (std::size_t r = 0; r < R; ++r) {
@@ -419,19 +522,31 @@ std::vector<Data> Diagnoser::centred_data(double a, double b, const std::vector<
     const auto& names_j = in.simulator.sensitivities;
     Physics centre = further_factors(relative_changes);
     const bool as_given_shape = centre.empty();
+    // the centre and each sensitivity's step (the same steps as below), side by side
+    auto stepped_at = [&](std::size_t j) {
+        Physics stepped = centre;
+        if (j < stepped.size()) stepped[j].second += kSensitivityStep;
+        else stepped.emplace_back(names_j[j], kSensitivityStep);
+        return stepped;
+    };
+    {
+        std::vector<Simulations::Request> batch;
+        for (double v : speeds) {
+            if (!(a == 1.0 && b == 1.0 && as_given_shape)) batch.push_back({v, a, b, centre});
+            for (std::size_t j = 0; j < names_j.size(); ++j) batch.push_back({v, a, b, stepped_at(j)});
+        }
+        simulations.prefetch(batch);
+    }
     for (std::size_t r = 0; r < R; ++r) {
         const double v = speeds[r];
         if (!curve.count(v))
-            curve[v] = a == 1.0 && b == 1.0 && as_given_shape ? to_xy(sims.at(v)) : to_xy(in.simulator.run(v, a, b, centre));
+            curve[v] = a == 1.0 && b == 1.0 && as_given_shape ? to_xy(sims.at(v)) : to_xy(simulations.run(v, a, b, centre));
         out[r].sim = curve.at(v);
         out[r].centre_a = a, out[r].centre_b = b, out[r].centre_relative = relative_changes;
         out[r].dF.clear();
         for (std::size_t j = 0; j < names_j.size(); ++j) {
             const auto key = std::make_pair(v, j);
-            Physics stepped = centre;
-            if (j < stepped.size()) stepped[j].second += kSensitivityStep;
-            else stepped.emplace_back(names_j[j], kSensitivityStep);
-            if (!pert.count(key)) pert[key] = to_xy(in.simulator.run(v, a, b, stepped));
+            if (!pert.count(key)) pert[key] = to_xy(simulations.run(v, a, b, stepped_at(j)));
             std::vector<double> f = interpolate(pert[key].x_mm, pert[key].force_N, out[r].sim.x_mm);
             for (std::size_t i = 0; i < f.size(); ++i) f[i] -= out[r].sim.force_N[i];
             out[r].dF.push_back(std::move(f));
@@ -634,19 +749,22 @@ void Diagnoser::fit_candidates() {
 // value 0 (the physics off) is the base simulation there, data[r].sim
 std::map<double, std::vector<CurveXY>> Diagnoser::grid_curves(const Candidate& cand, const std::vector<double>& values, double a, double b,
                                                                 const std::vector<Data>& data, const Physics& further) const {
+    auto physics_at = [&](double value) {
+        Physics physics = cand.engine(&value, vmin, calibrated_speed);
+        physics.insert(physics.end(), further.begin(), further.end());
+        return physics;
+    };
+    std::vector<Simulations::Request> batch;
+    for (double v : speeds)
+        for (double value : values)
+            if (value != 0.0) batch.push_back({v, a, b, physics_at(value)});
+    simulations.prefetch(batch);
     std::map<double, std::vector<CurveXY>> by_speed;
     for (std::size_t r = 0; r < R; ++r) {
         if (by_speed.count(speeds[r])) continue;
         auto& curves = by_speed[speeds[r]];
-        for (double value : values) {
-            if (value == 0.0) {
-                curves.push_back(data[r].sim);
-                continue;
-            }
-            Physics physics = cand.engine(&value, vmin, calibrated_speed);
-            physics.insert(physics.end(), further.begin(), further.end());
-            curves.push_back(to_xy(in.simulator.run(speeds[r], a, b, physics)));
-        }
+        for (double value : values)
+            curves.push_back(value == 0.0 ? data[r].sim : to_xy(simulations.run(speeds[r], a, b, physics_at(value))));
     }
     return by_speed;
 }
@@ -749,16 +867,28 @@ void Diagnoser::refine_grid(std::size_t ci, const Candidate& cand, const Model& 
         std::vector<double> add{p};
         if (k > 0) add.push_back(0.5 * (p + g.values[k - 1]));
         if (k < g.values.size()) add.push_back(0.5 * (p + g.values[k]));
+        // a value next to one of the grid's (or of those added before it) adds nothing
+        auto taken = [span](const std::vector<double>& values, double value) {
+            const auto at = std::lower_bound(values.begin(), values.end(), value);
+            return (at != values.end() && std::abs(*at - value) < 1e-4 * span) || (at != values.begin() && std::abs(*(at - 1) - value) < 1e-4 * span);
+        };
+        {  // the values to add, simulated side by side
+            std::vector<double> values = g.values;
+            std::vector<Simulations::Request> batch;
+            for (double value : add) {
+                if (taken(values, value)) continue;
+                values.insert(std::lower_bound(values.begin(), values.end(), value), value);
+                for (double v : speeds) batch.push_back({v, ac, bc, cand.engine(&value, vmin, calibrated_speed)});
+            }
+            simulations.prefetch(batch);
+        }
         bool added = false;
         for (double value : add) {
-            const auto at = std::lower_bound(g.values.begin(), g.values.end(), value);
-            if ((at != g.values.end() && std::abs(*at - value) < 1e-4 * span) ||
-                (at != g.values.begin() && std::abs(*(at - 1) - value) < 1e-4 * span))
-                continue;
-            const std::size_t pos = at - g.values.begin();
+            if (taken(g.values, value)) continue;
+            const std::size_t pos = std::lower_bound(g.values.begin(), g.values.end(), value) - g.values.begin();
             std::map<double, CurveXY> by_speed;
             for (double v : speeds)
-                if (!by_speed.count(v)) by_speed[v] = to_xy(in.simulator.run(v, ac, bc, cand.engine(&value, vmin, calibrated_speed)));
+                if (!by_speed.count(v)) by_speed[v] = to_xy(simulations.run(v, ac, bc, cand.engine(&value, vmin, calibrated_speed)));
             g.values.insert(g.values.begin() + pos, value);
             for (std::size_t r = 0; r < R; ++r)
                 g.shapes[r].insert(g.shapes[r].begin() + pos, EngineGrid::shape_of(by_speed.at(speeds[r]), xi_reach[r]));
@@ -920,25 +1050,38 @@ bool Diagnoser::near_centre(const Model& m, const std::vector<double>& th) const
 // then differs from the recording by as much as the missing physics did (a friction's full-run
 // NRMSE 0.129 against 0.128 before and 0.020 fitted). `*near` tells which was done. A run at the
 // moved parameters has its onsets and baselines refitted (below); the rest of th stands.
-std::vector<std::vector<double>> Diagnoser::full_run(const Candidate* cand, const std::vector<double>& th, std::pair<double, double> centre,
-                                                     const std::vector<Data>& wd, double* chi2, bool* near_out) const {
+std::vector<Simulations::Request> Diagnoser::full_run_requests(const Candidate* cand, const std::vector<double>& th,
+                                                               std::pair<double, double> centre, bool* near_out) const {
     const Model chain = model_of(cand && !cand->acts_in_engine() ? cand : nullptr, nullptr);
     const bool near = near_centre(chain, th);
     if (near_out) *near_out = near;
     Physics physics = physics_of(cand, th);
+    if (near) physics.resize(physics.size() - chain.S());  // the relative changes stay linear
+    const double a = centre.first * (near ? 1.0 : th[0]), b = centre.second * (near ? 1.0 : th[1]);
+    std::vector<Simulations::Request> out;
+    for (double v : speeds) out.push_back({v, a, b, physics});
+    return out;
+}
+
+std::vector<std::vector<double>> Diagnoser::full_run(const Candidate* cand, const std::vector<double>& th, std::pair<double, double> centre,
+                                                     const std::vector<Data>& wd, double* chi2, bool* near_out) const {
+    const Model chain = model_of(cand && !cand->acts_in_engine() ? cand : nullptr, nullptr);
+    bool near = false;
+    const auto requests = full_run_requests(cand, th, centre, &near);
+    if (near_out) *near_out = near;
+    simulations.prefetch(requests);  // each speed's side by side
+    const double a = requests.front().a, b = requests.front().b;
+    const Physics& physics = requests.front().physics;
     std::vector<double> th2(th.begin(), th.begin() + chain.specs().size());
-    if (near) {
-        physics.resize(physics.size() - chain.S());  // the relative changes stay linear
-    } else {
+    if (!near) {
         th2[0] = th2[1] = 1.0;  // the scales and the relative changes are in the simulation now
         for (std::size_t j = 0; j < chain.S(); ++j) th2[chain.sens0() + j] = 0.0;
     }
-    const double a = centre.first * (near ? 1.0 : th[0]), b = centre.second * (near ? 1.0 : th[1]);
     std::map<double, CurveXY> again;
     std::vector<Data> d2 = wd;
     std::vector<std::vector<double>> out(R);
     for (std::size_t r = 0; r < R; ++r) {
-        if (!again.count(speeds[r])) again[speeds[r]] = to_xy(in.simulator.run(speeds[r], a, b, physics));
+        if (!again.count(speeds[r])) again[speeds[r]] = to_xy(simulations.run(speeds[r], a, b, physics));
         d2[r].sim = again.at(speeds[r]);
         d2[r].centre_a = a, d2[r].centre_b = b;
         if (!near) d2[r].centre_relative.assign(th.begin() + chain.sens0(), th.begin() + chain.sens0() + chain.S());
@@ -1013,7 +1156,7 @@ private:
         const bool near = fine_structure && std::max(std::abs(g.th[0] - 1), std::abs(g.th[1] - 1)) <= kSimilarityTrusted;
         if (near && !engine) return Point{p, g.chi2, g.th};
         double na = centre.first * (near ? 1.0 : g.th[0]), nb = centre.second * (near ? 1.0 : g.th[1]);
-        const Physics physics = engine ? m.cand->engine(&p, dg.vmin, dg.calibrated_speed) : Physics{};
+        const Physics physics = physics_at(p);
         Model mp = m;
         mp.grid = nullptr;  // the value is in the simulation now
         std::vector<double> t = g.th;
@@ -1038,9 +1181,10 @@ private:
             // the starts of one value that stay near the centre share its simulation
             auto& by_speed = simulated[{na, nb, p}];
             if (by_speed.empty()) ++iv.evaluations;
+            dg.simulations.prefetch(requests_at(na, nb, physics));  // each speed's side by side
             for (std::size_t r = 0; r < dg.R; ++r) {
                 const double v = dg.speeds[r];
-                if (!by_speed.count(v)) by_speed[v] = to_xy(dg.in.simulator.run(v, na, nb, physics));
+                if (!by_speed.count(v)) by_speed[v] = to_xy(dg.simulations.run(v, na, nb, physics));
                 nd[r].sim = by_speed.at(v);
                 nd[r].centre_a = na, nd[r].centre_b = nb;
                 // the sensitivities stay those of the centre (first-order terms), on the new curve's samples
@@ -1083,7 +1227,6 @@ private:
         std::vector<bool> rest(th_hat.size(), true);
         rest[j] = false;
         std::vector<Fit> fits_at;
-        Point best{p, 1e300, {}};
         for (auto th : starts) {
             th[j] = p;
             const Fit g = minimise(m, cds, dg.all, th, rest, {th}, dg.o.max_evaluations);
@@ -1092,12 +1235,41 @@ private:
                     if (std::abs(q.th[k] - g.th[k]) > 1e-4 * (m.specs()[k].high - m.specs()[k].low)) return false;
                 return true;
             });
-            if (seen) continue;
-            fits_at.push_back(g);
+            if (!seen) fits_at.push_back(g);
+        }
+        // each distinct fit's first simulation side by side (its further rounds follow its refit)
+        std::vector<Simulations::Request> batch;
+        for (const Fit& g : fits_at) append(batch, first_requests(p, g));
+        dg.simulations.prefetch(batch);
+        Point best{p, 1e300, {}};
+        for (const Fit& g : fits_at) {
             Point pt = simulated_refit(p, g);
             if (pt.chi2 < best.chi2) best = std::move(pt);
         }
         return best;
+    }
+
+    // One simulation per speed at scales (a, b) with the physics.
+    std::vector<Simulations::Request> requests_at(double a, double b, const Physics& physics) const {
+        std::vector<Simulations::Request> out;
+        for (double v : dg.speeds)
+            if (std::none_of(out.begin(), out.end(), [v](const Simulations::Request& q) { return q.speed_mm_min == v; })) out.push_back({v, a, b, physics});
+        return out;
+    }
+    // The simulations simulated_refit(p, g) runs first (as it decides them): none where a
+    // measurement-chain candidate stays near the centre with fine structure.
+    std::vector<Simulations::Request> first_requests(double p, const Fit& g) const {
+        const bool near = dg.in.simulator.fine_structure && std::max(std::abs(g.th[0] - 1), std::abs(g.th[1] - 1)) <= kSimilarityTrusted;
+        if (near && !engine) return {};
+        return requests_at(centre.first * (near ? 1.0 : g.th[0]), centre.second * (near ? 1.0 : g.th[1]), physics_at(p));
+    }
+    Physics physics_at(double p) const { return engine ? m.cand->engine(&p, dg.vmin, dg.calibrated_speed) : Physics{}; }
+    // What a value's refit will simulate where that is known before its fits: an engine candidate's
+    // value in the bonds at the centre's scales, where the curves carry fine structure (its refits
+    // stay near the centre there, simulated_refit). Empty otherwise.
+    std::vector<Simulations::Request> centre_requests(double p) const {
+        if (!(engine && dg.in.simulator.fine_structure)) return {};
+        return requests_at(centre.first, centre.second, physics_at(p));
     }
 
     double reference() const {
@@ -1108,13 +1280,36 @@ private:
     double threshold() const { return 3.84 * std::max(1.0, reference() / std::max(1.0, n_effective - static_cast<double>(th_hat.size()))); }
 
     // Steps out from the optimum, doubling, until the profile has risen past the threshold or the bound is reached.
+    //
+    // Where a value's simulation is known before its fits (centre_requests: with the DEM, an
+    // engine candidate), the values it may step to next are simulated alongside it on the spare
+    // threads (Options::jobs): first the other side's value at the same step, then this side's
+    // next ones. A value that is not reached was simulated in vain; the profile is the same.
     void step_out() {
         const double p_hat = th_hat[j];
+        std::vector<double> ahead[2];  // the values each side steps to, in order, as below
+        for (int s = 0; s < 2; ++s) {
+            double step = 2 * first_step;
+            for (int k = 0; k < 6; ++k, step *= 2) ahead[s].push_back(std::clamp(p_hat + (s ? 1 : -1) * step, sj.low, sj.high));
+        }
         for (int side : {-1, 1}) {
             double step = 2 * first_step;
             for (int k = 0; k < 6; ++k) {
                 const double p = std::clamp(p_hat + side * step, sj.low, sj.high);
                 if (std::abs(p - pts.back().p) < 1e-12 || std::abs(p - p_hat) < 1e-12) break;
+                auto batch = centre_requests(p);
+                if (!batch.empty() && !dg.simulations.has(batch)) {
+                    const std::size_t per_value = batch.size();
+                    std::vector<double> next;
+                    if (side < 0) next.push_back(ahead[1][k]);
+                    for (int q = k + 1; q < 6; ++q) next.push_back(ahead[side < 0 ? 0 : 1][q]);
+                    for (double pn : next) {
+                        if (batch.size() + per_value > static_cast<std::size_t>(dg.simulations.jobs)) break;
+                        if (std::abs(pn - p) < 1e-12 || std::abs(pn - p_hat) < 1e-12) continue;
+                        append(batch, centre_requests(pn));
+                    }
+                    dg.simulations.prefetch(batch);
+                }
                 pts.push_back(value_at(p));
                 if (pts.back().chi2 - reference() >= threshold() || p == sj.low || p == sj.high) break;
                 step *= 2;
@@ -1348,11 +1543,16 @@ std::string Diagnoser::confirm_by_full_simulation(const std::string& winner) {
     const Candidate& wc = candidate(winner);
     double chi2_winner = 0, chi2_base = bf.chi2;
     bool near_winner = false;
+    const bool near_base = near_centre(base, bf.th);
+    {  // both full runs side by side
+        auto batch = full_run_requests(&wc, fits[wi].th, centres[wi]);
+        if (!near_base) append(batch, full_run_requests(nullptr, bf.th, {a0, b0}));
+        simulations.prefetch(batch);
+    }
     confirmed_run = full_run(&wc, fits[wi].th, centres[wi], cand_data[wi], &chi2_winner, &near_winner);
     confirmed_th = fits[wi].th, confirmed_chi2 = chi2_winner, confirmed_near = near_winner;
     // near its centre the unaugmented refit's full run is the centre's own simulation, which its fit
     // compared already: the same chi-square, without running it again
-    const bool near_base = near_centre(base, bf.th);
     if (!near_base) full_run(nullptr, bf.th, {a0, b0}, ds_base, &chi2_base);
     // The unaugmented model's full simulation is the better of that run and the simulation as given
     // (its onsets and baselines refitted): both are simulations of it, and a refit run that breaks
@@ -1498,8 +1698,14 @@ void Diagnoser::profile_winner(const std::string& winner) {
         // (a same-packing softening moved from w = 1.000 to 1.043 and its after-NRMSE rose from
         // 0.016 to 0.042 before this check).
         double chi2_moved = 0, chi2_fit = confirmed_chi2;
+        const bool fit_run_needed = confirmed_run.empty() || confirmed_th != fits[wi].th;
+        {  // both side by side
+            auto batch = full_run_requests(m.cand, iv.best_th, centres[wi]);
+            if (fit_run_needed) append(batch, full_run_requests(m.cand, fits[wi].th, centres[wi]));
+            simulations.prefetch(batch);
+        }
         full_run(m.cand, iv.best_th, centres[wi], cand_data[wi], &chi2_moved);
-        if (confirmed_run.empty() || confirmed_th != fits[wi].th) full_run(m.cand, fits[wi].th, centres[wi], cand_data[wi], &chi2_fit);
+        if (fit_run_needed) full_run(m.cand, fits[wi].th, centres[wi], cand_data[wi], &chi2_fit);
         D.notes.push_back(fmt::format("{}: full simulations at the profile's minimum and at the fit's value: chi-square {:.1f} and {:.1f}",
                                       D.parameters.front().name, chi2_moved, chi2_fit));
         if (!(chi2_moved < chi2_fit)) {

@@ -91,6 +91,7 @@ json Diagnosis::to_json() const {
     j["corrected_parameters"] = corrected_parameters;
     j["notes"] = notes;
     j["wall_s"] = wall_s;
+    j["simulations"] = {{"runs", simulations}, {"seconds", simulation_s}, {"most_at_once", simulations_at_once}};
     return j;
 }
 
@@ -117,7 +118,8 @@ std::string Diagnosis::report() const {
     if (!tentative_correction.empty())
         s += fmt::format("after curves and corrected parameters: a tentative correction with {} (not a verdict)\n", tentative_correction);
     for (const auto& n : notes) s += "note: " + n + "\n";
-    s += fmt::format("wall time {:.1f} s\n", wall_s);
+    s += fmt::format("wall time {:.1f} s ({} simulations, {:.1f} s of simulation, up to {} at once)\n", wall_s, simulations, simulation_s,
+                     simulations_at_once);
     return s;
 }
 

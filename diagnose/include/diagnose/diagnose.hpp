@@ -133,6 +133,12 @@ struct Options {
     /// where its full simulation (with `rerun`) fits better than the unaugmented refit's and than the
     /// simulation as given. false: the unaugmented refit's, as for any `unexplained`.
     bool tentative_correction = true;
+    /// Simulations run side by side where the diagnosis knows several that do not depend on each
+    /// other (the other specimens, a centre's sensitivities, a grid's values, the profile's next
+    /// values either side), each on a thread of its own. 0: one per core. The diagnosis is the same
+    /// for any count (each simulation is the same on any thread); only its wall time changes. With
+    /// a DEM scenario of several threads per simulation, jobs x threads should not exceed the cores.
+    int jobs = 0;
     void validate() const;
 };
 
@@ -234,6 +240,9 @@ struct Diagnosis {
     std::vector<FittedParameter> base_parameters;
     std::string corrected_parameters;  ///< parameters.toml text
     double wall_s = 0;
+    int simulations = 0;            ///< simulator runs
+    double simulation_s = 0;        ///< their summed wall time (s): above wall_s where they ran side by side
+    int simulations_at_once = 0;    ///< the most run side by side (Options::jobs)
     std::vector<std::string> notes;
 
     nlohmann::json to_json() const;
