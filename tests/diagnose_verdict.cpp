@@ -766,3 +766,27 @@ TEST_CASE("simulations side by side: a simulation's error reaches the caller, wi
     o.jobs = -1;
     CHECK_THROWS_WITH_AS(o.validate(), doctest::Contains("jobs must be >= 0"), RecordingError);
 }
+
+// The benchmark diagnoses its cases side by side (BenchOptions::jobs): the cases are drawn in order
+// first, so the report must be the same for any count, case for case, but the wall time.
+TEST_CASE("benchmark cases side by side: the same report with one case at a time and with two") {
+    BenchOptions o;
+    o.only = "blade_friction";
+    o.per_candidate = 2;
+    o.null_cases = 1;
+    o.out_of_library = 1;
+    o.quick = true;
+    o.seed = 3;
+    auto without_wall_time = [](std::string report) { return report.substr(0, report.rfind("wall time")); };
+    o.jobs = 1;
+    const BenchResult one = run_bench(o);
+    o.jobs = 2;
+    const BenchResult two = run_bench(o);
+    REQUIRE(one.cases.size() == 4);
+    CHECK(without_wall_time(one.report()) == without_wall_time(two.report()));
+    CHECK(without_wall_time(one.report()).find("confusion matrix") != std::string::npos);
+    for (std::size_t i = 0; i < one.cases.size(); ++i) {
+        CHECK(one.cases[i].verdict == two.cases[i].verdict);
+        CHECK(one.cases[i].magnitude_found == two.cases[i].magnitude_found);
+    }
+}

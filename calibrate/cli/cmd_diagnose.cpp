@@ -354,7 +354,9 @@ void register_diagnose(CLI::App& app) {
                    "docs/DIAGNOSE.md)")
         ->check(CLI::NonNegativeNumber)
         ->capture_default_str();
-    bd->add_option("--jobs", b->jobs, "As calibrate diagnose --jobs, for each case (0: one per core)")->check(CLI::NonNegativeNumber)->capture_default_str();
+    bd->add_option("--jobs", b->jobs, "Cases diagnosed side by side (0: one per core); the results are the same for any count")
+        ->check(CLI::NonNegativeNumber)
+        ->capture_default_str();
     bd->add_option("--case", b->only_case, "Diagnose this case alone, as in the full run of the seed (with --verbose: to look into one)")
         ->check(CLI::PositiveNumber);
     bd->add_option("--out", b->out_dir, "Write each case's diagnosis to DIR/case<N> as calibrate diagnose --out does (to look into one)");

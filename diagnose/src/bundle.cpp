@@ -4,12 +4,15 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
+#include <exception>
 #include <filesystem>
 #include <map>
 #include <random>
 #include <stdexcept>
+#include <thread>
 
 namespace diagnose {
 
@@ -186,6 +189,18 @@ BenchResult run_bench(const BenchOptions& o) {
     for (int i = 0; i < o.null_cases; ++i) kinds.push_back("none");
     const char* ool[] = {"out:node", "out:drift", "out:stick_slip"};
     for (int i = 0; i < o.out_of_library; ++i) kinds.push_back(ool[i % 3]);
+    // Each case's recordings are drawn first, in order (one random sequence for the seed); the
+    // diagnoses then run side by side, and their results are gathered in order again.
+    struct Pending {
+        int case_no;
+        std::string kind;
+        BundleParams t;
+        double mag, noise, hz;
+        int nrec;
+        Inputs in;
+        std::vector<double> noise_sd_N;  // the noise added to each recording
+    };
+    std::vector<Pending> pending;
     int case_no = 0;
     for (const auto& kind : kinds) {
         ++case_no;
@@ -230,18 +245,50 @@ BenchResult run_bench(const BenchOptions& o) {
             in.recordings.push_back(parse_recording(csv, fmt::format("bench{}_{}", case_no, r)));
             noise_sd_N.push_back(noise / 100.0 * bundle_curve(t, speed).peak_force_N());
         }
-        Options opt;
-        opt.starts = o.quick ? 2 : 4;
-        opt.max_evaluations = o.quick ? 600 : 1500;
-        opt.profile_interval = !o.curvature_intervals;
-        opt.refit_noise = !o.recording_noise;
-        opt.refit_in_full = !o.no_refit_in_full;
-        opt.tentative_correction = !o.no_tentative_correction;
-        opt.calibrated_sd = o.calibrated_sd;
-        opt.recentre_rounds = o.recentre_rounds;
-        opt.profile_scan_values = o.profile_scan_values;
-        opt.jobs = o.jobs;
-        const Diagnosis d = diagnose(opt, in);
+        pending.push_back({case_no, kind, t, mag, noise, hz, nrec, std::move(in), std::move(noise_sd_N)});
+    }
+    Options opt;
+    opt.starts = o.quick ? 2 : 4;
+    opt.max_evaluations = o.quick ? 600 : 1500;
+    opt.profile_interval = !o.curvature_intervals;
+    opt.refit_noise = !o.recording_noise;
+    opt.refit_in_full = !o.no_refit_in_full;
+    opt.tentative_correction = !o.no_tentative_correction;
+    opt.calibrated_sd = o.calibrated_sd;
+    opt.recentre_rounds = o.recentre_rounds;
+    opt.profile_scan_values = o.profile_scan_values;
+    opt.jobs = 1;  // the cases side by side (BenchOptions::jobs), each one simulation at a time
+    std::vector<Diagnosis> diagnoses(pending.size());
+    std::vector<std::exception_ptr> errors(pending.size());
+    {
+        std::atomic<std::size_t> next{0};
+        auto work = [&] {
+            for (std::size_t i; (i = next++) < pending.size();) {
+                try {
+                    diagnoses[i] = diagnose(opt, pending[i].in);
+                } catch (...) {
+                    errors[i] = std::current_exception();
+                }
+            }
+        };
+        const std::size_t cores = std::max(1u, std::thread::hardware_concurrency());
+        const std::size_t n_threads = std::min(o.jobs > 0 ? static_cast<std::size_t>(o.jobs) : cores, pending.size());
+        std::vector<std::thread> team;
+        for (std::size_t k = 1; k < n_threads; ++k) team.emplace_back(work);
+        work();
+        for (auto& th : team) th.join();
+    }
+    for (const auto& e : errors)
+        if (e) std::rethrow_exception(e);
+    for (std::size_t i = 0; i < pending.size(); ++i) {
+        const Pending& pc = pending[i];
+        const int case_no = pc.case_no;
+        const std::string& kind = pc.kind;
+        const BundleParams& t = pc.t;
+        const double mag = pc.mag, noise = pc.noise, hz = pc.hz;
+        const int nrec = pc.nrec;
+        const std::vector<double>& noise_sd_N = pc.noise_sd_N;
+        const Diagnosis& d = diagnoses[i];
         if (!o.out_dir.empty()) d.write(std::filesystem::path(o.out_dir) / fmt::format("case{}", case_no));
         if (o.verbose) {
             fmt::print(stderr, "case {} {}: {} — {}\n", case_no, kind, d.verdict, d.evidence);

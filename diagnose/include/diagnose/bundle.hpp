@@ -55,10 +55,11 @@ struct BenchOptions {
     bool no_tentative_correction = false;  ///< Options::tentative_correction off: the after curves the unaugmented refit's where not named
     double calibrated_sd = Options{}.calibrated_sd;  ///< Options::calibrated_sd (0: no prior on the calibrated parameters)
     int recentre_rounds = Options{}.recentre_rounds; ///< Options::recentre_rounds (0: the fits by similarity alone)
-    /// Options::jobs of each case's diagnosis. 1: the stand-in's simulations are a small part of a
-    /// diagnosis (its fits are the rest), and side by side they gained no more than the machine's
-    /// noise (seed 2, case 16, run by turns: 48.0 and 40.7 s with 1, 49.0 and 33.8 s with 2).
-    int jobs = 1;
+    /// Cases diagnosed side by side (0: one per core), each diagnosis with one simulation at a
+    /// time: the stand-in's simulations are a small part of a diagnosis, its fits the rest. The
+    /// results and the report are the same for any count (their order is the cases'), only the
+    /// wall time changes.
+    int jobs = 0;
     int profile_scan_values = Options{}.profile_scan_values;  ///< Options::profile_scan_values (0: the profile stepped out from the fit's value only)
     /// Non-empty: each case's diagnosis written to OUT/case<N> as `calibrate diagnose --out` writes it
     /// (diagnosis.json, parameters.toml, report/), to look into a case.
