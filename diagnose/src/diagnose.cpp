@@ -1144,6 +1144,11 @@ private:
     static bool by_value(const Point& a, const Point& b) { return a.p < b.p; }
     static bool by_chi2(const Point& a, const Point& b) { return a.chi2 < b.chi2; }
 
+    // Whether a fit g's move of the scales is left to the similarity (simulated_refit).
+    bool left_to_similarity(const Fit& g) const {
+        return dg.in.simulator.fine_structure && std::max(std::abs(g.th[0] - 1), std::abs(g.th[1] - 1)) <= kSimilarityTrusted;
+    }
+
     // The simulator's chi-square at value p from one similarity fit g of the rest: simulated again
     // at g's scales and refitted there.
     Point simulated_refit(double p, const Fit& g) {
@@ -1153,7 +1158,7 @@ private:
         // chi-square fivefold). A measurement-chain candidate's profile there is the fit's own; an
         // engine candidate's value goes into the bonds at the centre's scales.
         const bool fine_structure = dg.in.simulator.fine_structure;
-        const bool near = fine_structure && std::max(std::abs(g.th[0] - 1), std::abs(g.th[1] - 1)) <= kSimilarityTrusted;
+        const bool near = left_to_similarity(g);
         if (near && !engine) return Point{p, g.chi2, g.th};
         double na = centre.first * (near ? 1.0 : g.th[0]), nb = centre.second * (near ? 1.0 : g.th[1]);
         const Physics physics = physics_at(p);
@@ -1259,7 +1264,7 @@ private:
     // The simulations simulated_refit(p, g) runs first (as it decides them): none where a
     // measurement-chain candidate stays near the centre with fine structure.
     std::vector<Simulations::Request> first_requests(double p, const Fit& g) const {
-        const bool near = dg.in.simulator.fine_structure && std::max(std::abs(g.th[0] - 1), std::abs(g.th[1] - 1)) <= kSimilarityTrusted;
+        const bool near = left_to_similarity(g);
         if (near && !engine) return {};
         return requests_at(centre.first * (near ? 1.0 : g.th[0]), centre.second * (near ? 1.0 : g.th[1]), physics_at(p));
     }
