@@ -1,18 +1,17 @@
 // The fibre-bundle stand-in and the concealed-effect benchmark: see diagnose/bundle.hpp.
 #include "diagnose/bundle.hpp"
 
+#include "side_by_side.hpp"
+
 #include <fmt/format.h>
 
 #include <algorithm>
-#include <atomic>
 #include <chrono>
 #include <cmath>
-#include <exception>
 #include <filesystem>
 #include <map>
 #include <random>
 #include <stdexcept>
-#include <thread>
 
 namespace diagnose {
 
@@ -259,27 +258,7 @@ BenchResult run_bench(const BenchOptions& o) {
     opt.profile_scan_values = o.profile_scan_values;
     opt.jobs = 1;  // the cases side by side (BenchOptions::jobs), each one simulation at a time
     std::vector<Diagnosis> diagnoses(pending.size());
-    std::vector<std::exception_ptr> errors(pending.size());
-    {
-        std::atomic<std::size_t> next{0};
-        auto work = [&] {
-            for (std::size_t i; (i = next++) < pending.size();) {
-                try {
-                    diagnoses[i] = diagnose(opt, pending[i].in);
-                } catch (...) {
-                    errors[i] = std::current_exception();
-                }
-            }
-        };
-        const std::size_t cores = std::max(1u, std::thread::hardware_concurrency());
-        const std::size_t n_threads = std::min(o.jobs > 0 ? static_cast<std::size_t>(o.jobs) : cores, pending.size());
-        std::vector<std::thread> team;
-        for (std::size_t k = 1; k < n_threads; ++k) team.emplace_back(work);
-        work();
-        for (auto& th : team) th.join();
-    }
-    for (const auto& e : errors)
-        if (e) std::rethrow_exception(e);
+    detail::side_by_side(pending.size(), o.jobs, [&](std::size_t i) { diagnoses[i] = diagnose(opt, pending[i].in); });
     for (std::size_t i = 0; i < pending.size(); ++i) {
         const Pending& pc = pending[i];
         const int case_no = pc.case_no;

@@ -2,19 +2,17 @@
 #include "diagnose/diagnose.hpp"
 
 #include "fit.hpp"
+#include "side_by_side.hpp"
 
 #include <fmt/format.h>
 #include <gsl/gsl_cdf.h>
 
 #include <algorithm>
-#include <atomic>
 #include <chrono>
 #include <cmath>
-#include <exception>
 #include <limits>
 #include <map>
 #include <numeric>
-#include <thread>
 #include <tuple>
 
 namespace diagnose {
@@ -91,7 +89,8 @@ public:
         Physics physics;
         bool operator<(const Request& o) const { return std::tie(speed_mm_min, a, b, physics) < std::tie(o.speed_mm_min, o.a, o.b, o.physics); }
     };
-    Simulations(const Simulator& simulator, int jobs) : jobs(std::max(1, jobs)), simulator(simulator) {}
+    /// jobs: at most this many at a time (0: one per core).
+    Simulations(const Simulator& simulator, int jobs) : jobs(jobs_or_cores(jobs)), simulator(simulator) {}
 
     /// The curve of one run: from the runs so far, else simulated now.
     const dem::Curve& run(double speed_mm_min, double a, double b, const Physics& physics) {
@@ -110,35 +109,17 @@ public:
         if (todo.empty()) return;
         std::vector<dem::Curve> curves(todo.size());
         std::vector<double> seconds(todo.size(), 0.0);
-        std::vector<std::exception_ptr> errors(todo.size());
-        std::atomic<std::size_t> next{0};
-        auto work = [&] {
-            for (std::size_t i; (i = next++) < todo.size();) {
-                const auto t0 = std::chrono::steady_clock::now();
-                try {
-                    curves[i] = simulator.run(todo[i].speed_mm_min, todo[i].a, todo[i].b, todo[i].physics);
-                } catch (...) {
-                    errors[i] = std::current_exception();
-                }
-                seconds[i] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-            }
-        };
-        const std::size_t n_threads = std::min<std::size_t>(static_cast<std::size_t>(jobs), todo.size());
-        if (n_threads <= 1) {
-            work();
-        } else {
-            std::vector<std::thread> team;
-            for (std::size_t k = 0; k < n_threads; ++k) team.emplace_back(work);
-            for (auto& t : team) t.join();
-        }
-        for (const auto& e : errors)
-            if (e) std::rethrow_exception(e);
+        const int n_threads = side_by_side(todo.size(), jobs, [&](std::size_t i) {
+            const auto t0 = std::chrono::steady_clock::now();
+            curves[i] = simulator.run(todo[i].speed_mm_min, todo[i].a, todo[i].b, todo[i].physics);
+            seconds[i] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        });
         for (std::size_t i = 0; i < todo.size(); ++i) {
             busy_s += seconds[i];
             done.emplace(std::move(todo[i]), std::move(curves[i]));
         }
         runs += static_cast<int>(todo.size());
-        most_at_once = std::max(most_at_once, static_cast<int>(n_threads));
+        most_at_once = std::max(most_at_once, n_threads);
     }
 
     /// Whether every one of the requests has been run.
@@ -235,7 +216,7 @@ public:
     Diagnoser(const Options& options, const Inputs& inputs)
         : o(options), in(inputs), R(inputs.recordings.size()),
           specimens_asked(options.specimens ? *options.specimens : inputs.simulator.fine_structure ? kDefaultSpecimens : 0),
-          simulations(inputs.simulator, options.jobs > 0 ? options.jobs : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()))) {}
+          simulations(inputs.simulator, options.jobs) {}
     /// 1. Each recording aligned, simulated at its speed with the calibrated parameters as given, its
     /// noise and weights, and the windows where the as-given simulation differs significantly.
     void compare_as_given();
@@ -1292,22 +1273,22 @@ private:
     // next ones. A value that is not reached was simulated in vain; the profile is the same.
     void step_out() {
         const double p_hat = th_hat[j];
-        std::vector<double> ahead[2];  // the values each side steps to, in order, as below
+        std::vector<double> ahead[2];  // the values each side (0: below, 1: above) steps to, doubling its step
         for (int s = 0; s < 2; ++s) {
             double step = 2 * first_step;
             for (int k = 0; k < 6; ++k, step *= 2) ahead[s].push_back(std::clamp(p_hat + (s ? 1 : -1) * step, sj.low, sj.high));
         }
         for (int side : {-1, 1}) {
-            double step = 2 * first_step;
+            const auto& values = ahead[side < 0 ? 0 : 1];
             for (int k = 0; k < 6; ++k) {
-                const double p = std::clamp(p_hat + side * step, sj.low, sj.high);
+                const double p = values[k];
                 if (std::abs(p - pts.back().p) < 1e-12 || std::abs(p - p_hat) < 1e-12) break;
                 auto batch = centre_requests(p);
                 if (!batch.empty() && !dg.simulations.has(batch)) {
                     const std::size_t per_value = batch.size();
                     std::vector<double> next;
                     if (side < 0) next.push_back(ahead[1][k]);
-                    for (int q = k + 1; q < 6; ++q) next.push_back(ahead[side < 0 ? 0 : 1][q]);
+                    next.insert(next.end(), values.begin() + k + 1, values.end());
                     for (double pn : next) {
                         if (batch.size() + per_value > static_cast<std::size_t>(dg.simulations.jobs)) break;
                         if (std::abs(pn - p) < 1e-12 || std::abs(pn - p_hat) < 1e-12) continue;
@@ -1317,7 +1298,6 @@ private:
                 }
                 pts.push_back(value_at(p));
                 if (pts.back().chi2 - reference() >= threshold() || p == sj.low || p == sj.high) break;
-                step *= 2;
             }
         }
     }
