@@ -107,7 +107,11 @@ TEST_CASE("diagnose with the DEM: a load-cell drift is not named blade friction 
     // Without the prior the unaugmented refit moves beyond the similarity's reach, and its own full
     // run (its bonds broken in another order, χ² 319.7) fits worse than the friction's (197.9): the
     // check compares the winner with the better of that run and the simulation as given (98.9)
-    o = cli("diagnose --config " + quick + " --params " + params + " --recording " + rec + " --calibrated-sd 0 --out " + (dir / "no_prior").string());
+    // (from the onset on, --pre-contact-span 0: with the samples before it the unaugmented refit
+    // without the prior stays near its centre, χ² 86.8, and the friction's full run at 152.4 is
+    // compared with that; this branch needs the refit out of the similarity's reach)
+    o = cli("diagnose --config " + quick + " --params " + params + " --recording " + rec + " --calibrated-sd 0 --pre-contact-span 0 --out " +
+            (dir / "no_prior").string());
     REQUIRE_MESSAGE(o.exit_code == 0, o.err);
     const auto j = nlohmann::json::parse(slurp(dir / "no_prior" / "diagnosis.json"));
     check_not_named(j);
@@ -120,7 +124,10 @@ TEST_CASE("diagnose with the DEM: a load-cell drift is not named blade friction 
 // break in another order: against the unaugmented model refitted on that centre it gains 3.9. The
 // rule that counts a candidate only where that gain is decisive too (docs/DIAGNOSE.md, Verdict
 // rules) leaves the heterogeneity, confirmed in full simulations; without it the pair was not told
-// apart and the verdict `none`.
+// apart and the verdict `none`. Fitted from the detected onset on (--pre-contact-span 0), as when
+// the rule was made: with the pre-contact samples (the default) the verdict is `none`, the
+// heterogeneity's fit at ΔBIC -7.2 and the softening's gain its centre's (docs/DIAGNOSE.md, With the
+// DEM), and the rule is not what decides.
 TEST_CASE("diagnose with the DEM: a candidate whose gain is its centre's simulation is not counted") {
     const fs::path dir = scratch("diagnose_dem_centre");
     auto o = cli("simulate " + src + "/examples/rice_straw/shear.toml" + model + " --set bonds.strength_weibull_modulus=3 --out " +
@@ -129,10 +136,11 @@ TEST_CASE("diagnose with the DEM: a candidate whose gain is its centre's simulat
     o = cli("synthesize-recording --curve " + (dir / "sim" / "curve.csv").string() + " --speed 240 --noise-percent 2 --hz 150 --seed 11 --out " +
             (dir / "rec.csv").string());
     REQUIRE_MESSAGE(o.exit_code == 0, o.err);
-    o = cli("diagnose --config " + quick + " --params " + params + " --recording " + (dir / "rec.csv").string() + " --out " + (dir / "diag").string());
+    o = cli("diagnose --config " + quick + " --params " + params + " --recording " + (dir / "rec.csv").string() +
+            " --pre-contact-span 0 --out " + (dir / "diag").string());
     REQUIRE_MESSAGE(o.exit_code == 0, o.err);
     const auto j = nlohmann::json::parse(slurp(dir / "diag" / "diagnosis.json"));
-    CHECK(j["verdict"]["missing_physics"] == "strength_heterogeneity");
+    REQUIRE(j["verdict"]["missing_physics"] == "strength_heterogeneity");
     // the truth 0.363 (weibull_cv(3)) within 20 % of the estimate (issue) and inside its interval
     const auto& cv = j["verdict"]["parameters"][0];
     CHECK(cv["value"].get<double>() == doctest::Approx(0.363).epsilon(0.20).scale(0));

@@ -129,6 +129,35 @@ TEST_CASE("alignment: onset, baseline and noise of a synthetic ramp") {
     // onset: threshold 5 SD = 0.05 mm of ramp, backed up to 1 SD: within 0.06 mm of the true 1.0 mm
     CHECK(std::abs(a.onset_mm - 1.0) < 0.06);
     CHECK(a.noise.source.find("pre-contact baseline") != std::string::npos);
+
+    // The pre-contact samples kept for the fits: by default as far before the onset as the peak (at
+    // the end, ~2 mm after it) lies after it, so all ~200 of the 1 mm before the onset.
+    REQUIRE(a.contact_index > 0);
+    CHECK(a.contact_index == a.pre_contact_samples);
+    CHECK(a.x_mm[a.contact_index] == 0.0);
+    CHECK(a.x_mm.front() == doctest::Approx(-a.onset_mm).epsilon(1e-9));
+    double pre_mean = 0;
+    for (std::size_t i = 0; i < a.contact_index; ++i) pre_mean += a.force_N[i] / a.contact_index;
+    // baseline removed: their mean is 0 within the baseline's 0.04 N above plus 4 SE of 0.1 / sqrt(200)
+    CHECK(std::abs(pre_mean) < 0.07);
+    // a quarter of the travel to the peak: back to 0.25 x ~2 mm = ~0.5 mm before the onset, to within a
+    // sample (0.005 mm)
+    AlignOptions quarter;
+    quarter.pre_contact_span = 0.25;
+    const AlignedRecording q = align_recording(parse_recording(csv, "ramp"), quarter);
+    CHECK(q.x_mm.front() >= -0.25 * q.x_peak_mm - 1e-9);
+    CHECK(q.x_mm.front() < -0.25 * q.x_peak_mm + 0.0051);
+    CHECK(q.contact_index < a.contact_index);
+    // none: the samples from the onset on, as before this option
+    AlignOptions none;
+    none.pre_contact_span = 0;
+    const AlignedRecording z = align_recording(parse_recording(csv, "ramp"), none);
+    CHECK(z.contact_index == 0);
+    CHECK(z.x_mm.front() == 0.0);
+    CHECK(z.x_mm.size() + a.contact_index == a.x_mm.size());
+    AlignOptions bad;
+    bad.pre_contact_span = -1;
+    CHECK_THROWS_WITH_AS(bad.validate(), doctest::Contains("'pre_contact_span' must be >= 0"), RecordingError);
 }
 
 TEST_CASE("second_difference_sigma: white noise on a line or a parabola, and the bias of bends that change") {

@@ -171,9 +171,15 @@ static BenchCase bench_case(std::uint64_t seed, int only_case) {
 // simulation there fits worse (chi-square 954.0 against 934.1 at the fit's value), so the move is not
 // kept (docs/DIAGNOSE.md, "the move is verified"). Without that check the estimate would be 0.2413.
 // (Until the stand-in's output was anti-aliased this was seed 1, case 7, a seating that is no longer
-// named.)
+// named.) Fitted from the detected onset on, as when this was found: with the pre-contact samples
+// (the default; docs/DIAGNOSE.md, Fitting) the fit ends at 0.2379, inside its profile's interval
+// [0.2332, 0.2435], and there is no move to check.
 TEST_CASE("a profile move that the full simulation does not confirm is not kept (benchmark seed 3, case 13)") {
-    const BenchCase c = bench_case(3, 13);
+    BenchOptions o;
+    o.seed = 3;
+    o.only_case = 13;
+    o.pre_contact_span = 0;
+    const BenchCase c = run_bench(o).cases.at(0);
     REQUIRE(c.truth == "blade_friction");
     CHECK(c.verdict == "blade_friction");
     CHECK(c.magnitude_true == doctest::Approx(0.2331).epsilon(0.001).scale(0));   // the case as the full run draws it
@@ -194,6 +200,27 @@ TEST_CASE("a candidate fit restarts from the calibrated contact (benchmark seed 
     CHECK(c.magnitude_true == doctest::Approx(0.636).epsilon(0.001).scale(0));  // the case as the full run draws it
     CHECK(c.verdict == "seating_offset");
     CHECK(c.magnitude_found == doctest::Approx(c.magnitude_true).epsilon(0.05).scale(0));
+}
+
+// Case 8 of the benchmark's seed 11: a seating of 0.624 mm (toe force 2.61 N), one recording at
+// 146 Hz with 2.7 % noise. Fitted from the detected onset on, a toe 2.2 times as long with half the
+// toe force fits as well (1.396 mm, +124 %, interval [0.459, 3]): the part of the toe below the
+// noise lies before the onset, where nothing was compared. With the pre-contact samples in the fits
+// (AlignOptions::pre_contact_span; docs/DIAGNOSE.md, Fitting), a model that carries force where the
+// recording reads none pays for it, and the toe comes out within 20 %. Fails without them.
+TEST_CASE("the pre-contact samples hold a seating's toe (benchmark seed 11, case 8)") {
+    BenchOptions o;
+    o.seed = 11;
+    o.only_case = 8;
+    const BenchCase c = run_bench(o).cases.at(0);
+    REQUIRE(c.truth == "seating_offset");
+    CHECK(c.magnitude_true == doctest::Approx(0.6236).epsilon(0.001).scale(0));  // the case as the full run draws it
+    REQUIRE(c.verdict == "seating_offset");
+    CHECK(c.magnitude_found == doctest::Approx(c.magnitude_true).epsilon(0.20).scale(0));  // issue: within 20 %
+    o.pre_contact_span = 0;  // from the onset on: the long toe
+    const BenchCase from_onset = run_bench(o).cases.at(0);
+    REQUIRE(from_onset.verdict == "seating_offset");
+    CHECK(from_onset.magnitude_found > 1.5 * c.magnitude_true);
 }
 
 // Case 37 of the benchmark's seed 31: outside the library, a load-cell drift (a force growing linearly
@@ -231,9 +258,12 @@ TEST_CASE("no name where the unaugmented refit is at the noise level (benchmark 
 // +32.7 %, interval [0.0316, 0.0359], a loss documented in docs/DIAGNOSE.md; the profile's starts
 // are checked here on the fits by similarity alone without the prior (measured: -1.3 %, interval
 // [0.0179, 0.0343]; one start per value was last measured on the version before these options).
+// And from the detected onset on (docs/DIAGNOSE.md, Fitting), as then: with the pre-contact samples
+// this variant ends at 0.0317 (+22 %), the default at 0.0337 (+29.6 %).
 TEST_CASE("the profile's starts reach the simulator's valley (benchmark seed 11, case 3)") {
     BenchOptions o = similarity_only(11, 3);
     o.recording_noise = true;
+    o.pre_contact_span = 0;
     const BenchCase c = run_bench(o).cases.at(0);
     REQUIRE(c.truth == "machine_compliance");
     CHECK(c.verdict == "machine_compliance");
@@ -271,11 +301,14 @@ TEST_CASE("each profiled refit is simulated again at its own scales (benchmark s
 // the rest refits at chi-square 532 against 593 at that minimum, and the estimate moves to the
 // parabola's 0.02959 (+10.7 %; the full simulation there fits at chi-square 949.7 against 1042.3 at
 // the fit's value). Fails without the scan. (Not the default: over the benchmark it costs about 1.3
-// times the time for no magnitude more; docs/DIAGNOSE.md.)
+// times the time for no magnitude more; docs/DIAGNOSE.md.) Fitted from the detected onset on, as
+// when this was measured: with the pre-contact samples (the default; docs/DIAGNOSE.md, Fitting) the
+// scan's estimate is 0.0359 (+34 %).
 TEST_CASE("the profile spread over the magnitude's range finds a valley away from the fit (benchmark seed 51, case 5)") {
     BenchOptions o;
     o.seed = 51;
     o.only_case = 5;
+    o.pre_contact_span = 0;
     o.profile_scan_values = 5;
     const BenchCase with = run_bench(o).cases.at(0);
     o.profile_scan_values = 0;
@@ -296,11 +329,13 @@ TEST_CASE("the profile spread over the magnitude's range finds a valley away fro
 // takes 0.0460 mm/N (+31 %) with the strength scale at 1.254 and the displacement scale at 0.852.
 // With the calibrated parameters' prior (Options::calibrated_sd, 20 %) it stays nearer the
 // calibration, 0.0396 mm/N (+12.8 %), scales 1.226 and 0.900 (docs/DIAGNOSE.md, "The calibrated
-// parameters in the refit"). The test fails if the prior stops acting.
+// parameters in the refit"). The test fails if the prior stops acting. Fitted from the detected
+// onset on, as when this was measured (docs/DIAGNOSE.md, Fitting: the pre-contact samples).
 TEST_CASE("the calibrated parameters' prior holds a compliance from a shorter, stiffer specimen (benchmark seed 52, case 4)") {
     BenchOptions o;
     o.seed = 52;
     o.only_case = 4;
+    o.pre_contact_span = 0;
     const BenchCase with_prior = run_bench(o).cases.at(0);
     o.calibrated_sd = 0;
     const BenchCase without = run_bench(o).cases.at(0);

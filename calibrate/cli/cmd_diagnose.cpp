@@ -37,6 +37,7 @@ struct Args {
     std::optional<int> specimens;
     int recentre_rounds = 2;
     int grid_refinements = 1;
+    double pre_contact_span = diagnose::AlignOptions{}.pre_contact_span;
     std::optional<double> calibrated_sd;
     bool curvature_intervals = false;
     bool no_tentative_correction = false;
@@ -230,6 +231,11 @@ void register_diagnose(CLI::App& app) {
                     "(see docs/DIAGNOSE.md)")
         ->check(CLI::NonNegativeNumber)
         ->capture_default_str();
+    sub->add_option("--pre-contact-span", a->pre_contact_span,
+                    "Pre-contact samples the fits compare with the model too, as far before the detected onset as this multiple "
+                    "of the travel from the onset to the peak (0: from the onset on; see docs/DIAGNOSE.md, Fitting)")
+        ->check(CLI::NonNegativeNumber)
+        ->capture_default_str();
     sub->add_option("--calibrated-sd", a->calibrated_sd,
                     "Uncertainty (1 SD, relative) of the calibrated parameters: the fits' scales and relative changes are held to them by "
                     "a Gaussian prior on their logarithms (default 0.2; 0: no prior; see docs/DIAGNOSE.md)")
@@ -255,6 +261,7 @@ void register_diagnose(CLI::App& app) {
         o.specimens = a->specimens;
         o.recentre_rounds = a->recentre_rounds;
         o.grid_refinements = a->grid_refinements;
+        o.align.pre_contact_span = a->pre_contact_span;
         if (a->calibrated_sd) o.calibrated_sd = *a->calibrated_sd;
         o.profile_interval = !a->curvature_intervals;
         o.tentative_correction = !a->no_tentative_correction;
@@ -343,6 +350,11 @@ void register_diagnose(CLI::App& app) {
                  "As calibrate diagnose --no-tentative-correction (to measure what the tentative corrections change)");
     bd->add_option("--calibrated-sd", b->calibrated_sd,
                    "As calibrate diagnose --calibrated-sd (0: no prior on the calibrated parameters, to measure what it changes)")
+        ->check(CLI::NonNegativeNumber)
+        ->capture_default_str();
+    bd->add_option("--pre-contact-span", b->pre_contact_span,
+                   "As calibrate diagnose --pre-contact-span (0: the fits from the detected onset on, to measure what the samples "
+                   "before it change)")
         ->check(CLI::NonNegativeNumber)
         ->capture_default_str();
     bd->add_option("--recentre-rounds", b->recentre_rounds, "As calibrate diagnose --recentre-rounds (0: the fits by similarity alone)")

@@ -45,6 +45,7 @@ void AlignOptions::validate() const {
     if (!(family_alpha > 0 && family_alpha < 0.5)) bad("family_alpha", family_alpha, "must be in (0, 0.5)");
     if (!(min_z > 0)) bad("min_z", min_z, "must be > 0");
     if (min_window_samples < 2) bad("min_window_samples", min_window_samples, "must be >= 2");
+    if (!(pre_contact_span >= 0)) bad("pre_contact_span", pre_contact_span, "must be >= 0");
 }
 
 double Noise::efficiency() const {
@@ -140,7 +141,13 @@ AlignedRecording align_recording(const Recording& r, const AlignOptions& o) {
     a.baseline_N = baseline;
     a.pre_contact_samples = io;
     a.noise = noise;
-    for (std::size_t i = io; i < n; ++i) {
+    // the pre-contact samples kept: as far before the onset as the peak lies after it (x pre_contact_span)
+    const std::size_t ip_all = std::max_element(f.begin() + io, f.end()) - f.begin();
+    const double keep_mm = o.pre_contact_span * (x[ip_all] - x[io]);
+    std::size_t i0 = io;
+    while (i0 > 0 && x[i0 - 1] >= x[io] - keep_mm) --i0;
+    a.contact_index = io - i0;
+    for (std::size_t i = i0; i < n; ++i) {
         a.x_mm.push_back(x[i] - a.onset_mm);
         a.force_N.push_back(f[i] - baseline);
         if (!r.time_s.empty()) a.time_s.push_back(r.time_s[i] - r.time_s[io]);

@@ -255,6 +255,7 @@ BenchResult run_bench(const BenchOptions& o) {
     opt.tentative_correction = !o.no_tentative_correction;
     opt.calibrated_sd = o.calibrated_sd;
     opt.recentre_rounds = o.recentre_rounds;
+    opt.align.pre_contact_span = o.pre_contact_span;
     opt.profile_scan_values = o.profile_scan_values;
     opt.jobs = 1;  // the cases side by side (BenchOptions::jobs), each one simulation at a time
     std::vector<Diagnosis> diagnoses(pending.size());

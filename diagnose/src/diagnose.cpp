@@ -414,6 +414,7 @@ void Diagnoser::compare_as_given() {
         const double xend = std::min(a.x_mm.back(), d.sim.x_mm.back());
         for (std::size_t i = 0; i < a.x_mm.size(); ++i)
             if (a.x_mm[i] <= xend) {
+                if (i < a.contact_index) ++d.contact_from;
                 d.grid.push_back(a.x_mm[i]);
                 d.y.push_back(a.force_N[i]);
             }
@@ -443,7 +444,7 @@ void Diagnoser::compare_as_given() {
         rr.sim_before_N = interpolate(d.sim.x_mm, d.sim.force_N, d.grid);
         rr.residual_before_N.resize(d.grid.size());
         for (std::size_t i = 0; i < d.grid.size(); ++i) rr.residual_before_N[i] = d.y[i] - rr.sim_before_N[i];
-        rr.nrmse_before = nrmse(d.y, rr.sim_before_N, a.peak_N);
+        rr.nrmse_before = nrmse(d.y, rr.sim_before_N, a.peak_N, d.contact_from);
     }
     if (specimens_asked > 0 && n_specimens == 0)
         D.notes.push_back(fmt::format("specimen scatter: {} other specimen(s) {}, but {} makes one specimen only (a packing without a seed "
@@ -563,7 +564,7 @@ int Diagnoser::windows_after(const Model& m, const std::vector<double>& th, std:
 
 double Diagnoser::pooled_nrmse(const Model& m, const std::vector<double>& th) const {
     double s = 0;
-    for (std::size_t r = 0; r < R; ++r) s += nrmse(ds[r].y, m.predict(ds[r], r, th), ds[r].a->peak_N);
+    for (std::size_t r = 0; r < R; ++r) s += nrmse(ds[r].y, m.predict(ds[r], r, th), ds[r].a->peak_N, ds[r].contact_from);
     return s / R;
 }
 
@@ -1782,7 +1783,7 @@ void Diagnoser::after_curves(const std::string& winner) {
         rr.sim_after_N = fin.predict((*wds)[r], r, th);
         rr.residual_after_N.resize(rr.sim_after_N.size());
         for (std::size_t i = 0; i < rr.sim_after_N.size(); ++i) rr.residual_after_N[i] = ds[r].y[i] - rr.sim_after_N[i];
-        rr.nrmse_after = nrmse(ds[r].y, rr.sim_after_N, rr.aligned.peak_N);
+        rr.nrmse_after = nrmse(ds[r].y, rr.sim_after_N, rr.aligned.peak_N, ds[r].contact_from);
     }
     if (o.rerun) {
         // the full simulation with the corrected calibrated parameters and the winner's physics: in the
@@ -1799,7 +1800,7 @@ void Diagnoser::after_curves(const std::string& winner) {
                                           100 * kSimilarityTrusted));
         for (std::size_t r = 0; r < R; ++r) {
             const auto& p = again[r];
-            D.recordings[r].nrmse_rerun = nrmse(ds[r].y, p, D.recordings[r].aligned.peak_N);
+            D.recordings[r].nrmse_rerun = nrmse(ds[r].y, p, D.recordings[r].aligned.peak_N, ds[r].contact_from);
             D.recordings[r].sim_after_N = p;
             for (std::size_t i = 0; i < p.size(); ++i) D.recordings[r].residual_after_N[i] = ds[r].y[i] - p[i];
         }

@@ -212,10 +212,10 @@ std::vector<FittedParameter> intervals(const Model& m, const std::vector<Data>& 
     return out;
 }
 
-double nrmse(const std::vector<double>& y, const std::vector<double>& p, double peak) {
+double nrmse(const std::vector<double>& y, const std::vector<double>& p, double peak, std::size_t from) {
     double s = 0;
-    for (std::size_t i = 0; i < y.size(); ++i) s += (y[i] - p[i]) * (y[i] - p[i]);
-    return std::sqrt(s / std::max<std::size_t>(1, y.size())) / std::max(1e-300, peak);
+    for (std::size_t i = from; i < y.size(); ++i) s += (y[i] - p[i]) * (y[i] - p[i]);
+    return std::sqrt(s / std::max<std::size_t>(1, y.size() - std::min(from, y.size()))) / std::max(1e-300, peak);
 }
 
 CurveXY to_xy(const dem::Curve& c) {

@@ -25,6 +25,7 @@ struct Spec {
 struct Data {
     const AlignedRecording* a = nullptr;
     std::vector<double> grid, y;  // compared samples
+    std::size_t contact_from = 0; // the first of them at the recording's onset (those before: pre-contact)
     CurveXY sim;                  // simulated at the recording's speed
     double v_mm_s = 0;
     double w = 1;                 // efficiency / sigma^2
@@ -182,7 +183,9 @@ std::vector<std::vector<double>> peak_starts(const Model& m, const std::vector<D
 /// 95 % intervals from the curvature of chi-square / 2 at the optimum.
 std::vector<FittedParameter> intervals(const Model& m, const std::vector<Data>& ds, const std::vector<std::size_t>& use, const std::vector<double>& th);
 
-double nrmse(const std::vector<double>& y, const std::vector<double>& p, double peak);
+/// RMS of y - p over the samples from `from` on (a recording's from its onset: the pre-contact
+/// samples the fits also compare would only dilute it), over the peak.
+double nrmse(const std::vector<double>& y, const std::vector<double>& p, double peak, std::size_t from = 0);
 
 /// A simulated curve as the diagnosis compares it: from its first sample, forces >= 0. Its fine
 /// structure (the force drops of single bond breaks) is kept: with the calibrated parameters and the

@@ -25,6 +25,12 @@ struct AlignOptions {
     double family_alpha = 0.001;        ///< false-alarm probability of the window search (Bonferroni over runs)
     double min_z = 4.0;                 ///< and at least this z (whatever the count of runs)
     int min_window_samples = 5;
+    /// The pre-contact samples kept before the onset, over this multiple of the travel from the onset
+    /// to the peak (0: from the onset on). The fits compare them with the model too: where the
+    /// recording reads no force, a model that already carries some is wrong. Without them a toe
+    /// could stretch into the travel before the detected onset for free (a long toe of low force
+    /// fits as well as the true, shorter one; docs/DIAGNOSE.md, Fitting).
+    double pre_contact_span = 1.0;
     void validate() const;
 };
 
@@ -40,13 +46,14 @@ struct Noise {
 
 struct AlignedRecording {
     std::string source;
-    std::vector<double> x_mm;      ///< displacement from the contact onset (samples from the onset on)
+    std::vector<double> x_mm;      ///< displacement from the contact onset (negative before it: AlignOptions::pre_contact_span)
     std::vector<double> force_N;   ///< baseline removed
     std::vector<double> time_s;    ///< from the onset (empty without time)
     double onset_mm = 0;           ///< in the recording's own displacement
     double baseline_N = 0;
     std::size_t baseline_samples = 0;  ///< how many samples the baseline's median was taken over
-    std::size_t pre_contact_samples = 0;
+    std::size_t pre_contact_samples = 0;  ///< samples of the recording before the onset
+    std::size_t contact_index = 0;        ///< the first of x_mm at the onset (those before it are pre-contact samples kept)
     double speed_mm_min = 0;
     double sampling_hz = 0;
     double peak_N = 0, x_peak_mm = 0;

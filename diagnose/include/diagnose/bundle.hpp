@@ -55,6 +55,7 @@ struct BenchOptions {
     bool no_tentative_correction = false;  ///< Options::tentative_correction off: the after curves the unaugmented refit's where not named
     double calibrated_sd = Options{}.calibrated_sd;  ///< Options::calibrated_sd (0: no prior on the calibrated parameters)
     int recentre_rounds = Options{}.recentre_rounds; ///< Options::recentre_rounds (0: the fits by similarity alone)
+    double pre_contact_span = AlignOptions{}.pre_contact_span;  ///< Options::align.pre_contact_span (0: the fits from the onset on)
     /// Cases diagnosed side by side (0: one per core), each diagnosis with one simulation at a
     /// time: the stand-in's simulations are a small part of a diagnosis, its fits the rest. The
     /// results and the report are the same for any count (their order is the cases'), only the
