@@ -422,19 +422,22 @@ void Diagnoser::compare_as_given() {
             throw RecordingError(fmt::format("{}: only {} samples overlap the simulated travel (0–{:.3g} mm)", a.source, d.grid.size(), xend));
         {
             // the rise's crossing of 30 % of the peak, from a line through the samples between 20 % and
-            // 40 % before the peak (robust to noise and to sparse sampling)
+            // 40 % before the peak (robust to noise and to sparse sampling); from the onset on, so that
+            // pre-contact noise in that band (a recording only ~10 noise SDs high) cannot move it
             const std::size_t ip = std::max_element(d.y.begin(), d.y.end()) - d.y.begin();
             const double P = d.y[ip];
             d.level_N = 0.3 * P;
             double sx = 0, sy = 0, sxx = 0, sxy = 0;
             int n = 0;
-            for (std::size_t i = 0; i < ip; ++i)
+            for (std::size_t i = d.contact_from; i < ip; ++i)
                 if (d.y[i] >= 0.2 * P && d.y[i] <= 0.4 * P) sx += d.y[i], sy += d.grid[i], sxx += d.y[i] * d.y[i], sxy += d.y[i] * d.grid[i], ++n;
             if (n >= 2 && n * sxx - sx * sx > 0) {
                 const double slope = (n * sxy - sx * sy) / (n * sxx - sx * sx);
                 d.x_at_level = (sy - slope * sx) / n + slope * d.level_N;
             } else {
-                d.x_at_level = first_crossing(d.grid, d.y, d.level_N);
+                const auto from = static_cast<std::ptrdiff_t>(d.contact_from);
+                d.x_at_level = first_crossing(std::vector<double>(d.grid.begin() + from, d.grid.end()),
+                                              std::vector<double>(d.y.begin() + from, d.y.end()), d.level_N);
             }
         }
         d.eff = a.noise.efficiency();
