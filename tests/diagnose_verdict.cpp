@@ -118,12 +118,18 @@ TEST_CASE("the fit converges along the compliance / displacement-scale valley (b
     CHECK(c.magnitude_found == doctest::Approx(c.magnitude_true).epsilon(0.15).scale(0));
 }
 
-/// One case of a benchmark seed with the fits by similarity alone (no re-centring) and no prior on
-/// the calibrated parameters: the state some rules were pinned in, which the defaults no longer reach.
-static BenchOptions similarity_only(std::uint64_t seed, int only_case) {
+/// One case of a benchmark seed, with the defaults.
+static BenchOptions one_case(std::uint64_t seed, int only_case) {
     BenchOptions o;
     o.seed = seed;
     o.only_case = only_case;
+    return o;
+}
+
+/// One case of a benchmark seed with the fits by similarity alone (no re-centring) and no prior on
+/// the calibrated parameters: the state some rules were pinned in, which the defaults no longer reach.
+static BenchOptions similarity_only(std::uint64_t seed, int only_case) {
+    BenchOptions o = one_case(seed, only_case);
     o.calibrated_sd = 0;
     o.recentre_rounds = 0;
     return o;
@@ -159,12 +165,7 @@ TEST_CASE("the winner's magnitude and interval from the profile on simulated cur
 }
 
 /// One case of a benchmark seed, diagnosed as in the seed's full run with the default options.
-static BenchCase bench_case(std::uint64_t seed, int only_case) {
-    BenchOptions o;
-    o.seed = seed;
-    o.only_case = only_case;
-    return run_bench(o).cases.at(0);
-}
+static BenchCase bench_case(std::uint64_t seed, int only_case) { return run_bench(one_case(seed, only_case)).cases.at(0); }
 
 // Case 13 of the benchmark's seed 3: a blade friction of 0.2331, two recordings at 91 Hz. The fit's
 // value 0.2320 lies outside the profile's interval, whose minimum is at 0.2413; but the full
@@ -175,9 +176,7 @@ static BenchCase bench_case(std::uint64_t seed, int only_case) {
 // (the default; docs/DIAGNOSE.md, Fitting) the fit ends at 0.2379, inside its profile's interval
 // [0.2332, 0.2435], and there is no move to check.
 TEST_CASE("a profile move that the full simulation does not confirm is not kept (benchmark seed 3, case 13)") {
-    BenchOptions o;
-    o.seed = 3;
-    o.only_case = 13;
+    BenchOptions o = one_case(3, 13);
     o.pre_contact_span = 0;
     const BenchCase c = run_bench(o).cases.at(0);
     REQUIRE(c.truth == "blade_friction");
@@ -209,9 +208,7 @@ TEST_CASE("a candidate fit restarts from the calibrated contact (benchmark seed 
 // (AlignOptions::pre_contact_span; docs/DIAGNOSE.md, Fitting), a model that carries force where the
 // recording reads none pays for it, and the toe comes out within 20 %. Fails without them.
 TEST_CASE("the pre-contact samples hold a seating's toe (benchmark seed 11, case 8)") {
-    BenchOptions o;
-    o.seed = 11;
-    o.only_case = 8;
+    BenchOptions o = one_case(11, 8);
     const BenchCase c = run_bench(o).cases.at(0);
     REQUIRE(c.truth == "seating_offset");
     CHECK(c.magnitude_true == doctest::Approx(0.6236).epsilon(0.001).scale(0));  // the case as the full run draws it
@@ -305,9 +302,7 @@ TEST_CASE("each profiled refit is simulated again at its own scales (benchmark s
 // when this was measured: with the pre-contact samples (the default; docs/DIAGNOSE.md, Fitting) the
 // scan's estimate is 0.0359 (+34 %).
 TEST_CASE("the profile spread over the magnitude's range finds a valley away from the fit (benchmark seed 51, case 5)") {
-    BenchOptions o;
-    o.seed = 51;
-    o.only_case = 5;
+    BenchOptions o = one_case(51, 5);
     o.pre_contact_span = 0;
     o.profile_scan_values = 5;
     const BenchCase with = run_bench(o).cases.at(0);
@@ -332,9 +327,7 @@ TEST_CASE("the profile spread over the magnitude's range finds a valley away fro
 // parameters in the refit"). The test fails if the prior stops acting. Fitted from the detected
 // onset on, as when this was measured (docs/DIAGNOSE.md, Fitting: the pre-contact samples).
 TEST_CASE("the calibrated parameters' prior holds a compliance from a shorter, stiffer specimen (benchmark seed 52, case 4)") {
-    BenchOptions o;
-    o.seed = 52;
-    o.only_case = 4;
+    BenchOptions o = one_case(52, 4);
     o.pre_contact_span = 0;
     const BenchCase with_prior = run_bench(o).cases.at(0);
     o.calibrated_sd = 0;
@@ -376,10 +369,7 @@ TEST_CASE("a winner whose full simulation fits worse than the simulation as give
 // baselines are now refitted on a full run at moved parameters, as for the simulation as given
 // (docs/DIAGNOSE.md, "The after-run"): 0.0271.
 TEST_CASE("a full run at the fit's parameters is aligned again before it is compared (benchmark seed 42, case 1)") {
-    BenchOptions o;
-    o.seed = 42;
-    o.only_case = 1;
-    const BenchCase c = run_bench(o).cases.at(0);
+    const BenchCase c = run_bench(one_case(42, 1)).cases.at(0);
     REQUIRE(c.truth == "machine_compliance");
     // the case as the seed's full run draws it (bench log: 0.01476 and NRMSE 0.0649 before; 0.1 % and
     // 0.2 % allow their printed digits)
