@@ -1,5 +1,6 @@
 // The candidate registry, the measurement-chain physics against closed forms, the diagnosis on the
 // fibre-bundle stand-in (a small concealed-effect benchmark) and the bad inputs found at diagnosis.
+#include "diagnose/align.hpp"
 #include "diagnose/bundle.hpp"
 #include "diagnose/candidates.hpp"
 #include "diagnose/diagnose.hpp"
@@ -47,8 +48,72 @@ TEST_CASE("machine compliance on a linear specimen: apparent stiffness k / (1 + 
     for (int i = 0; i <= 100; ++i) c.x_mm.push_back(i * 0.01), c.force_N.push_back(20.0 * i * 0.01);
     const double C = 0.01;
     candidate("machine_compliance").apply(c, &C, 4.0);
-    // series springs, exact: 20 / (1 + 20 * 0.01) = 16.6667 N/mm; the transform is exact up to rounding
-    CHECK(c.force_N.back() / c.x_mm.back() == doctest::Approx(20.0 / 1.2).epsilon(1e-12));
+    // series springs, exact: 20 / (1 + 20 * 0.01) = 16.6667 N/mm; the transform is exact up to
+    // rounding on the curve's own cells, up to the mapped travel's end (1.2 mm)
+    REQUIRE(c.x_mm.size() > 110);
+    for (std::size_t i = 1; i < c.x_mm.size() && c.x_mm[i] < 1.2 - 1e-9; ++i)
+        CHECK(c.force_N[i] / c.x_mm[i] == doctest::Approx(20.0 / 1.2).epsilon(1e-12));
+}
+
+TEST_CASE("a series element of zero returns a simulated curve unchanged, to the last bit") {
+    // the augmented model must contain the unaugmented one exactly, or a candidate gains a fit at
+    // zero magnitude; the stand-in's curve has bond-break drops, the case a cell-mean rule could touch
+    BundleParams t;
+    const dem::Curve sim = bundle_curve(t, 240);
+    CurveXY c{sim.displacement_mm, sim.force_N};
+    const double zero[2] = {0.0, 2.0};
+    candidate("machine_compliance").apply(c, zero, 240);
+    CHECK(c.x_mm == sim.displacement_mm);
+    CHECK(c.force_N == sim.force_N);
+    CurveXY s{sim.displacement_mm, sim.force_N};
+    candidate("seating_offset").apply(s, zero, 240);
+    CHECK(s.force_N == sim.force_N);
+}
+
+TEST_CASE("a compliance's snap-back as a cell-averaged recording of the same physics shows it (benchmark seed 52, case 5)") {
+    // Independent computation: the stand-in with the compliance in its own chain, on its fine
+    // 0.005 mm curve before its cell means (diagnose/bundle.cpp), against the candidate applied to
+    // the cell-mean curve without it. The true parameters of that case (stiffness 30.79 N/mm, break
+    // 1.74 mm, contact 63.36 N/mm^1.5, 0.03304 mm/N) snap back at 3.63 mm: the plain series element
+    // puts a vertical step there, up to 15 N from the recording within 0.02 mm.
+    BundleParams t;
+    t.stiffness_N_mm = 30.79, t.break_mm = 1.74, t.contact_N_mm15 = 63.36, t.compliance_mm_per_N = 0.03304;
+    const dem::Curve truth = bundle_curve(t, 240);
+    BundleParams without = t;
+    without.compliance_mm_per_N = 0;
+    const dem::Curve sim = bundle_curve(without, 240);
+    const double C = t.compliance_mm_per_N;
+    CurveXY cells{sim.displacement_mm, sim.force_N}, plain = cells;
+    candidate("machine_compliance").apply(cells, &C, 240);
+    series_element(plain, [C](double f) { return C * std::max(0.0, f); });
+    auto worst = [&](const CurveXY& m) {
+        double w = 0;
+        for (double x = 3.5; x < 3.8; x += 0.0005)
+            w = std::max(w, std::abs(interpolate(truth.displacement_mm, truth.force_N, {x})[0] - interpolate(m.x_mm, m.force_N, {x})[0]));
+        return w;
+    };
+    CHECK(worst(plain) > 10.0);  // the step the cell means replace
+    CHECK(worst(cells) < 2.5);   // measured 1.88 N, against a 35 N drop within one 0.01 mm cell
+}
+
+TEST_CASE("the compliance's curve is continuous through the onset of a snap-back") {
+    // a linear rise to 30 N at 1 mm, then a linear drop at 40 N/mm: the travel collapses for
+    // C >= 1/40 mm/N. Just below, the chain squeezes the drop's cells almost to nothing; just above,
+    // they collapse. Both must give nearly the same curve, or the fit sees a step in its chi-square.
+    CurveXY c;
+    for (int i = 0; i <= 300; ++i) {
+        const double x = i * 0.01;
+        c.x_mm.push_back(x), c.force_N.push_back(x <= 1 ? 30 * x : std::max(0.0, 30 - 40 * (x - 1)));
+    }
+    CurveXY below = c, above = c;
+    // 1e-7 apart: the drop itself moves by 30 N x 5e-9 mm/N, 0.0005 N in its cell's mean; a rule
+    // that switched the cell means on at the collapse would jump by half the drop, 15 N
+    const double Cb = 0.025 * (1 - 1e-7), Ca = 0.025 * (1 + 1e-7);
+    candidate("machine_compliance").apply(below, &Cb, 4.0);
+    candidate("machine_compliance").apply(above, &Ca, 4.0);
+    double w = 0;
+    for (double x = 0; x < 3.5; x += 0.001) w = std::max(w, std::abs(interpolate(below.x_mm, below.force_N, {x})[0] - interpolate(above.x_mm, above.force_N, {x})[0]));
+    CHECK(w < 0.05);  // of a 30 N drop
 }
 
 TEST_CASE("blade friction adds mu times the largest force so far") {
@@ -256,7 +321,11 @@ TEST_CASE("no name where the unaugmented refit is at the noise level (benchmark 
 // are checked here on the fits by similarity alone without the prior (measured: -1.3 %, interval
 // [0.0179, 0.0343]; one start per value was last measured on the version before these options).
 // And from the detected onset on (docs/DIAGNOSE.md, Fitting), as then: with the pre-contact samples
-// this variant ends at 0.0317 (+22 %), the default at 0.0337 (+29.6 %).
+// this variant ends at 0.0317 (+22 %), the default at 0.0337 (+29.6 %). With the series elements'
+// cells (measured_series_element) this variant is at 0.02585 (-0.6 %, interval [0.0254, 0.0305]);
+// it needs the held-out onset refitted from several starts (Diagnoser::cv_error): from the fold's
+// onset alone a 21 Hz sample stayed on the drop, the leave-one-out check failed and the verdict
+// was `unexplained`.
 TEST_CASE("the profile's starts reach the simulator's valley (benchmark seed 11, case 3)") {
     BenchOptions o = similarity_only(11, 3);
     o.recording_noise = true;
@@ -290,20 +359,16 @@ TEST_CASE("each profiled refit is simulated again at its own scales (benchmark s
 }
 
 // Case 5 of the benchmark's seed 51: a compliance of 0.02672 mm/N, one recording at 334 Hz with 1.3 %
-// noise. The fit sits at 0.0401 in another valley of the compliance / displacement-scale trade-off
-// (scales 1.04 and 0.96 about the candidate's centre); stepped out from there the profile rose past
-// its threshold 0.0016 to either side and stopped, with its minimum at 0.0387 (+44.7 %, interval
-// [0.0383, 0.0392], "determined"). Also taken at five values spread over the compliance's range
-// (docs/DIAGNOSE.md, "The winner's magnitude"), the profile finds the truth's valley: at 0.025 mm/N
-// the rest refits at chi-square 532 against 593 at that minimum, and the estimate moves to the
-// parabola's 0.02959 (+10.7 %; the full simulation there fits at chi-square 949.7 against 1042.3 at
-// the fit's value). Fails without the scan. (Not the default: over the benchmark it costs about 1.3
-// times the time for no magnitude more; docs/DIAGNOSE.md.) Fitted from the detected onset on, as
-// when this was measured: with the pre-contact samples (the default; docs/DIAGNOSE.md, Fitting) the
-// scan's estimate is 0.0359 (+34 %).
-TEST_CASE("the profile spread over the magnitude's range finds a valley away from the fit (benchmark seed 51, case 5)") {
+// noise. With the snap-back mapped point by point (a vertical step, not the cell's mean) the fit sat
+// at 0.0401 in a second valley of the compliance / displacement-scale trade-off, and the profile
+// stepped out from there stopped at +44.7 % (interval [0.0383, 0.0392], "determined"); spread over
+// the compliance's range (Options::profile_scan_values, docs/DIAGNOSE.md, "The winner's magnitude")
+// it found the truth's valley, +10.7 %. The second valley was the step's: with the series element's
+// cells (measured_series_element) the fit lands at 0.02828 (+5.8 %) stepped out or spread, interval
+// [0.0256, 0.0290] either way. Fails if the step, or a second valley, comes back, or if the scan
+// leaves a single valley for a worse one.
+TEST_CASE("a compliance's second valley was the mapped snap-back's step: stepped out or spread, one profile minimum (benchmark seed 51, case 5)") {
     BenchOptions o = one_case(51, 5);
-    o.pre_contact_span = 0;
     o.profile_scan_values = 5;
     const BenchCase with = run_bench(o).cases.at(0);
     o.profile_scan_values = 0;
@@ -312,32 +377,30 @@ TEST_CASE("the profile spread over the magnitude's range finds a valley away fro
         REQUIRE(c->truth == "machine_compliance");
         CHECK(c->verdict == "machine_compliance");
         CHECK(c->magnitude_true == doctest::Approx(0.02672).epsilon(0.001).scale(0));  // the case as the full run draws it
+        CHECK(c->magnitude_found == doctest::Approx(c->magnitude_true).epsilon(0.20).scale(0));
+        CHECK(c->magnitude_ci_high < 0.0383);  // the plain step's valley is not in the interval
     }
-    CHECK(with.magnitude_found == doctest::Approx(with.magnitude_true).epsilon(0.20).scale(0));
-    CHECK(with.magnitude_ci_high < 0.0383);  // the interval has left the stepped-out valley behind
-    CHECK(without.magnitude_found > 1.3 * without.magnitude_true);  // measured at +44.7 %
+    CHECK(with.magnitude_found == doctest::Approx(without.magnitude_found).epsilon(0.02));
 }
 
-// Case 4 of the benchmark's seed 52: a compliance of 0.0351 mm/N, two recordings at 447 Hz, the true
-// strength 13 % and break displacement 4 % above the calibrated ones. The recordings hardly tell the
-// compliance from a shorter, stiffer specimen: without a prior on the calibrated parameters the fit
-// takes 0.0460 mm/N (+31 %) with the strength scale at 1.254 and the displacement scale at 0.852.
-// With the calibrated parameters' prior (Options::calibrated_sd, 20 %) it stays nearer the
-// calibration, 0.0396 mm/N (+12.8 %), scales 1.226 and 0.900 (docs/DIAGNOSE.md, "The calibrated
-// parameters in the refit"). The test fails if the prior stops acting. Fitted from the detected
-// onset on, as when this was measured (docs/DIAGNOSE.md, Fitting: the pre-contact samples).
-TEST_CASE("the calibrated parameters' prior holds a compliance from a shorter, stiffer specimen (benchmark seed 52, case 4)") {
-    BenchOptions o = one_case(52, 4);
-    o.pre_contact_span = 0;
+// Case 4 of the benchmark's seed 62: a compliance of 0.02346 mm/N, two recordings at 45 Hz with
+// 2.4 % noise. The recordings hardly tell the compliance from a shorter, stiffer specimen: without a
+// prior on the calibrated parameters (calibrated_sd = 0) the fit takes 0.0388 mm/N (+65 %); with the
+// calibrated parameters' prior (Options::calibrated_sd, 20 %) it stays nearer the calibration,
+// 0.0289 (+23 %; docs/DIAGNOSE.md, "The calibrated parameters in the refit", and Known limits 1 for
+// why that is still a miss). The test fails if the prior stops acting. (Until the series elements
+// kept the curve's cells this was seed 52, case 4, whose fit no longer slides without the prior.)
+TEST_CASE("the calibrated parameters' prior holds a compliance from a shorter, stiffer specimen (benchmark seed 62, case 4)") {
+    BenchOptions o = one_case(62, 4);
     const BenchCase with_prior = run_bench(o).cases.at(0);
     o.calibrated_sd = 0;
     const BenchCase without = run_bench(o).cases.at(0);
     REQUIRE(with_prior.truth == "machine_compliance");
-    CHECK(with_prior.magnitude_true == doctest::Approx(0.03507).epsilon(0.001).scale(0));  // the case as the full run draws it
+    CHECK(with_prior.magnitude_true == doctest::Approx(0.02346).epsilon(0.001).scale(0));  // the case as the full run draws it
     CHECK(with_prior.verdict == "machine_compliance");
     CHECK(without.verdict == "machine_compliance");
-    CHECK(with_prior.magnitude_found == doctest::Approx(with_prior.magnitude_true).epsilon(0.2).scale(0));
-    CHECK(without.magnitude_found > 1.2 * without.magnitude_true);
+    CHECK(without.magnitude_found > 1.5 * without.magnitude_true);    // measured +65.4 %
+    CHECK(with_prior.magnitude_found < 1.3 * with_prior.magnitude_true);  // measured +23.1 %
 }
 
 // Case 5 of the benchmark's seed 32 (a fresh seed): a compliance of 0.0181 mm/N, one recording at

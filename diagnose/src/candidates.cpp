@@ -1,8 +1,11 @@
 // The physics-candidate registry: see diagnose/candidates.hpp.
 #include "diagnose/candidates.hpp"
 
+#include "diagnose/align.hpp"
+
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 namespace diagnose {
@@ -49,6 +52,86 @@ void series_element(CurveXY& c, const std::function<double(double)>& delta) {
     c = std::move(out);
 }
 
+void measured_series_element(CurveXY& c, const std::function<double(double)>& delta) {
+    const std::size_t n = c.x_mm.size();
+    if (n < 3) {
+        series_element(c, delta);
+        return;
+    }
+    // 1. The mapping x' = x + delta(F) along the machine's monotone travel. Where the travel would
+    //    go back (a snap-back) the specimen passes the states in between at once: the force drops at
+    //    the travel reached, to the force where the curve crosses that travel again. Each point
+    //    carries how much of the specimen's travel the chain squeezed into its segment (0 where
+    //    the mapping does not compress, 1 at a collapse).
+    CurveXY m;
+    std::vector<double> squeeze;
+    double reached = -std::numeric_limits<double>::infinity();
+    std::size_t last = 0;  // the last input point that advanced the travel
+    for (std::size_t i = 0; i < n; ++i) {
+        const double x = c.x_mm[i] + delta(c.force_N[i]);
+        if (!(x > reached)) continue;
+        if (!m.x_mm.empty() && i > last + 1) {
+            const double xp = c.x_mm[i - 1] + delta(c.force_N[i - 1]);
+            const double t = std::clamp((reached - xp) / (x - xp), 0.0, 1.0);
+            m.x_mm.push_back(std::nextafter(reached, std::numeric_limits<double>::infinity()));
+            m.force_N.push_back(c.force_N[i - 1] + t * (c.force_N[i] - c.force_N[i - 1]));
+            squeeze.back() = 1.0;
+            squeeze.push_back(1.0);
+        }
+        const double sq = m.x_mm.empty() ? 0.0 : std::clamp(1.0 - (x - reached) / (c.x_mm[i] - c.x_mm[last]), 0.0, 1.0);
+        if (!squeeze.empty()) squeeze.back() = std::max(squeeze.back(), sq);
+        m.x_mm.push_back(x);
+        m.force_N.push_back(c.force_N[i]);
+        squeeze.push_back(sq);
+        reached = x;
+        last = i;
+    }
+    // 2. Back onto the curve's own cells (the input grid, continued at its last spacing to the
+    //    mapped travel's end). A simulated force is a cell mean (the load cell's filter, and the
+    //    stand-in's output: diagnose/bundle.cpp), so a drop within a cell shows as that cell's mean,
+    //    not as a vertical step: where the chain squeezed travel, each cell takes the mean of the
+    //    mapped curve over its width, weighted by the squeeze within one cell of it. Elsewhere the
+    //    mapped curve is read at the cell's centre, so with delta = 0 the curve is returned as it
+    //    was. (Without step 2 the model's snap-back differed from a cell-averaged recording of the
+    //    same physics by up to 18 N within 0.02 mm: docs/DIAGNOSE.md, "Where each candidate's
+    //    physics lives".)
+    std::vector<double> grid = c.x_mm;
+    const double last_step = grid[n - 1] - grid[n - 2];
+    if (last_step > 0)
+        while (grid.back() < m.x_mm.back()) grid.push_back(grid.back() + last_step);
+    std::vector<double> area(m.x_mm.size(), 0.0);  // the integral of the mapped curve from its start
+    for (std::size_t i = 1; i < area.size(); ++i) area[i] = area[i - 1] + 0.5 * (m.force_N[i] + m.force_N[i - 1]) * (m.x_mm[i] - m.x_mm[i - 1]);
+    auto area_to = [&](double x) {
+        const auto& X = m.x_mm;
+        const auto& F = m.force_N;
+        if (x <= X.front()) return (x - X.front()) * F.front();
+        const std::size_t i = std::upper_bound(X.begin(), X.end(), x) - X.begin();
+        if (i >= X.size()) return area.back() + F.back() * (x - X.back());
+        const double t = x - X[i - 1], dx = X[i] - X[i - 1];
+        const double slope = dx > 0 ? (F[i] - F[i - 1]) / dx : 0.0;
+        return area[i - 1] + F[i - 1] * t + 0.5 * slope * t * t;
+    };
+    const std::vector<double> at_centre = interpolate(m.x_mm, m.force_N, grid);
+    CurveXY out;
+    out.x_mm = grid;
+    out.force_N = at_centre;
+    for (std::size_t j = 0; j < m.x_mm.size(); ++j) {
+        if (!(squeeze[j] > 0)) continue;
+        const auto lo = std::lower_bound(grid.begin(), grid.end(), m.x_mm[j] - 2 * last_step);
+        for (auto it = lo; it != grid.end() && *it <= m.x_mm[j] + 2 * last_step; ++it) {
+            const std::size_t k = it - grid.begin();
+            const double h = k == 0 ? grid[1] - grid[0] : k + 1 == grid.size() ? grid[k] - grid[k - 1] : 0.5 * (grid[k + 1] - grid[k - 1]);
+            if (std::abs(m.x_mm[j] - grid[k]) > h) continue;
+            const double mean = (area_to(grid[k] + h / 2) - area_to(grid[k] - h / 2)) / h;
+            // the largest squeeze within a cell decides; several squeezed points near one cell give the same mean
+            const double w = squeeze[j];
+            const double blended = at_centre[k] + w * (mean - at_centre[k]);
+            if (std::abs(blended - at_centre[k]) > std::abs(out.force_N[k] - at_centre[k])) out.force_N[k] = blended;
+        }
+    }
+    c = std::move(out);
+}
+
 namespace {
 
 std::vector<Candidate> make_registry() {
@@ -63,7 +146,7 @@ std::vector<Candidate> make_registry() {
         c.stage = 2;
         c.apply = [](CurveXY& cv, const double* p, double) {
             const double C = p[0];
-            series_element(cv, [C](double f) { return C * std::max(0.0, f); });
+            measured_series_element(cv, [C](double f) { return C * std::max(0.0, f); });
         };
         r.push_back(c);
     }
@@ -78,7 +161,7 @@ std::vector<Candidate> make_registry() {
         c.stage = 2;
         c.apply = [](CurveXY& cv, const double* p, double) {
             const double s = p[0], ft = p[1];
-            series_element(cv, [s, ft](double f) { return s * (1 - std::exp(-std::max(0.0, f) / ft)); });
+            measured_series_element(cv, [s, ft](double f) { return s * (1 - std::exp(-std::max(0.0, f) / ft)); });
         };
         r.push_back(c);
     }

@@ -607,7 +607,21 @@ double Diagnoser::cv_error(const Model& m, const std::vector<double>& anchor) co
         const Fit f = minimise(m, ds, use, anchor, fr, make_starts(m, anchor, std::max(1, o.starts / 2), 7 + k), o.max_evaluations);
         std::vector<bool> only(m.specs().size(), false);
         only[2 + k] = only[2 + R + k] = true;
-        const Fit g = minimise(m, ds, {k}, f.th, only, {f.th}, o.max_evaluations);
+        // The held-out recording's onset from several starts, up to one sample spacing either way:
+        // where one of its samples lies on a drop, chi-square is a step in the onset, flat on both
+        // sides, and a refit from the fold's onset alone stays on the wrong side of it (benchmark
+        // seed 11, case 3: a drop moved 0.03 mm by the fold's fit left a 21 Hz sample on it, and the
+        // held-out chi-square 2575 against 46 with the onset one step on).
+        const std::vector<double>& gx = ds[k].grid;
+        const double spacing = gx.size() > 1 ? (gx.back() - gx.front()) / static_cast<double>(gx.size() - 1) : 0.0;
+        std::vector<std::vector<double>> onsets;
+        for (double step : {0.0, -0.5, 0.5, -1.0, 1.0}) {
+            std::vector<double> t = f.th;
+            const auto& spec = m.specs()[2 + k];
+            t[2 + k] = std::clamp(t[2 + k] + step * spacing, spec.low, spec.high);
+            onsets.push_back(std::move(t));
+        }
+        const Fit g = minimise(m, ds, {k}, f.th, only, onsets, o.max_evaluations);
         total += g.chi2 - prior_chi2(m, ds[k], g.th);  // the held-out recording's misfit alone
     }
     return total;

@@ -60,6 +60,13 @@ const Candidate& candidate(const std::string& name);  ///< throws std::invalid_a
 /// Series elements in the displacement chain: x' = x + delta(F), followed along the machine's
 /// monotone travel (a snap-back becomes a vertical drop, as a displacement-controlled machine sees it).
 void series_element(CurveXY& c, const std::function<double(double)>& delta_mm);
+/// The same element on a simulated curve whose forces are cell means (as a load cell reports):
+/// the result keeps the curve's own cells, and a snap-back's drop within a cell shows as the
+/// cell's mean. With delta = 0 the curve is returned unchanged. The candidates use this one.
+///
+///     CurveXY c{curve.displacement_mm, curve.force_N};                // cells of 0.01 mm
+///     measured_series_element(c, [](double f) { return 0.03 * f; });  // 0.03 mm/N of machine
+void measured_series_element(CurveXY& c, const std::function<double(double)>& delta_mm);
 
 /// Moving average over +-h mm (on the curve's own grid, uniform or not).
 std::vector<double> smoothed(const std::vector<double>& x, const std::vector<double>& f, double h);
