@@ -272,6 +272,8 @@ TEST_CASE("a candidate fit restarts from the calibrated contact (benchmark seed 
 // noise lies before the onset, where nothing was compared. With the pre-contact samples in the fits
 // (AlignOptions::pre_contact_span; docs/DIAGNOSE.md, Fitting), a model that carries force where the
 // recording reads none pays for it, and the toe comes out within 20 %. Fails without them.
+// (With the series elements' cells, measured_series_element: -19.0 % with them, +43.3 % without;
+// before, -9.0 % and +124 %.)
 TEST_CASE("the pre-contact samples hold a seating's toe (benchmark seed 11, case 8)") {
     BenchOptions o = one_case(11, 8);
     const BenchCase c = run_bench(o).cases.at(0);
@@ -282,7 +284,7 @@ TEST_CASE("the pre-contact samples hold a seating's toe (benchmark seed 11, case
     o.pre_contact_span = 0;  // from the onset on: the long toe
     const BenchCase from_onset = run_bench(o).cases.at(0);
     REQUIRE(from_onset.verdict == "seating_offset");
-    CHECK(from_onset.magnitude_found > 1.5 * c.magnitude_true);
+    CHECK(from_onset.magnitude_found > 1.3 * c.magnitude_true);
 }
 
 // Case 37 of the benchmark's seed 31: outside the library, a load-cell drift (a force growing linearly
