@@ -611,7 +611,7 @@ double Diagnoser::cv_error(const Model& m, const std::vector<double>& anchor) co
         // where one of its samples lies on a drop, chi-square is a step in the onset, flat on both
         // sides, and a refit from the fold's onset alone stays on the wrong side of it (benchmark
         // seed 11, case 3: a drop moved 0.03 mm by the fold's fit left a 21 Hz sample on it, and the
-        // held-out chi-square 2575 against 46 with the onset one step on).
+        // held-out chi-square 2575 against 64 with the onset 0.04 mm on).
         const std::vector<double>& gx = ds[k].grid;
         const double spacing = gx.size() > 1 ? (gx.back() - gx.front()) / static_cast<double>(gx.size() - 1) : 0.0;
         std::vector<std::vector<double>> onsets;
