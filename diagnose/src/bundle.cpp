@@ -1,6 +1,7 @@
 // The fibre-bundle stand-in and the concealed-effect benchmark: see diagnose/bundle.hpp.
 #include "diagnose/bundle.hpp"
 
+#include "curve_integral.hpp"
 #include "side_by_side.hpp"
 
 #include <fmt/format.h>
@@ -73,21 +74,11 @@ dem::Curve bundle_curve(const BundleParams& p, double speed_mm_min) {
     const double cell_mm = 0.01;
     std::vector<double> grid;
     for (double x = 0; x <= p.travel_mm + 1e-9; x += cell_mm) grid.push_back(x);
-    std::vector<double> area(c.x_mm.size(), 0.0);  // the integral of the piecewise-linear curve from its start
-    for (std::size_t i = 1; i < c.x_mm.size(); ++i) area[i] = area[i - 1] + 0.5 * (c.force_N[i] + c.force_N[i - 1]) * (c.x_mm[i] - c.x_mm[i - 1]);
-    auto area_to = [&](double x) {
-        if (x <= c.x_mm.front()) return 0.0;
-        std::size_t i = std::upper_bound(c.x_mm.begin(), c.x_mm.end(), x) - c.x_mm.begin();
-        if (i >= c.x_mm.size()) return area.back() + c.force_N.back() * (x - c.x_mm.back());
-        --i;
-        const double dx = c.x_mm[i + 1] - c.x_mm[i], t = x - c.x_mm[i];
-        const double slope = dx > 0 ? (c.force_N[i + 1] - c.force_N[i]) / dx : 0.0;
-        return area[i] + c.force_N[i] * t + 0.5 * slope * t * t;
-    };
+    const detail::PiecewiseLinearIntegral area(c.x_mm, c.force_N);
     std::vector<double> f(grid.size());
     for (std::size_t k = 0; k < grid.size(); ++k) {
         const double lo = std::max(0.0, grid[k] - cell_mm / 2), hi = grid[k] + cell_mm / 2;
-        f[k] = (area_to(hi) - area_to(lo)) / (hi - lo);
+        f[k] = (area.to(hi) - area.to(lo)) / (hi - lo);
     }
     for (std::size_t i = 0; i < grid.size(); ++i) {
         double fi = f[i] + p.drift_N_per_mm * grid[i];

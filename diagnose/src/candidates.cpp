@@ -2,6 +2,7 @@
 #include "diagnose/candidates.hpp"
 
 #include "diagnose/align.hpp"
+#include "curve_integral.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -99,18 +100,7 @@ void measured_series_element(CurveXY& c, const std::function<double(double)>& de
     const double last_step = grid[n - 1] - grid[n - 2];
     if (last_step > 0)
         while (grid.back() < m.x_mm.back()) grid.push_back(grid.back() + last_step);
-    std::vector<double> area(m.x_mm.size(), 0.0);  // the integral of the mapped curve from its start
-    for (std::size_t i = 1; i < area.size(); ++i) area[i] = area[i - 1] + 0.5 * (m.force_N[i] + m.force_N[i - 1]) * (m.x_mm[i] - m.x_mm[i - 1]);
-    auto area_to = [&](double x) {
-        const auto& X = m.x_mm;
-        const auto& F = m.force_N;
-        if (x <= X.front()) return (x - X.front()) * F.front();
-        const std::size_t i = std::upper_bound(X.begin(), X.end(), x) - X.begin();
-        if (i >= X.size()) return area.back() + F.back() * (x - X.back());
-        const double t = x - X[i - 1], dx = X[i] - X[i - 1];
-        const double slope = dx > 0 ? (F[i] - F[i - 1]) / dx : 0.0;
-        return area[i - 1] + F[i - 1] * t + 0.5 * slope * t * t;
-    };
+    const detail::PiecewiseLinearIntegral area(m.x_mm, m.force_N);  // the mapped curve's integral, for its cell means
     const std::vector<double> at_centre = interpolate(m.x_mm, m.force_N, grid);
     CurveXY out;
     out.x_mm = grid;
@@ -122,7 +112,7 @@ void measured_series_element(CurveXY& c, const std::function<double(double)>& de
             const std::size_t k = it - grid.begin();
             const double h = k == 0 ? grid[1] - grid[0] : k + 1 == grid.size() ? grid[k] - grid[k - 1] : 0.5 * (grid[k + 1] - grid[k - 1]);
             if (std::abs(m.x_mm[j] - grid[k]) > h) continue;
-            const double mean = (area_to(grid[k] + h / 2) - area_to(grid[k] - h / 2)) / h;
+            const double mean = (area.to(grid[k] + h / 2) - area.to(grid[k] - h / 2)) / h;
             // the largest squeeze within a cell decides; several squeezed points near one cell give the same mean
             const double w = squeeze[j];
             const double blended = at_centre[k] + w * (mean - at_centre[k]);
