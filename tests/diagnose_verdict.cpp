@@ -252,6 +252,34 @@ TEST_CASE("a profile move that the full simulation does not confirm is not kept 
     CHECK(c.magnitude_ci_high >= 0.2413);            // and the profile's minimum
 }
 
+// Case 4 of the benchmark's seed 21: a compliance of 0.02351 mm/N, one recording at 117 Hz with
+// 2.7 % noise. Its profile is shallow along the compliance / displacement-scale valley: chi-square
+// 289.6 at 0.0241, 287.1 at its minimum 0.0257, 293.1 at the fit's value 0.02868 (+22.0 %), threshold
+// 4.58. The minimum's full simulation fits no better than the fit's value's (294.0 against 293.3), so
+// by the minimum's rule the fit's value stands. The profile likelihood's mean
+// (Options::magnitude_mean) weighs the whole shallow stretch: 0.02561 (+9.0 %), where the full
+// simulation lies within the threshold of the fit's value's (294.5 against 293.3), so it is taken
+// (docs/DIAGNOSE.md, "The winner's magnitude"). Fails if the mean is not taken, or taken without it.
+TEST_CASE("on a flat profile the estimate is the profile likelihood's mean (benchmark seed 21, case 4)") {
+    BenchOptions o = one_case(21, 4);
+    o.magnitude_mean = true;
+    const BenchCase mean = run_bench(o).cases.at(0);
+    o.magnitude_mean = false;
+    const BenchCase fit_value = run_bench(o).cases.at(0);
+    for (const BenchCase* c : {&mean, &fit_value}) {
+        REQUIRE(c->truth == "machine_compliance");
+        CHECK(c->verdict == "machine_compliance");
+        CHECK(c->magnitude_true == doctest::Approx(0.02351).epsilon(0.001).scale(0));  // the case as the full run draws it
+        CHECK(c->magnitude_ci_low <= c->magnitude_found);
+        CHECK(c->magnitude_ci_high >= c->magnitude_found);
+    }
+    CHECK(fit_value.magnitude_found > 1.2 * fit_value.magnitude_true);                          // measured +22.0 %
+    CHECK(mean.magnitude_found == doctest::Approx(mean.magnitude_true).epsilon(0.15).scale(0));  // measured +9.0 %
+    // the mean lies inside the interval of the fit's value's profile: a weighted mean of it, not a new valley
+    CHECK(mean.magnitude_found > fit_value.magnitude_ci_low);
+    CHECK(mean.magnitude_found < fit_value.magnitude_found);
+}
+
 // Case 10 of the benchmark's seed 11: a seating of 0.636 mm, two recordings at 488 Hz. Every start of
 // the seating's fit but the peak's carries the unaugmented refit's blade contact, which had taken up
 // what the missing seating left, and the fit stalled there: chi-square 7292.8 with the contact 20 %

@@ -40,6 +40,7 @@ struct Args {
     double pre_contact_span = diagnose::AlignOptions{}.pre_contact_span;
     std::optional<double> calibrated_sd;
     bool curvature_intervals = false;
+    bool magnitude_mean = false;
     bool no_tentative_correction = false;
 };
 
@@ -240,6 +241,9 @@ void register_diagnose(CLI::App& app) {
                     "Uncertainty (1 SD, relative) of the calibrated parameters: the fits' scales and relative changes are held to them by "
                     "a Gaussian prior on their logarithms (default 0.2; 0: no prior; see docs/DIAGNOSE.md)")
         ->check(CLI::NonNegativeNumber);
+    sub->add_flag("--magnitude-mean", a->magnitude_mean,
+                  "The winner's magnitude as the mean of its profile likelihood, where the full simulation there does not contradict "
+                  "it (default: the fit's value, or the profile's minimum where the simulator contradicts the fit's value)");
     sub->add_flag("--curvature-intervals", a->curvature_intervals,
                   "The winner's interval from the curvature of chi-square alone, without simulations again along its profile "
                   "(faster; the estimate stays the similarity fit's; see docs/DIAGNOSE.md)");
@@ -264,6 +268,7 @@ void register_diagnose(CLI::App& app) {
         o.align.pre_contact_span = a->pre_contact_span;
         if (a->calibrated_sd) o.calibrated_sd = *a->calibrated_sd;
         o.profile_interval = !a->curvature_intervals;
+        o.magnitude_mean = a->magnitude_mean;
         o.tentative_correction = !a->no_tentative_correction;
         // each simulation on --threads of its own: no more side by side than the cores hold
         o.jobs = a->jobs > 0 || a->threads <= 1 ? a->jobs : std::max(1, static_cast<int>(std::thread::hardware_concurrency()) / a->threads);
@@ -366,6 +371,7 @@ void register_diagnose(CLI::App& app) {
                    "docs/DIAGNOSE.md)")
         ->check(CLI::NonNegativeNumber)
         ->capture_default_str();
+    bd->add_flag("--magnitude-mean", b->magnitude_mean, "As calibrate diagnose --magnitude-mean (to measure what it changes)");
     bd->add_option("--jobs", b->jobs, "Cases diagnosed side by side (0: one per core); the results are the same for any count")
         ->check(CLI::NonNegativeNumber)
         ->capture_default_str();

@@ -248,6 +248,7 @@ BenchResult run_bench(const BenchOptions& o) {
     opt.recentre_rounds = o.recentre_rounds;
     opt.align.pre_contact_span = o.pre_contact_span;
     opt.profile_scan_values = o.profile_scan_values;
+    opt.magnitude_mean = o.magnitude_mean;
     opt.jobs = 1;  // the cases side by side (BenchOptions::jobs), each one simulation at a time
     std::vector<Diagnosis> diagnoses(pending.size());
     detail::side_by_side(pending.size(), o.jobs, [&](std::size_t i) { diagnoses[i] = diagnose(opt, pending[i].in); });

@@ -206,6 +206,9 @@ struct ProfileInterval {
     int values = 0, scanned = 0;  // values profiled, and of them those spread over the range (Profile::scan)
     std::vector<double> best_th;  // the fit at the profile's minimum (scales relative to the candidate's centre)
     double best_chi2 = 0, hat_chi2 = 0;  // chi-square there, and at the fit's value simulated again
+    // Options::magnitude_mean: the profile likelihood's mean, and the fit there (empty: not asked)
+    double mean = 0, mean_chi2 = 0;
+    std::vector<double> mean_th;
 };
 
 /// One diagnosis, stage by stage: diagnose() below is their sequence. The stages share the
@@ -1132,7 +1135,9 @@ public:
         scan();
         std::sort(pts.begin(), pts.end(), by_value);
         add_parabola_minimum();
-        return interval();
+        interval();
+        if (dg.o.magnitude_mean) add_mean();
+        return iv;
     }
 
 private:
@@ -1357,6 +1362,32 @@ private:
             pts.push_back(value_at(pv));
             std::sort(pts.begin(), pts.end(), by_value);
         }
+    }
+
+    // The mean of the profile likelihood, L(p) = exp(-(chi-square(p) - minimum) / (2 x the Birge
+    // ratio)), over the profiled values (chi-square linear between them), and the fit there: the
+    // estimate under a flat prior on the magnitude and squared error. On a flat profile the minimum
+    // wanders with the noise from one value to another; the mean weighs them all. Where the profile
+    // is sharp it is the minimum. Beyond the outermost values (past the threshold, or the range's
+    // ends) nothing is added.
+    void add_mean() {
+        const double ref = reference(), birge = threshold() / 3.84;
+        double w_sum = 0, wp_sum = 0;
+        for (std::size_t k = 0; k + 1 < pts.size(); ++k) {
+            const int sub = 64;
+            const double dp = (pts[k + 1].p - pts[k].p) / sub;
+            for (int i = 0; i < sub; ++i) {
+                const double t = (i + 0.5) / sub;
+                const double c = pts[k].chi2 + t * (pts[k + 1].chi2 - pts[k].chi2);
+                const double w = std::exp(-(c - ref) / (2 * birge)) * dp;
+                w_sum += w, wp_sum += w * (pts[k].p + t * (pts[k + 1].p - pts[k].p));
+            }
+        }
+        iv.mean = w_sum > 0 ? wp_sum / w_sum : pts.front().p;
+        // the fit there: a profiled value's own where one lies within a thousandth of the range
+        const auto near = std::min_element(pts.begin(), pts.end(), [&](const Point& a, const Point& b) { return std::abs(a.p - iv.mean) < std::abs(b.p - iv.mean); });
+        const Point at = std::abs(near->p - iv.mean) <= 1e-3 * (sj.high - sj.low) ? *near : value_at(iv.mean);
+        iv.mean = at.p, iv.mean_chi2 = at.chi2, iv.mean_th = at.th;
     }
 
     // The interval where the profile (sorted by value) stays within the threshold of its minimum.
@@ -1693,22 +1724,49 @@ void Diagnoser::profile_winner(const std::string& winner) {
     // apart, and the fit's value stands: the profile is coarse (a few values and a parabola), the
     // fit's surrogate is dense, and on a flat profile its minimum wanders with the noise (a 22 Hz
     // seating's toe moved from +11 % to +64 % on a chi-square 0.5 lower).
+    // The full simulations at th and at the fit's value (the latter where the confirmation did not
+    // run it already), side by side: their chi-square.
+    auto full_runs_at_and_at_fit = [&](const std::vector<double>& th) {
+        double chi2_at = 0, chi2_fit = confirmed_chi2;
+        const bool fit_run_needed = confirmed_run.empty() || confirmed_th != fits[wi].th;
+        auto batch = full_run_requests(m.cand, th, centres[wi]);
+        if (fit_run_needed) append(batch, full_run_requests(m.cand, fits[wi].th, centres[wi]));
+        simulations.prefetch(batch);
+        full_run(m.cand, th, centres[wi], cand_data[wi], &chi2_at);
+        if (fit_run_needed) full_run(m.cand, fits[wi].th, centres[wi], cand_data[wi], &chi2_fit);
+        return std::pair{chi2_at, chi2_fit};
+    };
     bool moved = iv.hat_chi2 - iv.best_chi2 > iv.threshold;
-    if (moved && o.rerun) {
+    std::vector<double> moved_th = iv.best_th;
+    bool to_mean = false;
+    if (o.magnitude_mean && !iv.mean_th.empty() && iv.mean_th != fits[wi].th) {
+        // The profile likelihood's mean (Options::magnitude_mean), verified by the full simulation
+        // as the minimum is below, but it need not fit better than the fit's value: it stands
+        // where the full run there lies within the profile's threshold of the full run at the
+        // fit's value (the simulator does not contradict it).
+        double chi2_mean = 0, chi2_fit = 0;
+        if (o.rerun) std::tie(chi2_mean, chi2_fit) = full_runs_at_and_at_fit(iv.mean_th);
+        if (!o.rerun || chi2_mean - chi2_fit < iv.threshold) {
+            to_mean = moved = true;
+            moved_th = iv.mean_th;
+        }
+        D.notes.push_back(fmt::format("{}: the profile likelihood's mean {:.4g} (profiled: chi-square {:.1f}){}", D.parameters.front().name, iv.mean,
+                                      iv.mean_chi2,
+                                      !o.rerun ? "; the estimate and the corrected parameters are taken there"
+                                      : to_mean ? fmt::format("; full simulations there and at the fit's value: chi-square {:.1f} and {:.1f}, within "
+                                                              "the threshold {:.3g}, so the estimate and the corrected parameters are taken there",
+                                                              chi2_mean, chi2_fit, iv.threshold)
+                                                : fmt::format(" was not kept: its full simulation fits worse (chi-square {:.1f}) than the fit's value's "
+                                                              "({:.1f}) by more than the threshold {:.3g}",
+                                                              chi2_mean, chi2_fit, iv.threshold)));
+    }
+    if (moved && !to_mean && o.rerun) {
         // Verified by the full simulation: the profile's refit moves its scales by similarity once
         // more, and with the DEM a run there breaks its bonds in yet another order. The move
         // stands only where the full run at it fits better than the full run at the fit's value
         // (a same-packing softening moved from w = 1.000 to 1.043 and its after-NRMSE rose from
         // 0.016 to 0.042 before this check).
-        double chi2_moved = 0, chi2_fit = confirmed_chi2;
-        const bool fit_run_needed = confirmed_run.empty() || confirmed_th != fits[wi].th;
-        {  // both side by side
-            auto batch = full_run_requests(m.cand, iv.best_th, centres[wi]);
-            if (fit_run_needed) append(batch, full_run_requests(m.cand, fits[wi].th, centres[wi]));
-            simulations.prefetch(batch);
-        }
-        full_run(m.cand, iv.best_th, centres[wi], cand_data[wi], &chi2_moved);
-        if (fit_run_needed) full_run(m.cand, fits[wi].th, centres[wi], cand_data[wi], &chi2_fit);
+        const auto [chi2_moved, chi2_fit] = full_runs_at_and_at_fit(iv.best_th);
         D.notes.push_back(fmt::format("{}: full simulations at the profile's minimum and at the fit's value: chi-square {:.1f} and {:.1f}",
                                       D.parameters.front().name, chi2_moved, chi2_fit));
         if (!(chi2_moved < chi2_fit)) {
@@ -1718,7 +1776,7 @@ void Diagnoser::profile_winner(const std::string& winner) {
                                           D.parameters.front().name, iv.best_th[m.off()], chi2_moved, fits[wi].th[m.off()], chi2_fit));
         }
     }
-    if (moved) fits[wi].th = iv.best_th;
+    if (moved) fits[wi].th = moved_th;
     const std::vector<Spec> sp = m.specs();
     for (auto* ps : {&D.parameters, &D.candidates[wi].parameters}) {
         for (FittedParameter& p : *ps) {
@@ -1732,7 +1790,7 @@ void Diagnoser::profile_winner(const std::string& winner) {
         p.value = fits[wi].th[m.off()];
         p.ci_low = std::min(iv.low, p.value), p.ci_high = std::max(iv.high, p.value), p.interval = "profile";
     }
-    if (moved)
+    if (moved && !to_mean)
         D.notes.push_back(fmt::format("{}: the profile has its minimum at {:.4g} (chi-square {:.1f}), beyond the threshold below the fit's {:.4g} "
                                       "(profiled: {:.1f}); the estimate and the corrected parameters are taken there",
                                       D.parameters.front().name, fits[wi].th[m.off()], iv.best_chi2, moved_from, iv.hat_chi2));

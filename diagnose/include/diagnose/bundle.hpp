@@ -62,6 +62,7 @@ struct BenchOptions {
     /// wall time changes.
     int jobs = 0;
     int profile_scan_values = Options{}.profile_scan_values;  ///< Options::profile_scan_values (0: the profile stepped out from the fit's value only)
+    bool magnitude_mean = Options{}.magnitude_mean;  ///< Options::magnitude_mean
     /// Non-empty: each case's diagnosis written to OUT/case<N> as `calibrate diagnose --out` writes it
     /// (diagnosis.json, parameters.toml, report/), to look into a case.
     std::string out_dir;

@@ -101,6 +101,13 @@ struct Options {
     /// fit's value. With 5, on eleven seeds of the stand-in benchmark: the same count of magnitudes
     /// within 20 %, three fewer intervals that wrongly claim to determine one, about 1.3 times the time.
     int profile_scan_values = 0;
+    /// The winner's magnitude as the mean of its profile likelihood (exp(-chi-square / 2) over the
+    /// profiled values, on the Birge-scaled noise) rather than the fit's value, where the full
+    /// simulation there does not contradict it: on a flat profile the fit's value and the
+    /// profile's minimum wander with the noise, the mean does not (docs/DIAGNOSE.md, "The
+    /// winner's magnitude"). false (the default): the fit's value, or the profile's minimum where
+    /// that contradicts it.
+    bool magnitude_mean = false;
     /// Where a recording's pre-contact baseline is too short for its noise SD, and the simulation
     /// has no fine structure: the SD is taken again from the second differences of the unaugmented
     /// refit's residual where that is lower than the recording's own, which read the curve's bends
