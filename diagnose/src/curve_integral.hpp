@@ -10,7 +10,8 @@
 namespace diagnose::detail {
 
 /// ∫ f dx of the piecewise-linear curve (x, f) from x.front() to any x; beyond the curve's ends
-/// f is held at its end values. The curve must outlive the integral (it is read, not copied).
+/// f is held at its end values. The curve must hold at least one point, with x non-decreasing, and
+/// must outlive the integral (it is read, not copied).
 ///
 /// Example: the mean of a curve over the cell [0.1, 0.11] mm:
 ///   const PiecewiseLinearIntegral area(x_mm, force_N);
