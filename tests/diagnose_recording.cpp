@@ -5,6 +5,7 @@
 
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <string>
@@ -140,6 +141,9 @@ TEST_CASE("alignment: onset, baseline and noise of a synthetic ramp") {
     for (std::size_t i = 0; i < a.contact_index; ++i) pre_mean += a.force_N[i] / a.contact_index;
     // baseline removed: their mean is 0 within the baseline's 0.04 N above plus 4 SE of 0.1 / sqrt(200)
     CHECK(std::abs(pre_mean) < 0.07);
+    // every baseline sample is among those kept: the fits compare them, and no prior repeats them
+    CHECK(a.baseline_samples > 100);
+    CHECK(a.baseline_samples_not_kept == 0);
     // a quarter of the travel to the peak: back to 0.25 x ~2 mm = ~0.5 mm before the onset, to within a
     // sample (0.005 mm)
     AlignOptions quarter;
@@ -148,6 +152,13 @@ TEST_CASE("alignment: onset, baseline and noise of a synthetic ramp") {
     CHECK(q.x_mm.front() >= -0.25 * q.x_peak_mm - 1e-9);
     CHECK(q.x_mm.front() < -0.25 * q.x_peak_mm + 0.0051);
     CHECK(q.contact_index < a.contact_index);
+    // the baseline samples before the kept ones (x < ~0.5 mm: ~100 of the ~160) are what a prior
+    // on the baseline correction may still use; their median less the baseline is 0 within 4 SE of
+    // the two medians (0.1 x 1.2533 / sqrt(100) and / sqrt(160): 0.0125 and 0.0099 N)
+    CHECK(q.baseline_samples_not_kept == std::min(q.baseline_samples, q.pre_contact_samples - q.contact_index));
+    CHECK(q.baseline_samples_not_kept > 80);
+    CHECK(q.baseline_samples_not_kept < 120);
+    CHECK(std::abs(q.baseline_not_kept_N) < 4 * (0.0125 + 0.0099));
     // none: the samples from the onset on, as before this option
     AlignOptions none;
     none.pre_contact_span = 0;
@@ -155,6 +166,10 @@ TEST_CASE("alignment: onset, baseline and noise of a synthetic ramp") {
     CHECK(z.contact_index == 0);
     CHECK(z.x_mm.front() == 0.0);
     CHECK(z.x_mm.size() + a.contact_index == a.x_mm.size());
+    // from the onset on, no baseline sample is compared: the prior has them all, centred where the
+    // baseline was taken (the same samples' median)
+    CHECK(z.baseline_samples_not_kept == z.baseline_samples);
+    CHECK(z.baseline_not_kept_N == 0.0);
     AlignOptions bad;
     bad.pre_contact_span = -1;
     CHECK_THROWS_WITH_AS(bad.validate(), doctest::Contains("'pre_contact_span' must be >= 0"), RecordingError);

@@ -260,6 +260,8 @@ TEST_CASE("a profile move that the full simulation does not confirm is not kept 
 // (Options::magnitude_mean) weighs the whole shallow stretch: 0.02561 (+9.0 %), where the full
 // simulation lies within the threshold of the fit's value's (294.5 against 293.3), so it is taken
 // (docs/DIAGNOSE.md, "The winner's magnitude"). Fails if the mean is not taken, or taken without it.
+// Those figures predate the baseline counted once; with it (2026-12-24) the fit's value is 0.02855
+// (+21.5 %), the mean 0.02563 (+9.0 %), full simulations 292.4 there against 291.6, threshold 4.55.
 TEST_CASE("on a flat profile the estimate is the profile likelihood's mean (benchmark seed 21, case 4)") {
     BenchOptions o = one_case(21, 4);
     o.magnitude_mean = true;
@@ -273,7 +275,7 @@ TEST_CASE("on a flat profile the estimate is the profile likelihood's mean (benc
         CHECK(c->magnitude_ci_low <= c->magnitude_found);
         CHECK(c->magnitude_ci_high >= c->magnitude_found);
     }
-    CHECK(fit_value.magnitude_found > 1.2 * fit_value.magnitude_true);                          // measured +22.0 %
+    CHECK(fit_value.magnitude_found > 1.2 * fit_value.magnitude_true);                          // measured +21.5 % (+22.0 % before)
     CHECK(mean.magnitude_found == doctest::Approx(mean.magnitude_true).epsilon(0.15).scale(0));  // measured +9.0 %
     // the mean lies inside the interval of the fit's value's profile: a weighted mean of it, not a new valley
     CHECK(mean.magnitude_found > fit_value.magnitude_ci_low);
@@ -433,27 +435,6 @@ TEST_CASE("the calibrated parameters' prior holds a compliance from a shorter, s
     CHECK(with_prior.magnitude_found < 1.3 * with_prior.magnitude_true);  // measured +23.1 %
 }
 
-// Case 5 of the benchmark's seed 32 (a fresh seed): a compliance of 0.0181 mm/N, one recording at
-// 38 Hz with 3 % noise. The fit slid along the compliance / displacement-scale valley to scale 0.6 and
-// a compliance of 0.0402 (+122 %) at chi-square 41, ΔBIC −95 and 50 ahead, but its full simulation
-// fits worse than the simulation as given (NRMSE 0.226 against 0.103). The rule that the winner's
-// full simulation must fit better than the as-given one (docs/DIAGNOSE.md, verdict rules) leaves it
-// unnamed, and the after curves are the unaugmented refit's, which do fit better. Named without it.
-// The default fits no longer reach that state (re-centred at their own scales whatever their
-// chi-square, and held by the calibrated parameters' prior, this case is named at +36 %), so the
-// rule is checked on the fits by similarity alone, without the prior: the safeguard stays tested.
-TEST_CASE("a winner whose full simulation fits worse than the simulation as given is not named (benchmark seed 32, case 5)") {
-    const BenchCase c = run_bench(similarity_only(32, 5)).cases.at(0);
-    REQUIRE(c.truth == "machine_compliance");
-    // the case as the seed's full run draws it (bench log of commit 53bf1d8: 0.01809; 0.1 % allows
-    // its printed digits)
-    CHECK(c.magnitude_true == doctest::Approx(0.01809).epsilon(0.001).scale(0));
-    CHECK((c.verdict == "none" || c.verdict == "unexplained"));  // measured: none (the unaugmented refit leaves no window)
-    // the as-given NRMSE of that run, printed 0.1030 (0.2 % allows its digits): the same case
-    CHECK(c.nrmse_before == doctest::Approx(0.1030).epsilon(0.002).scale(0));
-    CHECK(c.nrmse_after < c.nrmse_before);  // the after curves shown fit better than before
-}
-
 // Case 1 of the benchmark's seed 42: a compliance of 0.0148 mm/N, one recording at 27 Hz with 2.8 %
 // noise. The compliance's snap-back drops within one 0.01 mm output cell, and one recorded sample lies
 // on the drop (13.1 N at 2.955 mm). The fit's similarity put the drop there; the full simulation at
@@ -527,10 +508,14 @@ TEST_CASE("candidates not told apart: the after curves are a tentative correctio
 // verdict rules), the compliance's χ² is 4630.5 and the unaugmented refit's 4618.4 (ΔBIC +20.5): not
 // named. (Measured with the stand-in's output anti-aliased; with it point-sampled: 0.0016 mm/N, ΔBIC
 // -94.3 in the fits and +11.5 refitted in full.)
+// Fitted from the detected onset on, as when this was found: with the pre-contact samples and the
+// baseline counted once (the defaults since 2026-12-24) the compliance does not win even without
+// the check, and the check would go untested.
 TEST_CASE("a winner that only takes up the linear sensitivities' error is not named (benchmark seed 61, case 33)") {
     BenchOptions o;
     o.seed = 61;
     o.only_case = 33;
+    o.pre_contact_span = 0;
     SUBCASE("with the check") {
         const BenchCase c = run_bench(o).cases.at(0);
         REQUIRE(c.truth == "none");
@@ -567,6 +552,51 @@ static Inputs stand_in(const BundleParams& truth, double speed, const std::strin
     std::string csv = synthetic_recording_csv(truth, speed, 1.0, 100, 0.5, 0.3, 9, "test");
     in.recordings.push_back(parse_recording(extra_header + csv, "rec.csv"));
     return in;
+}
+
+// The rule that a winner's full simulation must fit better than the simulation as given
+// (docs/DIAGNOSE.md, Verdict rules). Found on the benchmark's seed 32, case 5 (a compliance of
+// 0.0181 mm/N at 38 Hz): a fit by similarity slid to displacement scale 0.6, ΔBIC −95, and its full
+// run fitted worse than the simulation as given (NRMSE 0.226 against 0.103). The defaults, and
+// since the baseline is counted once the fits by similarity too, no longer reach that state there,
+// so the rule is tested on a simulator whose similarity fails by construction: any run away from
+// the calibrated scales returns half the force. The fits (the centre's curve moved by similarity,
+// no re-centring, no refit in full) name the compliance; only the after-run at the fit's scales
+// sees the failure.
+TEST_CASE("a winner whose full simulation fits worse than the simulation as given is not named") {
+    BundleParams truth;
+    truth.compliance_mm_per_N = 0.025;
+    Options o;
+    o.starts = 2;
+    o.max_evaluations = 600;
+    o.candidates = {"machine_compliance"};
+    o.recentre_rounds = 0;
+    o.refit_in_full = false;
+    o.profile_interval = false;  // its runs at the profiled scales would see the failure too
+    Inputs honest = stand_in(truth, 240);
+    const Diagnosis named = diagnose::diagnose(o, honest);
+    REQUIRE(named.verdict == "machine_compliance");  // the control: the same fits, a simulator that holds its similarity
+    // the fit moves the scales, so that the after-run is away from (1, 1) (measured 0.9-1.1)
+    const auto& ps = named.parameters;
+    REQUIRE(ps.size() >= 3);
+    REQUIRE((std::abs(ps[1].value - 1) > 1e-6 || std::abs(ps[2].value - 1) > 1e-6));
+
+    Inputs broken = honest;
+    broken.simulator.run = [run = honest.simulator.run](double v, double a, double b, const Physics& physics) {
+        dem::Curve c = run(v, a, b, physics);
+        if (std::abs(a - 1) > 1e-9 || std::abs(b - 1) > 1e-9)
+            for (auto& f : c.force_N) f *= 0.5;
+        return c;
+    };
+    const Diagnosis d = diagnose::diagnose(o, broken);
+    CHECK(d.verdict != "machine_compliance");
+    CHECK((d.verdict == "none" || d.verdict == "unexplained"));
+    CHECK(d.evidence.find("its full simulation fits worse than the simulation as given") != std::string::npos);
+    // the fits are the control's: only the full run differed
+    REQUIRE(d.candidates.size() == 1);
+    CHECK(d.candidates[0].delta_bic == doctest::Approx(named.candidates[0].delta_bic).epsilon(1e-9));
+    // the after curves shown are not the failed winner's: they fit better than before
+    CHECK(d.recordings[0].nrmse_after < d.recordings[0].nrmse_before);
 }
 
 TEST_CASE("a clean recording of the model itself: verdict none, NRMSE at the noise level") {
@@ -857,7 +887,8 @@ TEST_CASE("simulations side by side: the same diagnosis for any number of jobs, 
     o.jobs = 3;
     const Diagnosis three = diagnose::diagnose(o, in);
     REQUIRE(one.verdict == "bond_softening");  // so that the profile of an engine candidate ran
-    CHECK(comparable(one) == comparable(three));
+    // as text: an interval the curvature cannot give is NaN (null in the file), and NaN != NaN
+    CHECK(comparable(one).dump() == comparable(three).dump());
     CHECK(one.simulations_at_once == 1);
     CHECK(three.simulations_at_once > 1);
     // each request once; with 3 jobs the profile's values ahead may add runs that were not needed

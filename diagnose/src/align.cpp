@@ -147,6 +147,9 @@ AlignedRecording align_recording(const Recording& r, const AlignOptions& o) {
     std::size_t i0 = io;
     while (i0 > 0 && x[i0 - 1] >= x[io] - keep_mm) --i0;
     a.contact_index = io - i0;
+    a.baseline_samples_not_kept = std::min(a.baseline_samples, i0);
+    if (a.baseline_samples_not_kept > 0)
+        a.baseline_not_kept_N = median(std::vector<double>(f.begin(), f.begin() + a.baseline_samples_not_kept)) - baseline;
     for (std::size_t i = i0; i < n; ++i) {
         a.x_mm.push_back(x[i] - a.onset_mm);
         a.force_N.push_back(f[i] - baseline);

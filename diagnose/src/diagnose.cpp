@@ -175,10 +175,15 @@ void check_scales(const AlignedRecording& a, const dem::Curve& sim, const Option
 
 namespace {
 
-// A recording's weight (efficiency / sigma^2) and the SE of its baseline (the median of its
-// pre-contact samples: 1.2533 sigma / sqrt(n x efficiency)) from its noise.
+// A recording's weight (efficiency / sigma^2) and its baseline correction's prior from its noise:
+// the median of the baseline samples the fits do not compare, SE 1.2533 sigma / sqrt(n x
+// efficiency). Where the fits compare them all (the pre-contact samples kept, AlignOptions::
+// pre_contact_span) no prior: those samples hold the baseline in the chi-square already, and their
+// median again as a prior would count them twice.
 void set_noise_weights(Data& d, const AlignedRecording& a) {
-    d.baseline_se_N = 1.2533 * a.noise.sigma_N / std::sqrt(std::max<double>(1, static_cast<double>(a.baseline_samples) * d.eff));
+    const auto n_out = static_cast<double>(a.baseline_samples_not_kept);
+    d.baseline_prior_N = a.baseline_not_kept_N;
+    d.baseline_se_N = n_out > 0 ? 1.2533 * a.noise.sigma_N / std::sqrt(std::max(1.0, n_out * d.eff)) : std::numeric_limits<double>::infinity();
     d.w = d.eff / (a.noise.sigma_N * a.noise.sigma_N);
 }
 

@@ -44,10 +44,11 @@ double wchi2(const Model& m, const std::vector<Data>& ds, const std::vector<std:
             const double noise_var = 1.0 / d.w;
             for (std::size_t i = 0; i < p.size(); ++i) s += (d.y[i] - p[i]) * (d.y[i] - p[i]) / (noise_var + d.vm[i]);
         }
-        // the baseline correction against what the pre-contact samples know of the baseline: their
-        // median is uncertain by ~1.25 sigma / sqrt(n) (a Gaussian prior, so a correction the data do
-        // not ask for costs chi-square, and a constant offset is not free to mimic friction)
-        const double b = th[2 + m.R + r] / ds[r].baseline_se_N;
+        // the baseline correction against what the baseline samples outside the compared ones know
+        // of it: their median is uncertain by ~1.25 sigma / sqrt(n) (a Gaussian prior, so a
+        // correction the data do not ask for costs chi-square, and a constant offset is not free to
+        // mimic friction). The pre-contact samples compared hold it as well, and are not counted twice.
+        const double b = (th[2 + m.R + r] - ds[r].baseline_prior_N) / ds[r].baseline_se_N;
         s += b * b;
     }
     return s;

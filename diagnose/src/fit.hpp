@@ -32,7 +32,10 @@ struct Data {
     double eff = 1;
     std::vector<std::vector<double>> dF;  // per sensitivity: F(parameter x 1.1) - F on sim.x_mm
     double level_N = 0, x_at_level = 0;   // the recording crosses level_N (30 % of its peak) on its rise at x_at_level
-    double baseline_se_N = 1;             // standard error of the recording's baseline (median of its pre-contact samples)
+    // the baseline correction's prior: what the baseline samples the fits do not compare say of it
+    // (their median less the baseline removed, and its standard error; infinite where the fits
+    // compare every baseline sample themselves, which then hold it alone)
+    double baseline_prior_N = 0, baseline_se_N = 1;
     std::vector<double> vm;               // N^2 per compared sample: the model's specimen-to-specimen variance (empty: none)
     // the calibrated parameters sim was simulated at, relative to those given: the scales (a, b) and
     // the further parameters' relative changes (empty: none); the fit's are relative to them

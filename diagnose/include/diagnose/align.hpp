@@ -52,6 +52,11 @@ struct AlignedRecording {
     double onset_mm = 0;           ///< in the recording's own displacement
     double baseline_N = 0;
     std::size_t baseline_samples = 0;  ///< how many samples the baseline's median was taken over
+    /// Of those, the ones before the pre-contact samples kept in x_mm (all of them where
+    /// AlignOptions::pre_contact_span is 0), and their median less baseline_N: what the baseline
+    /// tells a fit beyond the samples it compares itself (which hold the others already).
+    std::size_t baseline_samples_not_kept = 0;
+    double baseline_not_kept_N = 0;
     std::size_t pre_contact_samples = 0;  ///< samples of the recording before the onset
     std::size_t contact_index = 0;        ///< the first of x_mm at the onset (those before it are pre-contact samples kept)
     double speed_mm_min = 0;
