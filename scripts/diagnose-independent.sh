@@ -38,5 +38,5 @@ $G curve="$D/base/curve.csv" effect=drift:1.5 noise=2 hz=100 base=0 pre=0.4 seed
 for r in c1.tsv c2.csv c3.csv c4.tsv c5.csv c6.csv n1.csv n2.tsv s1.csv w1.csv o1.csv; do
   # the Zwick exports carry no speed: it is declared here, for all alike
   "$C" diagnose --config examples/rice_straw/quick.toml --params tests/data/quick_params.toml --recording "$D/$r" \
-      --speed 240 "$@" --out "$D/diag_${r%.*}" | grep '^verdict' | sed "s|^|${r%.*}: |"
+      --speed 240 "$@" --out "$D/diag_${r%.*}" | grep -E '^verdict|^  [A-Za-z_]+ = ' | sed "s|^|${r%.*}: |"
 done

@@ -1,13 +1,17 @@
 #!/usr/bin/env bash
 # Diagnoses of recordings made from other specimens (other packings) than the simulated one: the
 # quick.toml model with the parameter set tests/data/quick_params.toml, one concealed effect each,
-# diagnosed without and with the specimen scatter term (--specimens 4). The figures are in
-# docs/DIAGNOSE.md ("Recordings of other specimens"). About 6 minutes on 2 cores.
-#   scripts/diagnose-other-specimens.sh [BUILD_DIR] [OUT_DIR]
+# diagnosed with the defaults (with the DEM: the specimen scatter of 4 other packings, the
+# calibrated parameters' prior and the full simulation after the fit), and without the specimen
+# scatter (--specimens 0) for comparison. The figures are in docs/DIAGNOSE.md ("Recordings of other
+# specimens"). About 5 minutes on 2 cores; pass diagnose options after the directories to diagnose
+# both columns with them (e.g. --no-rerun: without the full simulations).
+#   scripts/diagnose-other-specimens.sh [BUILD_DIR] [OUT_DIR] [DIAGNOSE_OPTION ...]
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 C=${1:-$root/build}/calibrate/calibrate
 D=${2:-$root/out/other-specimens}
+shift $(( $# < 2 ? $# : 2 ))
 mkdir -p "$D"
 cd "$root"
 . scripts/quick-model.sh
@@ -23,8 +27,9 @@ rec --curve "$D/s21/curve.csv" --effect seating_offset=0.5,2 --noise-percent 2 -
 rec --curve "$D/s22_softening/curve.csv" --noise-percent 1.5 --hz 200 --baseline-N -0.4 --seed 10 --out "$D/softening.csv"
 rec --curve "$D/s23_weibull/curve.csv" --noise-percent 2 --hz 150 --seed 11 --out "$D/weibull.csv"
 for r in null compliance friction seating softening weibull; do
-  for n in 0 4; do
+  for column in defaults specimens0; do
+    extra=(); [ "$column" = specimens0 ] && extra=(--specimens 0)
     "$C" diagnose --config examples/rice_straw/quick.toml --params tests/data/quick_params.toml --recording "$D/$r.csv" \
-        --specimens $n --no-rerun --out "$D/diag_${r}_$n" | grep '^verdict' | sed "s|^|$r, --specimens $n: |"
+        "${extra[@]}" "$@" --out "$D/diag_${r}_$column" | grep -E '^verdict|^  [A-Za-z_]+ = ' | sed "s|^|$r, $column: |"
   done
 done

@@ -23,5 +23,5 @@ rec --curve "$D/m5/curve.csv" --noise-percent 1.5 --hz 100 --baseline-N 0.3 --se
 rec --curve "$D/base/curve.csv" --effect seating_offset=0.3,1.5 --noise-percent 2.5 --hz 80 --baseline-N 0.4 --seed 41 --out "$D/seating.csv"
 for r in softening_0.6 softening_1.4 weibull_3 weibull_5 seating; do
   "$C" diagnose --config examples/rice_straw/quick.toml --params tests/data/quick_params.toml --recording "$D/$r.csv" \
-      --out "$D/diag_$r" | grep '^verdict' | sed "s|^|$r: |"
+      --out "$D/diag_$r" | grep -E '^verdict|^  [A-Za-z_]+ = ' | sed "s|^|$r: |"
 done

@@ -1826,18 +1826,10 @@ void Diagnoser::profile_winner(const std::string& winner) {
     // how well the recordings determine the magnitude, relative to the estimate
     const FittedParameter& mag = D.parameters.front();
     const double rel_low = mag.value != 0 ? 100 * (mag.ci_low / mag.value - 1) : 0.0, rel_high = mag.value != 0 ? 100 * (mag.ci_high / mag.value - 1) : 0.0;
-    const std::string bound = parameter_at_range_end(D.parameters);
-    D.notes.push_back(fmt::format("{}: 95 % interval [{:.4g}, {:.4g}] ({:+.0f} %/{:+.0f} % of the estimate{}) from the profile likelihood{}, the "
+    D.notes.push_back(fmt::format("{}: 95 % interval [{:.4g}, {:.4g}] ({:+.0f} %/{:+.0f} % of the estimate: {}) from the profile likelihood{}, the "
                                   "rest refitted at each of {} values{} ({} simulated again; chi-square rise {:.3g}: 3.84 x the reduced chi-square "
                                   "{:.3g}); from the curvature alone it was [{:.4g}, {:.4g}]",
-                                  mag.name, mag.ci_low, mag.ci_high, rel_low, rel_high,
-                                  interval_at_range_end(mag.ci_low, mag.ci_high, mag.range_low, mag.range_high)
-                                      ? ": it reaches an end of the parameter's range, so the recordings do not determine it"
-                                  : !bound.empty()
-                                      ? fmt::format(": {} sits at an end of its range, which holds the fit, so the recordings do not determine it", bound)
-                                  : interval_determines(mag.value, mag.ci_low, mag.ci_high, 0.2, mag.range_low, mag.range_high)
-                                      ? ": the recordings determine it to 20 %"
-                                      : ": the recordings do not determine it to 20 %",
+                                  mag.name, mag.ci_low, mag.ci_high, rel_low, rel_high, determination(D.parameters),
                                   n_specimens > 0 ? " widened by the other specimens' refits" : "", iv.values,
                                   iv.scanned > 0 ? fmt::format(", {} of them spread over its range", iv.scanned) : "", iv.evaluations, iv.threshold, iv.threshold / 3.84, iv.curvature_low, iv.curvature_high));
 }
@@ -1989,6 +1981,17 @@ std::string parameter_at_range_end(const std::vector<FittedParameter>& ps) {
 bool interval_determines(double value, double low, double high, double fraction, double range_low, double range_high) {
     return value > 0 && low >= value / (1 + fraction) && high <= value / (1 - fraction) &&
            !interval_at_range_end(low, high, range_low, range_high);
+}
+
+std::string determination(const std::vector<FittedParameter>& ps, double fraction) {
+    if (ps.empty()) return {};
+    const FittedParameter& m = ps.front();
+    if (interval_at_range_end(m.ci_low, m.ci_high, m.range_low, m.range_high))
+        return "it reaches an end of the parameter's range, so the recordings do not determine it";
+    if (const std::string bound = parameter_at_range_end(ps); !bound.empty())
+        return fmt::format("{} sits at an end of its range, which holds the fit, so the recordings do not determine it", bound);
+    return fmt::format("the recordings {} it to {:.0f} %", interval_determines(m.value, m.ci_low, m.ci_high, fraction, m.range_low, m.range_high) ? "determine" : "do not determine",
+                       100 * fraction);
 }
 
 Diagnosis diagnose(const Options& o, const Inputs& in) {

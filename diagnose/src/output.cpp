@@ -43,6 +43,23 @@ std::string not_told_apart(const std::vector<std::string>& names) {
     return s + ")";
 }
 
+// The named winner's own parameters under the verdict, the magnitude first with how well the
+// recordings determine it, e.g. "  compliance_mm_per_N = 0.02988 mm/N, 95 % interval [0.005192,
+// 0.05] (profile+specimens): it reaches an end of the parameter's range, so the recordings do not
+// determine it"; nothing for `none` or `unexplained`. The scales and the further calibrated
+// parameters follow a candidate's own in Diagnosis::parameters.
+std::string winner_parameter_lines(const Diagnosis& d) {
+    if (d.verdict == "none" || d.verdict == "unexplained" || d.parameters.empty()) return {};
+    std::string s;
+    for (std::size_t k = 0; k < d.parameters.size(); ++k) {
+        const FittedParameter& p = d.parameters[k];
+        if (p.name.rfind("scale_", 0) == 0) break;
+        s += fmt::format("  {} = {:.4g} {}, 95 % interval [{:.4g}, {:.4g}] ({}){}\n", p.name, p.value, p.unit, p.ci_low, p.ci_high, p.interval,
+                         k == 0 ? ": " + determination(d.parameters) : std::string());
+    }
+    return s;
+}
+
 std::string esc(const std::string& s) {
     std::string o;
     for (char c : s) o += c == '<' ? std::string("&lt;") : c == '>' ? std::string("&gt;") : c == '&' ? std::string("&amp;") : std::string(1, c);
@@ -114,7 +131,7 @@ std::string Diagnosis::report() const {
         s += fmt::format("{:<24} {:>8.1f}  {:>10.4f}  {:>7.4f}  {:>6}        {:>6.2f}    {}{}\n", c.name, c.delta_bic, c.nrmse_before, c.nrmse_after,
                          c.remaining_windows, c.signature_score, ps, c.note.empty() ? "" : "(" + c.note + ")");
     }
-    s += fmt::format("\nverdict: missing physics = {}{}\n  {}\n", verdict, not_told_apart(indistinguishable), evidence);
+    s += fmt::format("\nverdict: missing physics = {}{}\n{}  {}\n", verdict, not_told_apart(indistinguishable), winner_parameter_lines(*this), evidence);
     if (!tentative_correction.empty())
         s += fmt::format("after curves and corrected parameters: a tentative correction with {} (not a verdict)\n", tentative_correction);
     for (const auto& n : notes) s += "note: " + n + "\n";
@@ -171,13 +188,15 @@ void Diagnosis::write(const fs::path& dir) const {
     std::string mism;
     for (const auto& r : recordings)
         for (const auto& w : r.windows) mism += "<li>" + esc(r.aligned.source + ": " + w.describe()) + "</li>\n";
+    const std::string winner_lines = winner_parameter_lines(*this);
     const std::string html = fmt::format(
         "<!doctype html><html><head><meta charset='utf-8'><title>demcal diagnosis</title><style>body{{font-family:sans-serif;max-width:1000px;margin:auto}}"
         "td,th{{border:1px solid #ccc;padding:3px 6px}}table{{border-collapse:collapse}}</style></head><body>\n<h1>Diagnosis: missing physics = {}</h1>\n"
-        "<p>{}</p>\n{}<h2>Located mismatch (against the as-given simulation)</h2><ul>{}</ul>\n{}"
+        "{}<p>{}</p>\n{}<h2>Located mismatch (against the as-given simulation)</h2><ul>{}</ul>\n{}"
         "<h2>Candidates</h2><table><tr><th>candidate</th><th>ΔBIC</th><th>NRMSE before</th><th>NRMSE after</th><th>windows left</th><th>signature "
         "score</th><th>parameters (95 % CI)</th></tr>\n{}</table>\n<h2>Figures</h2>{}\n<pre>{}</pre></body></html>\n",
-        esc(verdict + not_told_apart(indistinguishable)), esc(evidence),
+        esc(verdict + not_told_apart(indistinguishable)),
+        winner_lines.empty() ? std::string() : "<pre>" + esc(winner_lines) + "</pre>\n", esc(evidence),
         tentative_correction.empty() ? std::string()
                                      : "<p><b>Tentative correction</b> (not a verdict): the after curves and parameters.toml are " +
                                            esc(tentative_correction) + "'s fit; the recordings do not tell it apart from the others named above.</p>\n",

@@ -189,6 +189,13 @@ bool interval_at_range_end(double low, double high, double range_low, double ran
 ///     parameter_at_range_end({{"toe_mm", "mm", 0.38, 0.23, 0.52, "profile", 0, 3},
 ///                             {"toe_force_N", "N", 10.32, 10.29, 10.36, "curvature", 0.05, 10.32}})  // "toe_force_N"
 std::string parameter_at_range_end(const std::vector<FittedParameter>& ps);
+/// How well the recordings determine a fit's magnitude (ps.front()) to `fraction`, as a phrase for
+/// the notes and the report, by the rules of interval_at_range_end, parameter_at_range_end and
+/// interval_determines, in that order; empty where ps is.
+///
+///     determination({{"compliance_mm_per_N", "mm/N", 0.030, 0.026, 0.036, "profile", 0, 0.05}})
+///         // "the recordings determine it to 20 %"
+std::string determination(const std::vector<FittedParameter>& ps, double fraction = 0.2);
 
 struct CandidateResult {
     std::string name;

@@ -1,0 +1,102 @@
+// diagnose/diagnose.hpp, the output side: Diagnosis::report() and write() on hand-made diagnoses
+// (no fit), and determination(), the phrase both give for how well the recordings determine the
+// winner's magnitude. Quick; runs under the sanitizers too.
+#include "diagnose/diagnose.hpp"
+
+#include <doctest/doctest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+using namespace diagnose;
+namespace fs = std::filesystem;
+
+namespace {
+// The verdict of the other packing's compliance recording (scripts/diagnose-other-specimens.sh,
+// 2026-12-24, values as diagnosis.json gives them, rounded): a magnitude whose interval reaches
+// the compliance range's upper end (0.05 mm/N).
+Diagnosis named_compliance() {
+    Diagnosis d;
+    d.verdict = "machine_compliance";
+    d.evidence = "decisive: best machine_compliance: ΔBIC -61.1";
+    d.parameters = {{"compliance_mm_per_N", "mm/N", 0.02988, 0.005192, 0.05, "profile+specimens", 0.0, 0.05},
+                    {"scale_force", "-", 0.99, 0.98, 1.0, "curvature", 0.6, 1.6},
+                    {"relative_change:bonds.radius_mm", "-", 0.01, 0.0, 0.02, "curvature", -0.3, 0.3}};
+    return d;
+}
+std::string slurp(const fs::path& f) {
+    std::ifstream i(f);
+    std::stringstream s;
+    s << i.rdbuf();
+    return s.str();
+}
+}  // namespace
+
+TEST_CASE("determination: the doc comment's example, then each rule in its order") {
+    const FittedParameter inside{"compliance_mm_per_N", "mm/N", 0.030, 0.026, 0.036, "profile", 0, 0.05};
+    CHECK(determination({inside}) == "the recordings determine it to 20 %");
+    CHECK(determination({}).empty());
+    // wider than [estimate / 1.2, estimate / 0.8] = [0.025, 0.0375]
+    FittedParameter wide = inside;
+    wide.ci_high = 0.040;
+    CHECK(determination({wide}) == "the recordings do not determine it to 20 %");
+    CHECK(determination({wide}, 0.4) == "the recordings determine it to 40 %");
+    // another parameter on its bound (benchmark seed 1, case 7: the toe force at a quarter of the peak)
+    const FittedParameter toe{"toe_mm", "mm", 0.3823, 0.36, 0.40, "profile", 0.0, 3.0};
+    const FittedParameter toe_force{"toe_force_N", "N", 10.32, 10.29, 10.36, "curvature", 0.05, 10.32};
+    CHECK(determination({toe, toe_force}) == "toe_force_N sits at an end of its range, which holds the fit, so the recordings do not determine it");
+    // the magnitude's own interval at its range's end comes first, even with another on its bound
+    FittedParameter at_end = inside;
+    at_end.ci_high = 0.05;
+    CHECK(determination({at_end, toe_force}) == "it reaches an end of the parameter's range, so the recordings do not determine it");
+}
+
+TEST_CASE("report: a named winner's own parameters under the verdict, the magnitude with how well it is determined") {
+    const std::string r = named_compliance().report();
+    CHECK(r.find("verdict: missing physics = machine_compliance\n"
+                 "  compliance_mm_per_N = 0.02988 mm/N, 95 % interval [0.005192, 0.05] (profile+specimens): it reaches an end of the "
+                 "parameter's range, so the recordings do not determine it\n"
+                 "  decisive: best machine_compliance") != std::string::npos);
+    // the calibrated parameters are in the notes and diagnosis.json, not under the verdict
+    CHECK(r.find("scale_force =") == std::string::npos);
+    CHECK(r.find("relative_change:bonds.radius_mm =") == std::string::npos);
+
+    // a seating's two parameters: the toe with its determination, the toe force without
+    Diagnosis s;
+    s.verdict = "seating_offset";
+    s.parameters = {{"toe_mm", "mm", 0.5, 0.45, 0.55, "profile", 0.0, 3.0},
+                    {"toe_force_N", "N", 2.1, 1.8, 2.4, "curvature", 0.05, 10.0},
+                    {"scale_force", "-", 1.0, 0.99, 1.01, "curvature", 0.6, 1.6}};
+    const std::string rs = s.report();
+    CHECK(rs.find("  toe_mm = 0.5 mm, 95 % interval [0.45, 0.55] (profile): the recordings determine it to 20 %\n"
+                  "  toe_force_N = 2.1 N, 95 % interval [1.8, 2.4] (curvature)\n") != std::string::npos);
+}
+
+TEST_CASE("report: no parameter lines where nothing is named") {
+    for (const char* verdict : {"none", "unexplained"}) {
+        Diagnosis d = named_compliance();  // parameters left in: the verdict alone decides
+        d.verdict = verdict;
+        const std::string r = d.report();
+        CHECK(r.find(std::string("verdict: missing physics = ") + verdict + "\n  decisive") != std::string::npos);
+        CHECK(r.find("compliance_mm_per_N =") == std::string::npos);
+    }
+}
+
+TEST_CASE("write: the HTML report shows the winner's parameter lines under its heading") {
+    const fs::path dir = fs::temp_directory_path() / "demcal_test_diagnose_report";
+    fs::remove_all(dir);
+    named_compliance().write(dir);
+    const std::string html = slurp(dir / "report" / "index.html");
+    const std::size_t heading = html.find("<h1>Diagnosis: missing physics = machine_compliance</h1>");
+    const std::size_t lines = html.find("<pre>  compliance_mm_per_N = 0.02988 mm/N");
+    REQUIRE(heading != std::string::npos);
+    REQUIRE(lines != std::string::npos);
+    CHECK(lines > heading);
+    CHECK(lines < html.find("<h2>Located mismatch"));
+    CHECK(fs::exists(dir / "diagnosis.json"));
+    CHECK_FALSE(fs::exists(dir / "diagnosis.json.tmp"));  // written atomically
+    fs::remove_all(dir);
+}
