@@ -7,6 +7,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -98,5 +99,42 @@ TEST_CASE("write: the HTML report shows the winner's parameter lines under its h
     CHECK(lines < html.find("<h2>Located mismatch"));
     CHECK(fs::exists(dir / "diagnosis.json"));
     CHECK_FALSE(fs::exists(dir / "diagnosis.json.tmp"));  // written atomically
+    fs::remove_all(dir);
+}
+
+TEST_CASE("interval_text: the doc comment's examples; a NaN bound is said, not printed") {
+    CHECK(interval_text(0.01806, 0.02337) == "[0.01806, 0.02337]");
+    CHECK(interval_text(0.01806, 0.02337, 3) == "[0.0181, 0.0234]");
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    CHECK(interval_text(nan, nan, 3) == "[none: the chi-square is not curved upward there]");
+    CHECK(interval_text(0.5, nan) == "[none: the chi-square is not curved upward there]");
+}
+
+// A scale whose curvature gives no variance (fit.cpp: a diagonal of the Hessian's pseudo-inverse
+// that is not positive gives NaN bounds): the printout, the HTML report and diagnosis.json say so.
+TEST_CASE("report and write: a parameter with no curvature interval") {
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    Diagnosis d = named_compliance();
+    d.parameters[1].ci_low = d.parameters[1].ci_high = nan;
+    CandidateResult c;
+    c.name = "machine_compliance";
+    c.parameters = d.parameters;
+    c.parameters[0].ci_low = c.parameters[0].ci_high = nan;  // the candidate table prints its own parameters
+    d.candidates = {c};
+    const std::string r = d.report();
+    CHECK(r.find("nan") == std::string::npos);
+    CHECK(r.find("compliance_mm_per_N = 0.02988 [none: the chi-square is not curved upward there] mm/N") != std::string::npos);
+
+    const fs::path dir = fs::temp_directory_path() / "demcal_test_diagnose_report_nan";
+    fs::remove_all(dir);
+    d.write(dir);
+    const std::string html = slurp(dir / "report" / "index.html");
+    CHECK(html.find("nan") == std::string::npos);
+    const auto j = nlohmann::json::parse(slurp(dir / "diagnosis.json"));
+    const auto& scale = j.at("verdict").at("parameters").at(1);
+    REQUIRE(scale.at("name") == "scale_force");
+    CHECK(scale.at("ci95").at(0).is_null());
+    CHECK(scale.at("ci95_method") == "none: the chi-square is not curved upward there");
+    CHECK(j.at("verdict").at("parameters").at(0).at("ci95_method") == "profile+specimens");  // the others as they were
     fs::remove_all(dir);
 }

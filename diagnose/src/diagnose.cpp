@@ -1828,10 +1828,10 @@ void Diagnoser::profile_winner(const std::string& winner) {
     const double rel_low = mag.value != 0 ? 100 * (mag.ci_low / mag.value - 1) : 0.0, rel_high = mag.value != 0 ? 100 * (mag.ci_high / mag.value - 1) : 0.0;
     D.notes.push_back(fmt::format("{}: 95 % interval [{:.4g}, {:.4g}] ({:+.0f} %/{:+.0f} % of the estimate: {}) from the profile likelihood{}, the "
                                   "rest refitted at each of {} values{} ({} simulated again; chi-square rise {:.3g}: 3.84 x the reduced chi-square "
-                                  "{:.3g}); from the curvature alone it was [{:.4g}, {:.4g}]",
+                                  "{:.3g}); from the curvature alone it was {}",
                                   mag.name, mag.ci_low, mag.ci_high, rel_low, rel_high, determination(D.parameters),
                                   n_specimens > 0 ? " widened by the other specimens' refits" : "", iv.values,
-                                  iv.scanned > 0 ? fmt::format(", {} of them spread over its range", iv.scanned) : "", iv.evaluations, iv.threshold, iv.threshold / 3.84, iv.curvature_low, iv.curvature_high));
+                                  iv.scanned > 0 ? fmt::format(", {} of them spread over its range", iv.scanned) : "", iv.evaluations, iv.threshold, iv.threshold / 3.84, interval_text(iv.curvature_low, iv.curvature_high)));
 }
 
 void Diagnoser::after_curves(const std::string& winner) {
@@ -1881,7 +1881,7 @@ void Diagnoser::after_curves(const std::string& winner) {
         D.corrected_parameters = in.simulator.corrected_parameters(ca * th[0], cb * th[1], physics);
         D.corrected_parameters += fmt::format("# diagnose: missing physics = {}\n", D.verdict);
         for (const auto& p : D.parameters)
-            D.corrected_parameters += fmt::format("# diagnose.{} = {:.6g}  # {}, 95 % CI [{:.4g}, {:.4g}]\n", p.name, p.value, p.unit, p.ci_low, p.ci_high);
+            D.corrected_parameters += fmt::format("# diagnose.{} = {:.6g}  # {}, 95 % CI {}\n", p.name, p.value, p.unit, interval_text(p.ci_low, p.ci_high));
     }
 }
 
@@ -1953,8 +1953,8 @@ void Diagnoser::tentative_correction() {
                                               "(not a verdict)\n",
                                               best, others);
         for (const auto& p : D.candidates[wi].parameters)
-            D.corrected_parameters += fmt::format("# diagnose.tentative.{} = {:.6g}  # {}95 % CI [{:.4g}, {:.4g}] ({})\n", p.name, p.value,
-                                                  p.unit.empty() || p.unit == "-" ? "" : p.unit + ", ", p.ci_low, p.ci_high, p.interval);
+            D.corrected_parameters += fmt::format("# diagnose.tentative.{} = {:.6g}  # {}95 % CI {} ({})\n", p.name, p.value,
+                                                  p.unit.empty() || p.unit == "-" ? "" : p.unit + ", ", interval_text(p.ci_low, p.ci_high), p.interval);
     }
     D.notes.push_back(fmt::format("the after curves and the corrected parameters are a tentative correction with {}, the best of the candidates "
                                   "not told apart (NRMSE {:.4f} in full, against {:.4f} for the unaugmented refit); {} fits as well within "
@@ -1981,6 +1981,11 @@ std::string parameter_at_range_end(const std::vector<FittedParameter>& ps) {
 bool interval_determines(double value, double low, double high, double fraction, double range_low, double range_high) {
     return value > 0 && low >= value / (1 + fraction) && high <= value / (1 - fraction) &&
            !interval_at_range_end(low, high, range_low, range_high);
+}
+
+std::string interval_text(double low, double high, int digits) {
+    if (!std::isfinite(low) || !std::isfinite(high)) return "[none: the chi-square is not curved upward there]";
+    return fmt::format("[{:.{}g}, {:.{}g}]", low, digits, high, digits);
 }
 
 std::string determination(const std::vector<FittedParameter>& ps, double fraction) {

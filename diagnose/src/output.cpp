@@ -5,6 +5,7 @@
 
 #include <fmt/format.h>
 
+#include <cmath>
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
@@ -17,7 +18,9 @@ using nlohmann::json;
 namespace {
 json params_json(const std::vector<FittedParameter>& ps) {
     json a = json::array();
-    for (const auto& p : ps) a.push_back({{"name", p.name}, {"unit", p.unit}, {"value", p.value}, {"ci95", {p.ci_low, p.ci_high}}, {"ci95_method", p.interval}});
+    for (const auto& p : ps) a.push_back({{"name", p.name}, {"unit", p.unit}, {"value", p.value}, {"ci95", {p.ci_low, p.ci_high}},
+                     // NaN bounds are null in the file; the method says why
+                     {"ci95_method", std::isfinite(p.ci_low) && std::isfinite(p.ci_high) ? p.interval : "none: the chi-square is not curved upward there"}});
     return a;
 }
 void write_atomic(const fs::path& f, const std::string& text) {
@@ -54,7 +57,7 @@ std::string winner_parameter_lines(const Diagnosis& d) {
     for (std::size_t k = 0; k < d.parameters.size(); ++k) {
         const FittedParameter& p = d.parameters[k];
         if (p.name.rfind("scale_", 0) == 0) break;
-        s += fmt::format("  {} = {:.4g} {}, 95 % interval [{:.4g}, {:.4g}] ({}){}\n", p.name, p.value, p.unit, p.ci_low, p.ci_high, p.interval,
+        s += fmt::format("  {} = {:.4g} {}, 95 % interval {} ({}){}\n", p.name, p.value, p.unit, interval_text(p.ci_low, p.ci_high), p.interval,
                          k == 0 ? ": " + determination(d.parameters) : std::string());
     }
     return s;
@@ -127,7 +130,7 @@ std::string Diagnosis::report() const {
     for (const auto& c : candidates) {
         std::string ps;
         for (const auto& p : c.parameters)
-            if (p.name.rfind("scale_", 0) != 0) ps += fmt::format("{} = {:.4g} [{:.3g}, {:.3g}] {}  ", p.name, p.value, p.ci_low, p.ci_high, p.unit);
+            if (p.name.rfind("scale_", 0) != 0) ps += fmt::format("{} = {:.4g} {} {}  ", p.name, p.value, interval_text(p.ci_low, p.ci_high, 3), p.unit);
         s += fmt::format("{:<24} {:>8.1f}  {:>10.4f}  {:>7.4f}  {:>6}        {:>6.2f}    {}{}\n", c.name, c.delta_bic, c.nrmse_before, c.nrmse_after,
                          c.remaining_windows, c.signature_score, ps, c.note.empty() ? "" : "(" + c.note + ")");
     }
@@ -179,7 +182,7 @@ void Diagnosis::write(const fs::path& dir) const {
     std::string rows;
     for (const auto& c : candidates) {
         std::string ps;
-        for (const auto& p : c.parameters) ps += fmt::format("{} = {:.4g} [{:.3g}, {:.3g}] {}<br>", esc(p.name), p.value, p.ci_low, p.ci_high, esc(p.unit));
+        for (const auto& p : c.parameters) ps += fmt::format("{} = {:.4g} {} {}<br>", esc(p.name), p.value, interval_text(p.ci_low, p.ci_high, 3), esc(p.unit));
         if (!c.note.empty()) ps += "<i>" + esc(c.note) + "</i>";  // why it was not fitted or not named
         rows += fmt::format("<tr{}><td>{}</td><td>{:.1f}</td><td>{:.4f}</td><td>{:.4f}</td><td>{}</td><td>{:.2f}</td><td>{}</td></tr>\n",
                             c.name == verdict ? " style='background:#dfd'" : c.name == tentative_correction ? " style='background:#ffd'" : "", c.name, c.delta_bic, c.nrmse_before, c.nrmse_after, c.remaining_windows,

@@ -189,6 +189,14 @@ bool interval_at_range_end(double low, double high, double range_low, double ran
 ///     parameter_at_range_end({{"toe_mm", "mm", 0.38, 0.23, 0.52, "profile", 0, 3},
 ///                             {"toe_force_N", "N", 10.32, 10.29, 10.36, "curvature", 0.05, 10.32}})  // "toe_force_N"
 std::string parameter_at_range_end(const std::vector<FittedParameter>& ps);
+/// A 95 % interval as the printout, the report and parameters.toml give it, to `digits`
+/// significant digits; where the curvature gives none (the chi-square is flat or curved downward
+/// along the parameter at the fit, so the pseudo-inverse of its Hessian has no positive variance
+/// there and the bounds are NaN), says so rather than printing "[nan, nan]".
+///
+///     interval_text(0.01806, 0.02337)     // "[0.01806, 0.02337]"
+///     interval_text(NAN, NAN, 3)          // "[none: the chi-square is not curved upward there]"
+std::string interval_text(double low, double high, int digits = 4);
 /// How well the recordings determine a fit's magnitude (ps.front()) to `fraction`, as a phrase for
 /// the notes and the report, by the rules of interval_at_range_end, parameter_at_range_end and
 /// interval_determines, in that order; empty where ps is.
