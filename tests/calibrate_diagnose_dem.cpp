@@ -169,6 +169,21 @@ TEST_CASE("diagnose --curvature-intervals --no-rerun: the interval's method and 
     REQUIRE(j["verdict"]["missing_physics"] == "machine_compliance");
     CHECK(j["verdict"]["parameters"][0]["ci95_method"] == "curvature");
     CHECK_FALSE(j["recordings"][0].contains("nrmse_after_full_simulation"));
+    // run again into the same directory: every simulation read back from a/simulations, none
+    // simulated, the same diagnosis (diagnose/simulation_store.hpp)
+    const auto first = o.out;
+    REQUIRE(first.find(" read back from an earlier run, ") != std::string::npos);
+    CHECK(first.find(": 0 read back from an earlier run, ") != std::string::npos);
+    o = cli(base + " --curvature-intervals --no-rerun --out " + (dir / "a").string());
+    REQUIRE_MESSAGE(o.exit_code == 0, o.err);
+    CHECK(o.out.find(" 0 simulated") != std::string::npos);
+    CHECK(o.out.find(": 0 read back") == std::string::npos);
+    auto again = nlohmann::json::parse(slurp(dir / "a" / "diagnosis.json")), once = j;
+    for (auto* x : {&again, &once}) {  // without the runs' times
+        x->erase("wall_s");
+        x->erase("simulations");
+    }
+    CHECK(again.dump() == once.dump());
     o = cli(base + " --grid-refinements -1 --out " + (dir / "b").string());
     CHECK(o.exit_code != 0);
     CHECK(o.err.find("--grid-refinements") != std::string::npos);

@@ -7,9 +7,11 @@
 #include "doe/csv.hpp"
 #include "diagnose/bundle.hpp"
 #include "diagnose/diagnose.hpp"
+#include "diagnose/simulation_store.hpp"
 
 #include <dem/scenario.hpp>
 #include <dem/simulation.hpp>
+#include <dem/version.hpp>
 #include <fmt/format.h>
 #include <toml++/toml.h>
 
@@ -199,6 +201,31 @@ diagnose::Simulator dem_simulator(const calibrate::Config& cfg, const std::map<s
     return sim;
 }
 
+std::string slurp(const std::filesystem::path& f) {
+    std::ifstream i(f, std::ios::binary);
+    std::stringstream t;
+    t << i.rdbuf();
+    return t.str();
+}
+
+/// What determines a dem_core run of the diagnosis besides its own arguments: the engine, the
+/// scenario's text and the geometry files it names, the config's fixed keys and seed key, the
+/// parameter set, the threads. The name of the runs kept for a rerun (diagnose/simulation_store.hpp).
+std::string dem_identity(const calibrate::Config& cfg, const std::map<std::string, std::string>& params, int threads) {
+    std::string t = fmt::format("engine {}\nscenario {}\n{}\n", dem::engine_version(), cfg.scenario.string(), slurp(cfg.scenario));
+    std::vector<std::string> fixed;
+    for (const auto& [k, v] : cfg.fixed) fixed.push_back(k + "=" + v);
+    const dem::Scenario s = dem::load_scenario(cfg.scenario, fixed);
+    if (!s.particles.stl.empty()) t += "particles.stl\n" + slurp(s.particles.stl) + "\n";
+    for (const auto& w : s.walls)
+        if (!w.stl.empty()) t += "wall stl " + w.stl.string() + "\n" + slurp(w.stl) + "\n";
+    for (const auto& [k, v] : cfg.fixed) t += "fixed " + k + "=" + v + "\n";
+    t += "seed_key " + cfg.noise.seed_key + "\n";
+    for (const auto& [k, v] : params) t += "param " + k + "=" + v + "\n";
+    t += fmt::format("threads {}\n", threads);
+    return t;
+}
+
 }  // namespace
 
 void register_diagnose(CLI::App& app) {
@@ -259,6 +286,11 @@ void register_diagnose(CLI::App& app) {
         diagnose::Inputs in;
         for (const auto& r : a->recordings) in.recordings.push_back(diagnose::read_recording(r, ro));
         in.simulator = dem_simulator(cfg, params, a->threads, &in.nominal_speed_mm_min);
+        // each finished simulation kept under DIR/simulations: a diagnosis cut off, or run again
+        // with other options, resumes from them and gives the same diagnosis
+        auto kept = std::make_shared<diagnose::StoreCounts>();
+        const std::filesystem::path kept_dir = std::filesystem::path(a->out) / "simulations";
+        in.simulator = diagnose::stored(std::move(in.simulator), kept_dir, dem_identity(cfg, params, a->threads), kept);
         diagnose::Options o;
         o.candidates = a->candidates;
         o.rerun = !a->no_rerun;
@@ -276,6 +308,8 @@ void register_diagnose(CLI::App& app) {
         d.write(a->out);
         fmt::print("{}", d.report());
         fmt::print("wrote {0}/diagnosis.json, {0}/parameters.toml, {0}/report/index.html\n", a->out);
+        fmt::print("simulations kept in {}: {} read back from an earlier run, {} simulated{}\n", kept_dir.string(), kept->read.load(),
+                   kept->simulated.load(), kept->unreadable > 0 ? fmt::format(" ({} file(s) there could not be used and were replaced)", kept->unreadable.load()) : "");
     });
 
     // calibrate synthesize-recording: a recording made from a simulated curve, for trying the
