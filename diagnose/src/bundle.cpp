@@ -273,7 +273,7 @@ BenchResult run_bench(const BenchOptions& o) {
                            c.cv_error_base, c.parameters.empty() ? 0.0 : c.parameters[0].value);
             for (const auto& c : d.candidates) {
                 std::string ps;
-                for (const auto& p : c.parameters) ps += fmt::format(" {}={:.4g} [{:.4g}, {:.4g}]", p.name, p.value, p.ci_low, p.ci_high);
+                for (const auto& p : c.parameters) ps += fmt::format(" {}={:.4g} {}", p.name, p.value, interval_text(p.ci_low, p.ci_high));
                 fmt::print(stderr, "    {:<24}{}\n", c.name, ps);
             }
         }
