@@ -102,7 +102,7 @@ TEST_CASE("write: the HTML report shows the winner's parameter lines under its h
     fs::remove_all(dir);
 }
 
-TEST_CASE("interval_text: the doc comment's examples; a NaN bound is said, not printed") {
+TEST_CASE("interval_text: the doc comment's examples, and a NaN bound is said, not printed") {
     CHECK(interval_text(0.01806, 0.02337) == "[0.01806, 0.02337]");
     CHECK(interval_text(0.01806, 0.02337, 3) == "[0.0181, 0.0234]");
     const double nan = std::numeric_limits<double>::quiet_NaN();

@@ -63,7 +63,7 @@ TEST_CASE("curve_exact_csv: every double read back as it was written") {
     CHECK_FALSE(curve_from_exact_csv("displacement_mm,force_N\n1,2\n").has_value());
 }
 
-TEST_CASE("stored: a run simulated once, then read back; other arguments or another model are other runs") {
+TEST_CASE("stored: a run simulated once, then read back, and other arguments or another model are other runs") {
     const fs::path dir = fresh_dir("runs");
     auto calls = std::make_shared<std::atomic<int>>(0);
     auto counts = std::make_shared<StoreCounts>();
@@ -119,7 +119,7 @@ TEST_CASE("stored: a damaged file is simulated again and replaced") {
     fs::remove_all(dir);
 }
 
-TEST_CASE("stored: the directory is made with the first run; one that cannot be made is named") {
+TEST_CASE("stored: the directory is made with the first run, and one that cannot be made is named") {
     const fs::path dir = fresh_dir("blocked");
     const Simulator s = stored(bundle_simulator(BundleParams{}), dir / "simulations", "m", nullptr);
     CHECK_FALSE(fs::exists(dir));  // nothing written before a run
