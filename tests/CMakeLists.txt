@@ -15,6 +15,12 @@ function(demcal_add_tests prefix)
   file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${prefix}_*.cpp)
   foreach(src IN LISTS sources)
     get_filename_component(name ${src} NAME_WE)
+    # CTest splits a test case's name at ';' into two tests that each match no doctest case and pass
+    # without running anything: refuse such a name here rather than let a test vanish.
+    file(STRINGS ${src} semicolon_names REGEX "TEST_CASE\\(\"[^\"]*;")
+    if(semicolon_names)
+      message(FATAL_ERROR "${src}: a test name contains ';', which CTest would split into tests that run nothing: ${semicolon_names}")
+    endif()
     add_executable(test_${name} ${src} $<TARGET_OBJECTS:demcal_doctest_main>)
     target_link_libraries(test_${name} PRIVATE doctest::doctest ${ARGN})
     target_compile_definitions(test_${name} PRIVATE
