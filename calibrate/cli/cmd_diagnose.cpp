@@ -102,10 +102,35 @@ std::map<std::string, std::string> load_params(const std::string& path, const ca
     return kv;
 }
 
+std::string slurp(const std::filesystem::path& f) {
+    std::ifstream i(f, std::ios::binary);
+    std::stringstream t;
+    t << i.rdbuf();
+    return t.str();
+}
+
+/// What determines a dem_core run of the diagnosis besides its own arguments: the engine, the
+/// scenario's text and the geometry files it names (`s`: the scenario loaded with the fixed keys),
+/// the config's fixed keys and seed key, the parameter set, the threads. The name of the runs kept
+/// for a rerun (diagnose/simulation_store.hpp).
+std::string dem_identity(const calibrate::Config& cfg, const dem::Scenario& s, const std::map<std::string, std::string>& params, int threads) {
+    std::string t = fmt::format("engine {}\nscenario {}\n{}\n", dem::engine_version(), cfg.scenario.string(), slurp(cfg.scenario));
+    if (!s.particles.stl.empty()) t += "particles.stl\n" + slurp(s.particles.stl) + "\n";
+    for (const auto& w : s.walls)
+        if (!w.stl.empty()) t += "wall stl " + w.stl.string() + "\n" + slurp(w.stl) + "\n";
+    for (const auto& [k, v] : cfg.fixed) t += "fixed " + k + "=" + v + "\n";
+    t += "seed_key " + cfg.noise.seed_key + "\n";
+    for (const auto& [k, v] : params) t += "param " + k + "=" + v + "\n";
+    t += fmt::format("threads {}\n", threads);
+    return t;
+}
+
 /// dem_core as the diagnosis's simulator: the config's scenario with its fixed keys and the parameter
 /// set; a, b as similarity scales (stiffnesses x a/b, strengths x a); the candidates' bond-law physics
-/// as [bonds] options; the config's further factors as sensitivities.
-diagnose::Simulator dem_simulator(const calibrate::Config& cfg, const std::map<std::string, std::string>& params, int threads, double* nominal) {
+/// as [bonds] options; the config's further factors as sensitivities. Gives the scenario's nominal
+/// speed (mm/min) and the runs' identity (dem_identity) through the pointers.
+diagnose::Simulator dem_simulator(const calibrate::Config& cfg, const std::map<std::string, std::string>& params, int threads, double* nominal,
+                                  std::string* identity) {
     std::vector<std::string> base;
     for (const auto& [k, v] : cfg.fixed) base.push_back(k + "=" + v);
     const dem::Scenario s0 = dem::load_scenario(cfg.scenario, base);
@@ -116,6 +141,7 @@ diagnose::Simulator dem_simulator(const calibrate::Config& cfg, const std::map<s
     const auto vel = s0.walls[wi].spec.velocity;
     const double v0 = std::sqrt(vel.x * vel.x + vel.y * vel.y + vel.z * vel.z) * 60000.0;  // mm/min
     *nominal = v0;
+    *identity = dem_identity(cfg, s0, params, threads);
     const double speed_scale0 = s0.sim.speed_scale;
     const std::string wname = s0.walls[wi].spec.name;
     // a and b stand for the first stiffness and the first strength factor; the other factors (the
@@ -201,31 +227,6 @@ diagnose::Simulator dem_simulator(const calibrate::Config& cfg, const std::map<s
     return sim;
 }
 
-std::string slurp(const std::filesystem::path& f) {
-    std::ifstream i(f, std::ios::binary);
-    std::stringstream t;
-    t << i.rdbuf();
-    return t.str();
-}
-
-/// What determines a dem_core run of the diagnosis besides its own arguments: the engine, the
-/// scenario's text and the geometry files it names, the config's fixed keys and seed key, the
-/// parameter set, the threads. The name of the runs kept for a rerun (diagnose/simulation_store.hpp).
-std::string dem_identity(const calibrate::Config& cfg, const std::map<std::string, std::string>& params, int threads) {
-    std::string t = fmt::format("engine {}\nscenario {}\n{}\n", dem::engine_version(), cfg.scenario.string(), slurp(cfg.scenario));
-    std::vector<std::string> fixed;
-    for (const auto& [k, v] : cfg.fixed) fixed.push_back(k + "=" + v);
-    const dem::Scenario s = dem::load_scenario(cfg.scenario, fixed);
-    if (!s.particles.stl.empty()) t += "particles.stl\n" + slurp(s.particles.stl) + "\n";
-    for (const auto& w : s.walls)
-        if (!w.stl.empty()) t += "wall stl " + w.stl.string() + "\n" + slurp(w.stl) + "\n";
-    for (const auto& [k, v] : cfg.fixed) t += "fixed " + k + "=" + v + "\n";
-    t += "seed_key " + cfg.noise.seed_key + "\n";
-    for (const auto& [k, v] : params) t += "param " + k + "=" + v + "\n";
-    t += fmt::format("threads {}\n", threads);
-    return t;
-}
-
 }  // namespace
 
 void register_diagnose(CLI::App& app) {
@@ -285,12 +286,13 @@ void register_diagnose(CLI::App& app) {
         if (a->speed > 0) ro.speed_mm_min = a->speed;
         diagnose::Inputs in;
         for (const auto& r : a->recordings) in.recordings.push_back(diagnose::read_recording(r, ro));
-        in.simulator = dem_simulator(cfg, params, a->threads, &in.nominal_speed_mm_min);
+        std::string identity;
+        in.simulator = dem_simulator(cfg, params, a->threads, &in.nominal_speed_mm_min, &identity);
         // each finished simulation kept under DIR/simulations: a diagnosis cut off, or run again
         // with other options, resumes from them and gives the same diagnosis
         auto kept = std::make_shared<diagnose::StoreCounts>();
         const std::filesystem::path kept_dir = std::filesystem::path(a->out) / "simulations";
-        in.simulator = diagnose::stored(std::move(in.simulator), kept_dir, dem_identity(cfg, params, a->threads), kept);
+        in.simulator = diagnose::stored(std::move(in.simulator), kept_dir, identity, kept);
         diagnose::Options o;
         o.candidates = a->candidates;
         o.rerun = !a->no_rerun;
