@@ -7,6 +7,7 @@
 #include <doctest/doctest.h>
 
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -129,6 +130,49 @@ TEST_CASE("stored: the directory is made with the first run, and one that cannot
     const Simulator blocked = stored(bundle_simulator(BundleParams{}), dir / "file" / "simulations", "m", nullptr);
     const std::string expected = (dir / "file" / "simulations").string() + ": cannot create the directory";
     CHECK_THROWS_WITH_AS(blocked.run(240, 1.0, 1.0, {}), doctest::Contains(expected.c_str()), RecordingError);
+    fs::remove_all(dir);
+}
+
+TEST_CASE("stored: a run that cannot be written is named, and nothing of it is left") {
+    const fs::path dir = fresh_dir("unwritable");
+    const Simulator s = stored(bundle_simulator(BundleParams{}), dir, "m", nullptr);
+    s.run(240, 1.0, 1.0, {});
+    const fs::path file = fs::directory_iterator(dir)->path();
+    // the run's name taken by a folder with a file in it: no rename can replace it, as root too
+    fs::remove(file);
+    fs::create_directory(file);
+    std::ofstream(file / "x") << "x";
+    const std::string expected = file.string() + ": cannot write the simulation kept for a rerun";
+    CHECK_THROWS_WITH_AS(s.run(240, 1.0, 1.0, {}), doctest::Contains(expected.c_str()), RecordingError);
+    CHECK(files_in(dir) == 0);  // its temporary file removed
+    fs::remove_all(dir);
+}
+
+TEST_CASE("stored: the temporary files a kill left behind are removed when the store is opened, a writer's at work is not") {
+    const fs::path dir = fresh_dir("stale");
+    const Simulator s = stored(bundle_simulator(BundleParams{}), dir, "m", nullptr);
+    s.run(240, 1.0, 1.0, {});
+    const fs::path kept = fs::directory_iterator(dir)->path();
+    // as write_run names them: the run's file, ".tmp", the process and the thread
+    const fs::path stale = kept.string() + ".tmp4242.17";
+    const fs::path young = kept.string() + ".tmp4243.18";
+    std::ofstream(stale) << "time_s,displacement_mm,force_N\n0,0,";  // cut off mid-row
+    std::ofstream(young) << "time_s,displacement_mm,force_N\n";
+    fs::last_write_time(stale, fs::file_time_type::clock::now() - std::chrono::minutes(2));
+    fs::last_write_time(young, fs::file_time_type::clock::now() - std::chrono::seconds(5));
+    auto counts = std::make_shared<StoreCounts>();
+    const Simulator reopened = stored(bundle_simulator(BundleParams{}), dir, "m", counts);
+    CHECK(counts->stale_removed == 1);
+    CHECK_FALSE(fs::exists(stale));
+    CHECK(fs::exists(young));
+    CHECK(fs::exists(kept));  // the finished run stays, and is read back
+    reopened.run(240, 1.0, 1.0, {});
+    CHECK(counts->read == 1);
+    // a store on a directory not made yet removes nothing and makes nothing
+    auto none = std::make_shared<StoreCounts>();
+    stored(bundle_simulator(BundleParams{}), dir / "later", "m", none);
+    CHECK(none->stale_removed == 0);
+    CHECK_FALSE(fs::exists(dir / "later"));
     fs::remove_all(dir);
 }
 

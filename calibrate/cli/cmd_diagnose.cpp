@@ -310,8 +310,9 @@ void register_diagnose(CLI::App& app) {
         d.write(a->out);
         fmt::print("{}", d.report());
         fmt::print("wrote {0}/diagnosis.json, {0}/parameters.toml, {0}/report/index.html\n", a->out);
-        fmt::print("simulations kept in {}: {} read back from an earlier run, {} simulated{}\n", kept_dir.string(), kept->read.load(),
-                   kept->simulated.load(), kept->unreadable > 0 ? fmt::format(" ({} file(s) there could not be used and were replaced)", kept->unreadable.load()) : "");
+        fmt::print("simulations kept in {}: {} read back from an earlier run, {} simulated{}{}\n", kept_dir.string(), kept->read.load(),
+                   kept->simulated.load(), kept->unreadable > 0 ? fmt::format(" ({} file(s) there could not be used and were replaced)", kept->unreadable.load()) : "",
+                   kept->stale_removed > 0 ? fmt::format("; {} unfinished temporary file(s) of a run cut off removed", kept->stale_removed.load()) : "");
     });
 
     // calibrate synthesize-recording: a recording made from a simulated curve, for trying the

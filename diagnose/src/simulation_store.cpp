@@ -5,6 +5,7 @@
 
 #include <fmt/format.h>
 
+#include <chrono>
 #include <cstdlib>
 #include <fstream>
 #include <functional>
@@ -76,6 +77,23 @@ void write_run(const fs::path& file, const std::string& text) {
     }
 }
 
+// The temporary files of runs that a kill cut off while they were being written. A run's file is
+// written in milliseconds, so one older than a minute belongs to no live writer, on this machine or
+// another sharing the directory; a younger one may be a writer's at work and is left.
+int remove_stale_temporaries(const fs::path& dir) {
+    std::error_code ec;
+    if (!fs::is_directory(dir, ec)) return 0;
+    const auto cutoff = fs::file_time_type::clock::now() - std::chrono::minutes(1);
+    int removed = 0;
+    for (const auto& e : fs::directory_iterator(dir, ec)) {
+        const std::string name = e.path().filename().string();
+        if (name.find(".csv.tmp") == std::string::npos || !e.is_regular_file(ec)) continue;
+        const auto written = fs::last_write_time(e.path(), ec);
+        if (!ec && written < cutoff && fs::remove(e.path(), ec)) ++removed;
+    }
+    return removed;
+}
+
 }  // namespace
 
 std::string curve_exact_csv(const dem::Curve& c) {
@@ -118,6 +136,7 @@ std::optional<dem::Curve> curve_from_exact_csv(const std::string& text) {
 
 Simulator stored(Simulator s, const fs::path& dir, const std::string& identity, std::shared_ptr<StoreCounts> counts) {
     if (!counts) counts = std::make_shared<StoreCounts>();
+    counts->stale_removed += remove_stale_temporaries(dir);
     const std::string model_line = fmt::format("# model {:016x}", calibrate::fnv1a64(identity));
     s.run = [run = std::move(s.run), dir, identity, model_line, counts](double speed, double a, double b, const Physics& physics) {
         const std::string args = run_text(speed, a, b, physics);

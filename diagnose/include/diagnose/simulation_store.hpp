@@ -7,7 +7,8 @@
 // the engine version, the scenario's text and the parameter set, given by the caller) and the
 // run's own arguments (speed, scales, physics) printed to 17 significant digits. The file repeats
 // that text in its header, so a hash collision or a file of another model is a miss, never a
-// wrong curve. Files are written to a temporary name and renamed: a kill leaves a whole run or none.
+// wrong curve. Files are written to a temporary name and renamed: a kill leaves a whole run or none
+// (and at most a temporary file per writer, removed when the store is next opened).
 //
 // Example:
 //   auto counts = std::make_shared<diagnose::StoreCounts>();
@@ -28,13 +29,15 @@ namespace diagnose {
 
 /// How the runs of a stored simulator went: read back from the directory, or simulated and kept.
 /// `unreadable` counts files that were there but could not be used (damaged or edited by hand):
-/// those runs were simulated again and their files replaced.
+/// those runs were simulated again and their files replaced. `stale_removed` counts the temporary
+/// files of runs cut off while being written (a kill), removed when the store was opened.
 struct StoreCounts {
-    std::atomic<int> read{0}, simulated{0}, unreadable{0};
+    std::atomic<int> read{0}, simulated{0}, unreadable{0}, stale_removed{0};
 };
 
 /// `s` with its runs kept in `dir`, named by `identity` and each run's arguments. The directory is
 /// made with the first run simulated, so a diagnosis refused before it simulates leaves nothing.
+/// Where `dir` exists, the temporary files a kill left there more than a minute ago are removed.
 /// Thread-safe as `s.run` is: each run has a file of its own. A run throws RecordingError naming
 /// the directory when it cannot be created, and the file when the run cannot be written.
 Simulator stored(Simulator s, const std::filesystem::path& dir, const std::string& identity, std::shared_ptr<StoreCounts> counts);
