@@ -51,7 +51,7 @@ if(TARGET dem_core)
   set_tests_properties("dem_bond (SSE2 packs)" PROPERTIES ENVIRONMENT DEM_CORE_SIMD=sse2 LABELS unit)
 endif()
 if(TARGET diagnose)
-  demcal_add_tests(diagnose diagnose dem_core fmt::fmt)
+  demcal_add_tests(diagnose diagnose dem_core doe fmt::fmt)
 endif()
 
 # The installed package works for an outside project (examples/consumer).

@@ -2,6 +2,7 @@
 // input the foundation issue lists: one line naming the file, row or option; exit non-zero; no
 // partial output file.
 #include <doctest/doctest.h>
+#include "doe/csv.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -21,13 +22,6 @@ struct Outcome {
     std::string out, err;
 };
 
-std::string slurp(const fs::path& p) {
-    std::ifstream in(p);
-    std::stringstream s;
-    s << in.rdbuf();
-    return s.str();
-}
-
 fs::path scratch() {
     static const fs::path dir = [] {
         fs::path d = fs::temp_directory_path() / ("demcal_cli_test_" + std::to_string(::getpid()));
@@ -42,7 +36,7 @@ Outcome run(const std::string& args) {
     const std::string cmd = std::string("\"") + DEMCAL_CLI + "\" " + args + " >\"" + out.string() + "\" 2>\"" +
                             err.string() + "\" </dev/null";
     const int status = std::system(cmd.c_str());
-    return {WEXITSTATUS(status), slurp(out), slurp(err)};
+    return {WEXITSTATUS(status), doe::read_file_text(out), doe::read_file_text(err)};
 }
 
 std::string paper(const char* file) { return std::string(DEMCAL_PAPER_DIR) + "/" + file; }
@@ -103,7 +97,7 @@ TEST_CASE("analyze -> solve on Table 11: JSON keys, and solutions that predict 3
                     " --levels " + paper("table10_bbd_factor_levels.csv") + " --json " + fit.string());
     REQUIRE_MESSAGE(o.exit_code == 0, o.err);
     CHECK(o.out.find("Lack of Fit") != std::string::npos);
-    const auto j = nlohmann::json::parse(slurp(fit));
+    const auto j = nlohmann::json::parse(doe::read_file_text(fit));
     for (const char* key : {"terms", "anova", "fit"}) CHECK(j.contains(key));
     for (const char* key : {"model", "residual", "lack_of_fit", "pure_error", "total"}) CHECK(j["anova"].contains(key));
     for (const char* key : {"r2", "adj_r2", "pred_r2", "press", "adeq_precision", "std_dev", "mean", "cv_percent"})
@@ -114,7 +108,7 @@ TEST_CASE("analyze -> solve on Table 11: JSON keys, and solutions that predict 3
 
     o = run("solve " + fit.string() + " --target 35.68 --json " + sol.string());
     REQUIRE_MESSAGE(o.exit_code == 0, o.err);
-    const auto s = nlohmann::json::parse(slurp(sol));
+    const auto s = nlohmann::json::parse(doe::read_file_text(sol));
     REQUIRE(s["solutions"].size() >= 3);  // a 2-D solution surface: several distinct points
     for (const auto& solution : s["solutions"]) {
         CHECK(solution["predicted"].get<double>() == doctest::Approx(35.68).epsilon(1e-6));  // the target

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <nlohmann/json.hpp>
+#include "doe/csv.hpp"
 
 #include <cstdlib>
 #include <filesystem>
@@ -16,12 +17,8 @@
 namespace support {
 namespace fs = std::filesystem;
 
-inline std::string slurp(const fs::path& p) {
-    std::ifstream in(p);
-    std::stringstream s;
-    s << in.rdbuf();
-    return s.str();
-}
+/// The whole file, as doe::read_file_text reads it.
+inline std::string slurp(const fs::path& p) { return doe::read_file_text(p.string()); }
 
 /// Writes `text` to p, creating its folder.
 inline void spit(const fs::path& p, const std::string& text) {

@@ -2,6 +2,7 @@
 // (no fit), and determination(), the phrase both give for how well the recordings determine the
 // winner's magnitude. Quick; runs under the sanitizers too.
 #include "diagnose/diagnose.hpp"
+#include "doe/csv.hpp"
 
 #include <doctest/doctest.h>
 
@@ -27,12 +28,6 @@ Diagnosis named_compliance() {
                     {"scale_force", "-", 0.99, 0.98, 1.0, "curvature", 0.6, 1.6},
                     {"relative_change:bonds.radius_mm", "-", 0.01, 0.0, 0.02, "curvature", -0.3, 0.3}};
     return d;
-}
-std::string slurp(const fs::path& f) {
-    std::ifstream i(f);
-    std::stringstream s;
-    s << i.rdbuf();
-    return s.str();
 }
 }  // namespace
 
@@ -90,7 +85,7 @@ TEST_CASE("write: the HTML report shows the winner's parameter lines under its h
     const fs::path dir = fs::temp_directory_path() / "demcal_test_diagnose_report";
     fs::remove_all(dir);
     named_compliance().write(dir);
-    const std::string html = slurp(dir / "report" / "index.html");
+    const std::string html = doe::read_file_text(dir / "report" / "index.html");
     const std::size_t heading = html.find("<h1>Diagnosis: missing physics = machine_compliance</h1>");
     const std::size_t lines = html.find("<pre>  compliance_mm_per_N = 0.02988 mm/N");
     REQUIRE(heading != std::string::npos);
@@ -128,9 +123,9 @@ TEST_CASE("report and write: a parameter with no curvature interval") {
     const fs::path dir = fs::temp_directory_path() / "demcal_test_diagnose_report_nan";
     fs::remove_all(dir);
     d.write(dir);
-    const std::string html = slurp(dir / "report" / "index.html");
+    const std::string html = doe::read_file_text(dir / "report" / "index.html");
     CHECK(html.find("nan") == std::string::npos);
-    const auto j = nlohmann::json::parse(slurp(dir / "diagnosis.json"));
+    const auto j = nlohmann::json::parse(doe::read_file_text(dir / "diagnosis.json"));
     const auto& scale = j.at("verdict").at("parameters").at(1);
     REQUIRE(scale.at("name") == "scale_force");
     CHECK(scale.at("ci95").at(0).is_null());

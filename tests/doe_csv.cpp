@@ -16,13 +16,6 @@ namespace {
 std::string paper(const std::string& file) { return std::string(DEMCAL_PAPER_DIR) + "/" + file; }
 std::string data(const std::string& file) { return std::string(DEMCAL_TEST_DATA) + "/" + file; }
 
-std::string slurp(const std::filesystem::path& path) {
-    std::ifstream in(path, std::ios::binary);
-    std::stringstream s;
-    s << in.rdbuf();
-    return s.str();
-}
-
 // A fresh scratch directory per test process, removed at scope exit.
 struct ScratchDir {
     std::filesystem::path path = std::filesystem::temp_directory_path() / ("demcal_doe_csv_" + std::to_string(::getpid()));
@@ -163,7 +156,7 @@ TEST_CASE("write_file_atomic replaces the file and leaves no temporary behind") 
     const auto target = dir.path / "design.csv";
     doe::write_file_atomic(target.string(), "first\n");
     doe::write_file_atomic(target.string(), "second\n");
-    CHECK(slurp(target) == "second\n");
+    CHECK(doe::read_file_text(target) == "second\n");
     CHECK_FALSE(std::filesystem::exists(target.string() + ".tmp"));
 }
 
@@ -180,6 +173,19 @@ TEST_CASE("write_file_atomic failures name the path and clean up") {
     CHECK_THROWS_WITH_AS(doe::write_file_atomic(occupied.string(), "x"), doctest::Contains(occupied_message.c_str()),
                          doe::InputError);
     CHECK_FALSE(std::filesystem::exists(occupied.string() + ".tmp"));
+}
+
+TEST_CASE("read_file_text: every byte as written, and a file that cannot be opened is empty") {
+    const ScratchDir dir;
+    const auto target = dir.path / "bytes.bin";
+    // CR LF, a NUL, a byte above 127 and no final newline: nothing translated or cut
+    const std::string bytes = std::string("x\r\ny") + '\0' + "\xff end";
+    doe::write_file_atomic(target.string(), bytes);
+    CHECK(doe::read_file_text(target) == bytes);
+    CHECK(doe::read_file_text(target).size() == 10);
+    doe::write_file_atomic(target.string(), "");
+    CHECK(doe::read_file_text(target).empty());
+    CHECK(doe::read_file_text(dir.path / "missing.json").empty());
 }
 
 TEST_CASE("split_list trims and drops empty items") {

@@ -102,22 +102,15 @@ std::map<std::string, std::string> load_params(const std::string& path, const ca
     return kv;
 }
 
-std::string slurp(const std::filesystem::path& f) {
-    std::ifstream i(f, std::ios::binary);
-    std::stringstream t;
-    t << i.rdbuf();
-    return t.str();
-}
-
 /// What determines a dem_core run of the diagnosis besides its own arguments: the engine, the
 /// scenario's text and the geometry files it names (`s`: the scenario loaded with the fixed keys),
 /// the config's fixed keys and seed key, the parameter set, the threads. The name of the runs kept
 /// for a rerun (diagnose/simulation_store.hpp).
 std::string dem_identity(const calibrate::Config& cfg, const dem::Scenario& s, const std::map<std::string, std::string>& params, int threads) {
-    std::string t = fmt::format("engine {}\nscenario {}\n{}\n", dem::engine_version(), cfg.scenario.string(), slurp(cfg.scenario));
-    if (!s.particles.stl.empty()) t += "particles.stl\n" + slurp(s.particles.stl) + "\n";
+    std::string t = fmt::format("engine {}\nscenario {}\n{}\n", dem::engine_version(), cfg.scenario.string(), doe::read_file_text(cfg.scenario));
+    if (!s.particles.stl.empty()) t += "particles.stl\n" + doe::read_file_text(s.particles.stl) + "\n";
     for (const auto& w : s.walls)
-        if (!w.stl.empty()) t += "wall stl " + w.stl.string() + "\n" + slurp(w.stl) + "\n";
+        if (!w.stl.empty()) t += "wall stl " + w.stl.string() + "\n" + doe::read_file_text(w.stl) + "\n";
     for (const auto& [k, v] : cfg.fixed) t += "fixed " + k + "=" + v + "\n";
     t += "seed_key " + cfg.noise.seed_key + "\n";
     for (const auto& [k, v] : params) t += "param " + k + "=" + v + "\n";

@@ -22,13 +22,6 @@ namespace fs = std::filesystem;
 using doe::InputError;
 using nlohmann::json;
 
-std::string slurp(const fs::path& p) {
-    std::ifstream in(p, std::ios::binary);
-    std::stringstream s;
-    s << in.rdbuf();
-    return s.str();
-}
-
 std::string esc(const std::string& s) {
     std::string o;
     for (char c : s) {
@@ -76,9 +69,9 @@ public:
         std::ofstream(dir_ / (name + ".gp")) << script;
         const std::string cmd = fmt::format("cd '{}' && gnuplot '{}.gp' 2>'{}.err'", dir_.string(), name, name);
         if (std::system(cmd.c_str()) != 0 || !fs::exists(png))
-            throw InputError(fmt::format("report: gnuplot failed on figure '{}': {}", name, slurp(dir_ / (name + ".err"))));
+            throw InputError(fmt::format("report: gnuplot failed on figure '{}': {}", name, doe::read_file_text(dir_ / (name + ".err"))));
         ++figures;
-        return "data:image/png;base64," + base64(slurp(png));
+        return "data:image/png;base64," + base64(doe::read_file_text(png));
     }
     int figures = 0;
 
@@ -352,7 +345,7 @@ std::string ReportSummary::report() const { return fmt::format("report written t
 ReportSummary write_report(const fs::path& run_dir) {
     const fs::path summary_path = run_dir / "summary.json";
     if (!fs::is_regular_file(summary_path)) throw InputError(fmt::format("{}: no summary.json; is this a `calibrate run` directory?", run_dir.string()));
-    const json j = json::parse(slurp(summary_path), nullptr, false);
+    const json j = json::parse(doe::read_file_text(summary_path), nullptr, false);
     if (j.is_discarded()) throw InputError(fmt::format("{}: not valid JSON", summary_path.string()));
     Plotter plot;
     const std::string response = j["targets"][0]["response"].get<std::string>();

@@ -1,5 +1,6 @@
 // The run directory: atomic evaluation records keyed by a stable hash, and the directory lock.
 #include "calibrate/store.hpp"
+#include "doe/csv.hpp"
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
@@ -41,13 +42,6 @@ std::string evaluation_key(const Evaluator& evaluator, const Evaluation& e) {
 }
 
 namespace {
-
-std::string slurp(const fs::path& p) {
-    std::ifstream in(p);
-    std::stringstream s;
-    s << in.rdbuf();
-    return s.str();
-}
 
 /// Simulated full disk for the fault tests: DEMCAL_STORE_FAIL_AFTER=N makes the (N+1)-th write
 /// fail with ENOSPC, as a real full file system would.
@@ -94,7 +88,7 @@ nlohmann::json record_json(const EvaluationResult& r) {
 
 std::optional<EvaluationResult> read_evaluation(const fs::path& dir) {
     if (!fs::is_regular_file(dir / "summary.json")) return std::nullopt;
-    const auto j = nlohmann::json::parse(slurp(dir / "summary.json"), nullptr, false);
+    const auto j = nlohmann::json::parse(doe::read_file_text(dir / "summary.json"), nullptr, false);
     if (j.is_discarded() || !j.contains("ok")) return std::nullopt;
     EvaluationResult r;
     r.ok = j.at("ok").get<bool>();
@@ -103,7 +97,7 @@ std::optional<EvaluationResult> read_evaluation(const fs::path& dir) {
     r.attempts = j.value("attempts", 1);
     r.wall_time_s = j.value("wall_time_s", 0.0);
     if (j.contains("engine_summary") && !j["engine_summary"].is_null()) r.summary_json = j["engine_summary"].dump();
-    r.curve_csv = slurp(dir / "curve.csv");
+    r.curve_csv = doe::read_file_text(dir / "curve.csv");
     r.reused = true;
     return r;
 }
@@ -116,7 +110,7 @@ RunStore::RunStore(fs::path dir) : dir_(std::move(dir)) {
     lock_fd_ = ::open(lock.c_str(), O_RDWR | O_CREAT, 0644);
     if (lock_fd_ < 0) throw InputError(fmt::format("cannot write run directory {}: {}", dir_.string(), std::strerror(errno)));
     if (::flock(lock_fd_, LOCK_EX | LOCK_NB) != 0) {
-        const std::string holder = slurp(lock);
+        const std::string holder = doe::read_file_text(lock);
         ::close(lock_fd_);
         lock_fd_ = -1;
         throw InputError(fmt::format("run directory {} is in use by another `calibrate run` (pid {}); wait for it "

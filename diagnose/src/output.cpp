@@ -1,5 +1,6 @@
 // diagnosis.json, the text report and report/index.html: see diagnose/diagnose.hpp.
 #include "diagnose/diagnose.hpp"
+#include "doe/csv.hpp"
 
 #include "calibrate/report.hpp"  // base64 for the data URIs
 
@@ -31,12 +32,6 @@ void write_atomic(const fs::path& f, const std::string& text) {
         o << text;
     }
     fs::rename(tmp, f);
-}
-std::string slurp(const fs::path& f) {
-    std::ifstream i(f, std::ios::binary);
-    std::stringstream s;
-    s << i.rdbuf();
-    return s.str();
 }
 // " (not told apart: bond_softening, strength_heterogeneity)", or nothing
 std::string not_told_apart(const std::vector<std::string>& names) {
@@ -175,7 +170,7 @@ void Diagnosis::write(const fs::path& dir) const {
         const std::string cmd = fmt::format("cd '{}' && gnuplot r{}.gp >/dev/null 2>&1", tmp.string(), r);
         if (std::system(cmd.c_str()) == 0 && fs::exists(tmp / fmt::format("r{}.png", r)))
             figs += fmt::format("<h3>{}</h3><img src=\"data:image/png;base64,{}\">\n", esc(rr.aligned.source),
-                                calibrate::base64(slurp(tmp / fmt::format("r{}.png", r))));
+                                calibrate::base64(doe::read_file_text(tmp / fmt::format("r{}.png", r))));
     }
     std::error_code ec;
     fs::remove_all(tmp, ec);

@@ -246,6 +246,13 @@ void write_file_atomic(const std::string& path, const std::string& content) {
     }
 }
 
+std::string read_file_text(const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    std::ostringstream text;
+    if (in) text << in.rdbuf();
+    return text.str();
+}
+
 std::vector<std::string> split_list(const std::string& text, char sep) {
     std::vector<std::string> items;
     std::stringstream stream(text);

@@ -51,6 +51,13 @@ std::string design_to_csv(const Design& design);
 /// renamed over `path`. Throws InputError naming the path when it cannot be written.
 void write_file_atomic(const std::string& path, const std::string& content);
 
+/// The whole of a file, byte for byte (no newline translation); "" where it cannot be opened, for
+/// callers to whom a missing file is an empty one (a JSON that then fails to parse, an error log
+/// gnuplot did not write). read_csv is the reader that names a missing file.
+///
+///     write_file_atomic("a.txt", "x\r\ny");  read_file_text("a.txt") == "x\r\ny"  // true
+std::string read_file_text(const std::string& path);
+
 /// Splits "a,b, c" into trimmed, non-empty items.
 std::vector<std::string> split_list(const std::string& text, char sep = ',');
 
