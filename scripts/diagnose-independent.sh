@@ -5,8 +5,8 @@
 # with the bond parameters 2-6 % off. The figures are in docs/DIAGNOSE.md ("Independent
 # recordings"). About 11 minutes on 2 cores; pass diagnose options after the directories to
 # diagnose with them (e.g. --specimens 0 --calibrated-sd 0: without the specimen scatter and the
-# prior, both on by default with the DEM). Needs python3 (standard library only; on Debian
-# `apt-get install python3`), which the test suite does not.
+# prior, both on by default with the DEM). Needs python3 (standard library only; scripts/setup.sh
+# installs it), which the test suite does not.
 #   scripts/diagnose-independent.sh [BUILD_DIR] [OUT_DIR] [DIAGNOSE_OPTION ...]
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)

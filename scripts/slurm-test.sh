@@ -28,6 +28,14 @@ if ! command -v slurmctld >/dev/null || ! command -v slurmd >/dev/null || ! comm
     { apt-get update >/dev/null 2>&1 && apt-get install -y --no-install-recommends slurm-wlm munge >/dev/null; } ||
     cannot "apt-get install slurm-wlm munge failed (no network or no package archive?)"
 fi
+# python3 compares the two summaries below (scripts/setup.sh installs it; a bare machine may lack it)
+if ! command -v python3 >/dev/null; then
+  [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null || cannot "python3 is not installed (bash scripts/setup.sh installs it)"
+  say "installing python3"
+  DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends python3 >/dev/null 2>&1 ||
+    { apt-get update >/dev/null 2>&1 && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends python3 >/dev/null; } ||
+    cannot "apt-get install python3 failed (no network or no package archive?)"
+fi
 [ "$(id -u)" = 0 ] || cannot "slurmd must run as root to start jobs as their user; run this script as root"
 
 WORK=$(mktemp -d /tmp/demcal-slurm-XXXXXX)
