@@ -7,7 +7,9 @@
 
 #include <doctest/doctest.h>
 
+#include <cctype>
 #include <cmath>
+#include <sstream>
 
 using namespace support;
 
@@ -219,6 +221,38 @@ TEST_CASE("diagnose: a parameter set from another material or config is refused,
     CHECK_FALSE(fs::exists(dir / "d" / "diagnosis.json"));
 }
 #endif
+
+TEST_CASE("diagnose: a recording with compression negative is refused with the --negate to pass, nothing written") {
+    const fs::path dir = scratch("diagnose_dem_negative");
+    // compliance_240.csv as a machine that counts compression negative writes it: each data cell
+    // of Extension and Load with its sign reversed as text (exact), the preamble and units kept
+    std::istringstream in(slurp(src + "/examples/rice_straw/recordings/compliance_240.csv"));
+    std::ofstream out(dir / "negative.csv");
+    auto flip = [](const std::string& v) { return v[0] == '-' ? v.substr(1) : "-" + v; };
+    for (std::string line; std::getline(in, line);) {
+        const auto c1 = line.find(','), c2 = line.rfind(',');
+        if (line[0] == '#' || c1 == std::string::npos || !std::isdigit(static_cast<unsigned char>(line[0]))) {
+            out << line << "\n";
+            continue;
+        }
+        out << line.substr(0, c1) << ',' << flip(line.substr(c1 + 1, c2 - c1 - 1)) << ',' << flip(line.substr(c2 + 1)) << "\n";
+    }
+    out.close();
+    const std::string base = "diagnose --config " + quick + " --params " + params + " --recording " + (dir / "negative.csv").string();
+    auto o = cli(base + " --out " + (dir / "a").string());
+    CHECK(o.exit_code != 0);
+    CHECK(o.err.find("negative.csv: the displacement does not advance") != std::string::npos);
+    CHECK(o.err.find("pass --negate displacement") != std::string::npos);
+    CHECK_FALSE(fs::exists(dir / "a"));
+    o = cli(base + " --negate displacement --out " + (dir / "b").string());
+    CHECK(o.exit_code != 0);
+    CHECK(o.err.find("pass --negate force") != std::string::npos);
+    CHECK_FALSE(fs::exists(dir / "b"));
+    o = cli(base + " --negate torque --out " + (dir / "c").string());
+    CHECK(o.exit_code != 0);
+    CHECK(o.err.find("--negate 'torque': unknown role") != std::string::npos);
+    CHECK_FALSE(fs::exists(dir / "c"));
+}
 
 TEST_CASE("synthesize-recording: bad input is one line naming the cause, and no recording is written") {
     const fs::path dir = scratch("synth_bad");

@@ -4,6 +4,7 @@
 #include "diagnose/recording.hpp"
 
 #include <doctest/doctest.h>
+#include <fmt/format.h>
 
 #include <algorithm>
 #include <cmath>
@@ -110,6 +111,57 @@ TEST_CASE("bad input: declared speed against the data") {
 TEST_CASE("bad input: a recording that never reaches contact") {
     const Recording r = read_recording(data("diagnose_no_contact.csv"));
     CHECK_THROWS_WITH_AS(align_recording(r), doctest::Contains("never reaches contact"), RecordingError);
+}
+
+// A test written as machines that count compression negative write it: load and travel both
+// negative. sign = +1 gives the same test the usual way round.
+static std::string ramp_csv(int sign, bool with_extension = true) {
+    std::string s = "# speed: 240 mm/min\n";
+    s += with_extension ? "Time,Extension,Load\n(s),(mm),(N)\n" : "Time,Load\n(s),(N)\n";
+    for (int i = 0; i < 60; ++i) {
+        const double x = 0.2 * i;
+        const double f = 0.3 + 0.05 * std::sin(1.7 * i) + (i < 15 ? 0.0 : 2.0 * (i - 15));
+        s += with_extension ? fmt::format("{:.2f},{:.2f},{:.4f}\n", 0.05 * i, sign * x, sign * f) : fmt::format("{:.2f},{:.4f}\n", 0.05 * i, sign * f);
+    }
+    return s;
+}
+
+TEST_CASE("compression recorded as negative: refused with the sign to pass, and read with --negate as the usual recording") {
+    const Recording usual = parse_recording(ramp_csv(+1), "usual.csv");
+    // refused, each time naming what to pass: first the receding travel, then the falling force
+    // (2 N a sample for the last 44 samples: 88 N below the baseline)
+    const Recording negative = parse_recording(ramp_csv(-1), "negative.csv");
+    CHECK_THROWS_WITH_AS(align_recording(negative), doctest::Contains("it recedes: if the machine counts travel into the specimen as negative, pass --negate displacement"),
+                         RecordingError);
+    RecordingOptions travel_only;
+    travel_only.add_negation("displacement");
+    CHECK_THROWS_WITH_AS(align_recording(parse_recording(ramp_csv(-1), "negative.csv", travel_only)),
+                         doctest::Contains("negative.csv: the force falls 88 N below the baseline"), RecordingError);
+    CHECK_THROWS_WITH_AS(align_recording(parse_recording(ramp_csv(-1), "negative.csv", travel_only)),
+                         doctest::Contains("pass --negate force"), RecordingError);
+    // a recording that never reaches contact is still told so, not told to negate
+    CHECK_THROWS_WITH_AS(align_recording(read_recording(data("diagnose_no_contact.csv"))), doctest::Contains("never reaches contact"), RecordingError);
+    // read with both reversed: the usual recording, value for value (a sign flip is exact), and said so
+    RecordingOptions both;
+    both.add_negation("force, displacement");
+    const Recording read = parse_recording(ramp_csv(-1), "negative.csv", both);
+    CHECK(read.force_N == usual.force_N);
+    CHECK(read.displacement_mm == usual.displacement_mm);
+    CHECK(read.speed_from_data_mm_min == doctest::Approx(240.0).epsilon(1e-9));  // 0.2 mm per 0.05 s
+    CHECK(read.report().find("Load negated (--negate force)") != std::string::npos);
+    CHECK(read.report().find("Extension negated (--negate displacement)") != std::string::npos);
+    const AlignedRecording a = align_recording(read), b = align_recording(usual);
+    CHECK(a.onset_mm == b.onset_mm);
+    CHECK(a.peak_N == b.peak_N);
+    CHECK(a.notes.size() == b.notes.size() + 2);  // the two negations travel with it into diagnosis.json
+    // bad roles, and a displacement to negate that the file does not have
+    RecordingOptions bad;
+    CHECK_THROWS_WITH_AS(bad.add_negation("torque"), doctest::Contains("--negate 'torque': unknown role 'torque'"), RecordingError);
+    CHECK_THROWS_WITH_AS(bad.add_negation(""), doctest::Contains("expected force, displacement"), RecordingError);
+    RecordingOptions no_column;
+    no_column.add_negation("displacement");
+    CHECK_THROWS_WITH_AS(parse_recording(ramp_csv(-1, false), "time_only.csv", no_column),
+                         doctest::Contains("--negate displacement, but the recording has no displacement column"), RecordingError);
 }
 
 TEST_CASE("alignment: onset, baseline and noise of a synthetic ramp") {

@@ -29,7 +29,7 @@
 namespace {
 
 struct Args {
-    std::string config, params, out;
+    std::string config, params, out, negate;
     std::vector<std::string> recordings, maps;
     std::vector<std::string> candidates;
     double speed = 0;
@@ -231,6 +231,7 @@ void register_diagnose(CLI::App& app) {
     sub->add_option("--out", a->out, "Output directory")->required();
     sub->add_option("--map", a->maps, "Column mapping ROLE=COLUMN[:UNIT], ROLE time|displacement|force (repeatable)");
     sub->add_option("--speed", a->speed, "Test speed of the recordings, mm/min (overrides their preamble)");
+    sub->add_option("--negate", a->negate, "Read these columns with their sign reversed: force, displacement or force,displacement (machines that record compression as negative)");
     sub->add_option("--candidates", a->candidates, "Candidates to test (default: all)")->delimiter(',');
     sub->add_option("--threads", a->threads, "DEM threads (0: the scenario's)");
     sub->add_option("--jobs", a->jobs,
@@ -277,8 +278,11 @@ void register_diagnose(CLI::App& app) {
         diagnose::RecordingOptions ro;
         for (const auto& m : a->maps) ro.add_mapping(m);
         if (a->speed > 0) ro.speed_mm_min = a->speed;
+        if (!a->negate.empty()) ro.add_negation(a->negate);
         diagnose::Inputs in;
         for (const auto& r : a->recordings) in.recordings.push_back(diagnose::read_recording(r, ro));
+        // what was read, before minutes of simulation: columns, units converted, signs, speed, rate
+        for (const auto& r : in.recordings) fmt::print("read {}\n", r.report());
         std::string identity;
         in.simulator = dem_simulator(cfg, params, a->threads, &in.nominal_speed_mm_min, &identity);
         // each finished simulation kept under DIR/simulations: a diagnosis cut off, or run again

@@ -62,9 +62,13 @@ AlignedRecording align_recording(const Recording& r, const AlignOptions& o) {
     a.source = r.source;
     a.speed_mm_min = r.speed_mm_min ? *r.speed_mm_min : r.speed_from_data_mm_min;
     a.sampling_hz = r.sampling_hz;
+    a.notes = r.notes;  // what reading it converted (kN to N, a sign reversed, ...) stays with it in diagnosis.json
     // The displacement must advance overall (the machine moves into the specimen).
     if (!(x.back() > x.front()))
-        throw RecordingError(fmt::format("{}: the displacement does not advance ({} mm at the start, {} mm at the end)", r.source, x.front(), x.back()));
+        throw RecordingError(fmt::format("{}: the displacement does not advance ({} mm at the start, {} mm at the end){}", r.source, x.front(), x.back(),
+                                         x.back() < x.front() ? " — it recedes: if the machine counts travel into the specimen as negative, "
+                                                                "pass --negate displacement"
+                                                              : ""));
     const double fmax = *std::max_element(f.begin(), f.end());
     // First guess of the pre-contact region: before the force first exceeds 10 % of its range.
     const double f0 = median(std::vector<double>(f.begin(), f.begin() + std::min<std::size_t>(5, n)));
@@ -120,10 +124,18 @@ AlignedRecording align_recording(const Recording& r, const AlignOptions& o) {
         a.notes.push_back("the recording has no measurable noise; a floor of 1e-6 of the peak is used");
     }
     const double rise = fmax - baseline;
-    if (!(rise > o.contact_sigmas * noise.sigma_N) || i10 >= n)
+    if (!(rise > o.contact_sigmas * noise.sigma_N) || i10 >= n) {
+        // A force that falls far below the baseline is a test recorded with compression negative,
+        // not a test without contact: say so, and how to read it, rather than guess the sign.
+        const double fall = baseline - *std::min_element(f.begin(), f.end());
+        if (fall > o.contact_sigmas * noise.sigma_N && fall > 2 * std::max(rise, 0.0))
+            throw RecordingError(fmt::format("{}: the force falls {:.3g} N below the baseline ({:.4g} N) and rises only {:.3g} N above it: if the "
+                                             "machine records compression as negative, pass --negate force",
+                                             r.source, fall, baseline, rise));
         throw RecordingError(fmt::format("{}: the recording never reaches contact: its force rises {:.3g} N above the baseline ({:.4g} N), "
                                          "less than {} noise SDs ({:.3g} N) — is it the right file, or was the test started too far away?",
                                          r.source, rise, baseline, o.contact_sigmas, o.contact_sigmas * noise.sigma_N));
+    }
     const double thr = baseline + std::max(o.onset_sigmas * noise.sigma_N, o.onset_peak_fraction * rise);
     std::size_t io = 0;
     while (io + 3 < n && !(f[io] > thr && f[io + 1] > thr && f[io + 2] > thr)) ++io;

@@ -220,6 +220,20 @@ void RecordingOptions::add_mapping(const std::string& text) {
     else throw RecordingError(fmt::format("--map '{}': unknown role '{}' (time, displacement or force)", text, role));
 }
 
+void RecordingOptions::add_negation(const std::string& roles) {
+    std::stringstream list(roles);
+    std::string item;
+    bool any = false;
+    while (std::getline(list, item, ',')) {
+        const std::string role = lower(trim(item));
+        if (role == "force" || role == "load") negate_force = true;
+        else if (role == "displacement" || role == "extension") negate_displacement = true;
+        else throw RecordingError(fmt::format("--negate '{}': unknown role '{}' (force or displacement)", roles, trim(item)));
+        any = true;
+    }
+    if (!any) throw RecordingError(fmt::format("--negate '{}': expected force, displacement or force,displacement", roles));
+}
+
 void RecordingOptions::validate() const {
     if (delimiter != 0 && delimiter != ',' && delimiter != ';' && delimiter != '\t')
         throw RecordingError(fmt::format("recording options: delimiter must be ',', ';' or tab (got '{}')", delimiter));
@@ -414,7 +428,14 @@ Recording parse_recording(const std::string& text_in, const std::string& source,
         c.factor = *f;
         rec.columns[role_name(static_cast<Role>(r))] = fmt::format("{} [{}]", c.name, clean_unit(c.unit));
         if (*f != 1.0) rec.notes.push_back(fmt::format("{} converted from {} (x{})", c.name, clean_unit(c.unit), *f));
+        if ((r == 2 && options.negate_displacement) || (r == 3 && options.negate_force)) {
+            c.factor = -c.factor;
+            rec.notes.push_back(fmt::format("{} negated (--negate {}): read with its sign reversed", c.name, role_name(static_cast<Role>(r))));
+        }
     }
+    if (options.negate_displacement && cols[2].index < 0)
+        throw RecordingError(fmt::format("{}: --negate displacement, but the recording has no displacement column ({})", where(header),
+                                         trim(lines[header])));
     const Col& tc = cols[1];
     const Col& dc = cols[2];
     const Col& fc = cols[3];

@@ -37,8 +37,14 @@ struct RecordingOptions {
     std::optional<double> speed_mm_min;                     ///< overrides a speed in the preamble
     char delimiter = 0;  ///< 0: detect (tab, ';', ',')
     char decimal = 0;    ///< 0: detect ('.' or ',')
+    /// Columns whose sign is reversed as they are read (--negate force,displacement): for machines
+    /// that record compression, or travel into the specimen, as negative. Never done unasked; a
+    /// recording refused for a falling force or a receding displacement says which to pass.
+    bool negate_force = false, negate_displacement = false;
     /// Parses "time=Zeit:s" / "force=Kraft:kN" / "displacement=Weg" into the mapping.
     void add_mapping(const std::string& text);
+    /// Parses "force", "displacement" or "force,displacement" into the negations.
+    void add_negation(const std::string& roles);
     void validate() const;
 };
 
