@@ -242,7 +242,7 @@ TEST_CASE("diagnose: a recording with compression negative is refused with the -
     auto o = cli(base + " --out " + (dir / "a").string());
     CHECK(o.exit_code != 0);
     CHECK(o.err.find("negative.csv: the displacement does not advance") != std::string::npos);
-    CHECK(o.err.find("pass --negate displacement") != std::string::npos);
+    CHECK(o.err.find("pass --negate force,displacement") != std::string::npos);
     CHECK_FALSE(fs::exists(dir / "a"));
     o = cli(base + " --negate displacement --out " + (dir / "b").string());
     CHECK(o.exit_code != 0);

@@ -7,6 +7,8 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <filesystem>
+#include <map>
 #include <cmath>
 #include <random>
 #include <string>
@@ -128,11 +130,21 @@ static std::string ramp_csv(int sign, bool with_extension = true) {
 
 TEST_CASE("compression recorded as negative: refused with the sign to pass, and read with --negate as the usual recording") {
     const Recording usual = parse_recording(ramp_csv(+1), "usual.csv");
-    // refused, each time naming what to pass: first the receding travel, then the falling force
-    // (2 N a sample for the last 44 samples: 88 N below the baseline)
+    // refused, naming what to pass: both, where the travel recedes and the force falls; the force,
+    // where only the travel was reversed (2 N a sample for the last 44 samples: 88 N below the baseline)
     const Recording negative = parse_recording(ramp_csv(-1), "negative.csv");
-    CHECK_THROWS_WITH_AS(align_recording(negative), doctest::Contains("it recedes: if the machine counts travel into the specimen as negative, pass --negate displacement"),
+    CHECK_THROWS_WITH_AS(align_recording(negative), doctest::Contains("it recedes and the force falls: if the machine counts compression and the travel "
+                                                                      "into the specimen as negative, pass --negate force,displacement"),
                          RecordingError);
+    // travel reversed alone (the force rises as usual): only the displacement named
+    std::string travel_reversed = ramp_csv(+1);
+    for (std::size_t at = travel_reversed.find("\n(s),(mm),(N)\n") + 13; at < travel_reversed.size();) {
+        at = travel_reversed.find(',', at) + 1;  // the Extension cell
+        travel_reversed.insert(at, "-");
+        at = travel_reversed.find('\n', at) + 1;
+    }
+    CHECK_THROWS_WITH_AS(align_recording(parse_recording(travel_reversed, "travel.csv")),
+                         doctest::Contains("— it recedes: if the machine counts travel into the specimen as negative, pass --negate displacement"), RecordingError);
     RecordingOptions travel_only;
     travel_only.add_negation("displacement");
     CHECK_THROWS_WITH_AS(align_recording(parse_recording(ramp_csv(-1), "negative.csv", travel_only)),
@@ -162,6 +174,64 @@ TEST_CASE("compression recorded as negative: refused with the sign to pass, and 
     no_column.add_negation("displacement");
     CHECK_THROWS_WITH_AS(parse_recording(ramp_csv(-1, false), "time_only.csv", no_column),
                          doctest::Contains("--negate displacement, but the recording has no displacement column"), RecordingError);
+}
+
+TEST_CASE("one test in many export formats: each read as the same test, or refused naming what is wrong") {
+    // tests/data/diagnose_formats (its README, make_formats.py): one synthetic test, 240 mm/min at
+    // 20 Hz, 0.3 N baseline, peak 70.3 N, written as Instron, Zwick, MTS, Shimadzu and Excel export it.
+    // Expected values come from make_formats.py's definition of the test, not from a run of the reader.
+    const std::map<std::string, std::string> refused = {
+        {"17_partial_last_row.csv", "17_partial_last_row.csv:82: 2 fields, the header needs at least 3 (a truncated row?)"},
+        {"19_strain_only.csv", "no displacement column and no declared speed"},
+        {"19u_strain_only_unquoted.csv", "no displacement column and no declared speed"},
+        {"20_deformation_percent.csv", "column 'Deformation': unknown displacement unit '%'"},
+        {"22_hhmmss.csv", "column 'Time' (time) has no unit"},
+        {"22b_hhmmss_unit.csv", "unknown time unit 'hh:mm:ss.sss'"},
+        {"22c_hhmmss_s.csv", "column 'Time': '00:00:00.000' is not a number"},
+        {"25_negative_both.csv", "pass --negate force,displacement"},
+        {"25u_negative_both_unquoted.csv", "pass --negate force,displacement"},
+        {"26_negative_force.csv", "the force falls 70 N below the baseline"},
+        {"26u_negative_force_unquoted.csv", "pass --negate force"},
+        {"35_partial_trailing_delim.csv", "35_partial_trailing_delim.csv:82: column 'Load' is empty"},
+        {"37_two_test_speeds.tsv", "the preamble declares two test speeds, 'Prüfgeschwindigkeit' 240 mm/min (line 1) and 'Geschwindigkeit' 10 mm/min (line 2)"},
+    };
+    // what reading must say it did (a conversion, an encoding)
+    const std::map<std::string, std::string> noted = {
+        {"04_zwick_latin1.tsv", "read as Latin-1"},      {"31_latin1_micron.tsv", "Weg converted from um (x0.001)"},
+        {"28_excel_utf16.txt", "read as UTF-16 (little-endian)"}, {"15_shimadzu_kgf.csv", "Force converted from kgf (x9.80665)"},
+        {"18_lbf_inch.csv", "Extension converted from in (x25.4)"}, {"05_zwick_kN.tsv", "Standardkraft converted from kN (x1000)"},
+    };
+    const std::filesystem::path dir = data("diagnose_formats");
+    int read = 0;
+    for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+        const std::string name = entry.path().filename().string();
+        if (name == "README.md" || name == "make_formats.py") continue;
+        CAPTURE(name);
+        const auto no = refused.find(name);
+        if (no != refused.end()) {
+            std::string message;
+            try {
+                align_recording(read_recording(entry.path()));
+            } catch (const RecordingError& e) {
+                message = e.what();
+            }
+            CHECK_MESSAGE(message.find(no->second) != std::string::npos, message);
+            continue;
+        }
+        const Recording r = read_recording(entry.path());
+        const AlignedRecording a = align_recording(r);
+        ++read;
+        // 70.3 N less the 0.3 N baseline; the files print 3-5 decimals (kN at 4 significant digits)
+        CHECK(a.peak_N == doctest::Approx(70.0).epsilon(2e-4));
+        CHECK(r.speed() == doctest::Approx(240.0).epsilon(1e-3));
+        if (!r.time_s.empty() && name != "06_zwick_two_speeds_notime.tsv") CHECK(r.sampling_hz == doctest::Approx(20.0).epsilon(1e-6));
+        CHECK(r.size() == 80);
+        CHECK(a.onset_mm > 2.3);  // the rise starts at sample 15, 3.0 mm
+        CHECK(a.onset_mm < 3.1);
+        const auto note = noted.find(name);
+        if (note != noted.end()) CHECK_MESSAGE(r.report().find(note->second) != std::string::npos, r.report());
+    }
+    CHECK(read == 36);  // every file not refused was read (49 in all)
 }
 
 TEST_CASE("alignment: onset, baseline and noise of a synthetic ramp") {

@@ -64,12 +64,18 @@ AlignedRecording align_recording(const Recording& r, const AlignOptions& o) {
     a.sampling_hz = r.sampling_hz;
     a.notes = r.notes;  // what reading it converted (kN to N, a sign reversed, ...) stays with it in diagnosis.json
     // The displacement must advance overall (the machine moves into the specimen).
-    if (!(x.back() > x.front()))
-        throw RecordingError(fmt::format("{}: the displacement does not advance ({} mm at the start, {} mm at the end){}", r.source, x.front(), x.back(),
-                                         x.back() < x.front() ? " — it recedes: if the machine counts travel into the specimen as negative, "
-                                                                "pass --negate displacement"
-                                                              : ""));
     const double fmax = *std::max_element(f.begin(), f.end());
+    if (!(x.back() > x.front())) {
+        // receding travel with a force that mostly falls below its start: both counted negative
+        const double start = median(std::vector<double>(f.begin(), f.begin() + std::min<std::size_t>(5, n)));
+        const bool force_falls = start - *std::min_element(f.begin(), f.end()) > 2 * (fmax - start);
+        throw RecordingError(fmt::format("{}: the displacement does not advance ({} mm at the start, {} mm at the end){}", r.source, x.front(), x.back(),
+                                         !(x.back() < x.front()) ? ""
+                                         : force_falls ? " — it recedes and the force falls: if the machine counts compression and the travel "
+                                                         "into the specimen as negative, pass --negate force,displacement"
+                                                       : " — it recedes: if the machine counts travel into the specimen as negative, "
+                                                         "pass --negate displacement"));
+    }
     // First guess of the pre-contact region: before the force first exceeds 10 % of its range.
     const double f0 = median(std::vector<double>(f.begin(), f.begin() + std::min<std::size_t>(5, n)));
     std::size_t i10 = 0;

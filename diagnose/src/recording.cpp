@@ -13,12 +13,18 @@
 namespace diagnose {
 namespace {
 
-std::string trim(std::string s) {
+// Whitespace off both ends: for whole lines, whose first and last quote belong to different cells.
+std::string strip(std::string s) {
     auto sp = [](unsigned char c) { return std::isspace(c) != 0; };
     while (!s.empty() && sp(s.back())) s.pop_back();
     std::size_t i = 0;
     while (i < s.size() && sp(s[i])) ++i;
-    s = s.substr(i);
+    return s.substr(i);
+}
+
+// A cell: whitespace off, then the quotes around it.
+std::string trim(std::string s) {
+    s = strip(std::move(s));
     if (s.size() >= 2 && ((s.front() == '"' && s.back() == '"') || (s.front() == '\'' && s.back() == '\'')))
         s = trim(s.substr(1, s.size() - 2));
     return s;
@@ -81,7 +87,7 @@ Role role_of(const std::string& name) {
     static const std::vector<std::string> time_exact = {"t", "time", "zeit", "pruefzeit", "testzeit", "test time", "elapsed time", "total time", "time_s"};
     static const std::vector<std::string> disp_exact = {"extension", "displacement", "traversenweg", "weg", "standardweg", "position", "crosshead",
                                                         "deformation", "stroke", "verformung", "deflection", "travel", "displacement_mm", "dehnweg"};
-    static const std::vector<std::string> force_exact = {"f", "load", "force", "standardkraft", "kraft", "pruefkraft", "force_n"};
+    static const std::vector<std::string> force_exact = {"f", "load", "force", "standardkraft", "kraft", "pruefkraft", "force_n", "last"};
     auto in = [&](const std::vector<std::string>& v) { return std::find(v.begin(), v.end(), n) != v.end(); };
     if (in(time_exact)) return Role::time;
     if (in(disp_exact)) return Role::displacement;
@@ -99,8 +105,11 @@ std::pair<std::string, std::string> name_and_unit(const std::string& field) {
     static const std::regex br(R"(^(.*?)\s*[\(\[]\s*([^\)\]]*?)\s*[\)\]]\s*$)");
     std::smatch m;
     if (std::regex_match(field, m, br)) return {trim(m[1]), trim(m[2])};
-    static const std::regex sl(R"(^(.*?)\s+in\s+(\S+)$)");
-    if (std::regex_match(field, m, sl)) return {trim(m[1]), trim(m[2])};
+    static const std::regex in(R"(^(.*?)\s+in\s+(\S+)$)");
+    if (std::regex_match(field, m, in)) return {trim(m[1]), trim(m[2])};
+    // "Load/N", "Time/s" (the quantity over its unit, as DIN 1313 writes it) and "Force, N"
+    static const std::regex over(R"(^(.*?[^\s/])\s*[/,]\s*([^\s/,]+)$)");
+    if (std::regex_match(field, m, over)) return {trim(m[1]), trim(m[2])};
     return {trim(field), ""};
 }
 
@@ -140,7 +149,9 @@ std::optional<double> unit_factor(Role r, const std::string& unit_raw) {
         if (u == "N" || l == "newton") return 1.0;
         if (u == "kN" || u == "KN" || l == "kilonewton") return 1000.0;
         if (u == "mN") return 1e-3;
-        if (l == "lbf") return 4.4482216152605;
+        if (l == "lbf" || l == "lb") return 4.4482216152605;  // a load cell's "lb" is pound-force
+        if (l == "kgf" || l == "kp") return 9.80665;              // kilogram-force, Kilopond
+        if (u == "daN") return 10.0;
     }
     return std::nullopt;
 }
@@ -161,6 +172,64 @@ std::optional<double> parse_speed(const std::string& text) {
     return std::abs(v);
 }
 
+bool valid_utf8(const std::string& s) {
+    for (std::size_t i = 0; i < s.size();) {
+        const unsigned char c = s[i];
+        const int n = c < 0x80 ? 0 : (c >> 5) == 0x6 ? 1 : (c >> 4) == 0xE ? 2 : (c >> 3) == 0x1E ? 3 : -1;
+        if (n < 0 || i + n >= s.size()) return false;
+        for (int k = 1; k <= n; ++k)
+            if ((static_cast<unsigned char>(s[i + k]) >> 6) != 0x2) return false;
+        i += n + 1;
+    }
+    return true;
+}
+
+void append_utf8(std::string& out, unsigned cp) {
+    if (cp < 0x80) {
+        out += static_cast<char>(cp);
+    } else if (cp < 0x800) {
+        out += static_cast<char>(0xC0 | (cp >> 6));
+        out += static_cast<char>(0x80 | (cp & 0x3F));
+    } else if (cp < 0x10000) {
+        out += static_cast<char>(0xE0 | (cp >> 12));
+        out += static_cast<char>(0x80 | ((cp >> 6) & 0x3F));
+        out += static_cast<char>(0x80 | (cp & 0x3F));
+    } else {
+        out += static_cast<char>(0xF0 | (cp >> 18));
+        out += static_cast<char>(0x80 | ((cp >> 12) & 0x3F));
+        out += static_cast<char>(0x80 | ((cp >> 6) & 0x3F));
+        out += static_cast<char>(0x80 | (cp & 0x3F));
+    }
+}
+
+/// The file's text as UTF-8, whatever the machine or Excel saved it as: UTF-8 with or without its
+/// byte-order mark, UTF-16 with one (Excel's "Unicode text"), or, where the bytes are not valid
+/// UTF-8, Latin-1 (Windows exports of Prüfzeit and µm). `note` says which conversion was made.
+std::string utf8_text(const std::string& raw, std::string& note) {
+    auto byte = [&](std::size_t i) { return static_cast<unsigned char>(raw[i]); };
+    if (raw.size() >= 3 && byte(0) == 0xEF && byte(1) == 0xBB && byte(2) == 0xBF) return raw.substr(3);
+    if (raw.size() >= 2 && ((byte(0) == 0xFF && byte(1) == 0xFE) || (byte(0) == 0xFE && byte(1) == 0xFF))) {
+        const bool little = byte(0) == 0xFF;
+        std::string out;
+        for (std::size_t i = 2; i + 1 < raw.size(); i += 2) {
+            unsigned u = little ? byte(i) | (byte(i + 1) << 8) : (byte(i) << 8) | byte(i + 1);
+            if (u >= 0xD800 && u < 0xDC00 && i + 3 < raw.size()) {  // a surrogate pair
+                const unsigned lo = little ? byte(i + 2) | (byte(i + 3) << 8) : (byte(i + 2) << 8) | byte(i + 3);
+                u = 0x10000 + ((u - 0xD800) << 10) + (lo - 0xDC00);
+                i += 2;
+            }
+            append_utf8(out, u);
+        }
+        note = fmt::format("read as UTF-16 ({})", little ? "little-endian" : "big-endian");
+        return out;
+    }
+    if (valid_utf8(raw)) return raw;
+    std::string out;
+    for (const char c : raw) append_utf8(out, static_cast<unsigned char>(c));  // Latin-1 is the first 256 code points
+    note = "read as Latin-1 (the file is not valid UTF-8)";
+    return out;
+}
+
 bool looks_numeric(const std::string& f) {
     return parse_number(f, '.').has_value() || parse_number(f, ',').has_value();
 }
@@ -174,13 +243,21 @@ std::optional<double> parse_number(std::string s, char decimal) {
     std::string t;
     t.reserve(s.size());
     // Thousands separators: the other mark, a space or an apostrophe, each followed by exactly
-    // three digits and preceded by a digit.
+    // three digits and preceded by a digit; the first group is 1-3 digits and does not start with
+    // 0 (so "0,050" read with '.' as the decimal is no number, not 50).
+    auto dig = [&](std::size_t k) { return k < s.size() && std::isdigit(static_cast<unsigned char>(s[k])) != 0; };
+    bool grouped = false;
     for (std::size_t i = 0; i < s.size(); ++i) {
         const char c = s[i];
         if (c == other || c == ' ' || c == '\'') {
-            auto dig = [&](std::size_t k) { return k < s.size() && std::isdigit(static_cast<unsigned char>(s[k])) != 0; };
             const bool digits3 = i > 0 && dig(i - 1) && dig(i + 1) && dig(i + 2) && dig(i + 3) && !dig(i + 4);
             if (!digits3) return std::nullopt;
+            if (!grouped) {
+                std::size_t k = i;
+                while (k > 0 && dig(k - 1)) --k;
+                if (i - k > 3 || s[k] == '0' || (k > 0 && s[k - 1] != '-' && s[k - 1] != '+')) return std::nullopt;
+                grouped = true;
+            }
             continue;
         }
         t += (c == decimal) ? '.' : c;
@@ -277,26 +354,28 @@ Recording read_recording(const std::filesystem::path& path, const RecordingOptio
 
 Recording parse_recording(const std::string& text_in, const std::string& source, const RecordingOptions& options) {
     options.validate();
-    std::string text = text_in;
-    if (text.size() >= 3 && static_cast<unsigned char>(text[0]) == 0xEF && static_cast<unsigned char>(text[1]) == 0xBB &&
-        static_cast<unsigned char>(text[2]) == 0xBF)
-        text = text.substr(3);
+    std::string encoding_note;
+    std::string text = utf8_text(text_in, encoding_note);
     std::vector<std::string> lines;
     {
+        // lines end in LF, CR LF or a lone CR (old Mac exports); each kept without its end
+        // and without the whitespace around it
         std::string cur;
-        for (char c : text) {
-            if (c == '\n') {
-                if (!cur.empty() && cur.back() == '\r') cur.pop_back();
-                lines.push_back(cur);
+        for (std::size_t i = 0; i < text.size(); ++i) {
+            const char c = text[i];
+            if (c == '\n' || c == '\r') {
+                if (c == '\r' && i + 1 < text.size() && text[i + 1] == '\n') ++i;
+                lines.push_back(strip(cur));
                 cur.clear();
             } else {
                 cur += c;
             }
         }
-        if (!cur.empty()) lines.push_back(cur);
+        if (!cur.empty()) lines.push_back(strip(cur));
     }
     Recording rec;
     rec.source = source;
+    if (!encoding_note.empty()) rec.notes.push_back(encoding_note);
     auto where = [&](std::size_t line) { return fmt::format("{}:{}", source, line + 1); };
 
     auto pick_delim = [&](const std::string& l) {
@@ -323,10 +402,19 @@ Recording parse_recording(const std::string& text_in, const std::string& source,
 
     // 1. Find the header: the first line (not a comment) with a force column and a time or
     //    displacement column. Lines before it are the preamble.
+    //    Where several lines qualify (a results table "Maximum Load (N),Time at Break (s)" above
+    //    the curve), the one with the most rows of numbers under it (past a units row) is the
+    //    curve's.
     std::size_t header = lines.size();
     char delim = ',';
+    std::size_t most_rows = 0;
+    auto numeric_cells = [&](std::size_t i, char d) {
+        std::size_t k = 0;
+        for (const auto& c : split(lines[i], d)) k += looks_numeric(c) ? 1 : 0;
+        return k;
+    };
     for (std::size_t i = 0; i < lines.size(); ++i) {
-        const std::string l = trim(lines[i]);
+        const std::string& l = lines[i];
         if (l.empty() || l[0] == '#') continue;
         const char d = pick_delim(l);
         const auto fields = split(l, d);
@@ -336,47 +424,87 @@ Recording parse_recording(const std::string& text_in, const std::string& source,
             f = f || r == Role::force;
             other = other || r == Role::time || r == Role::displacement;
         }
-        if (f && other) {
+        if (!(f && other)) continue;
+        std::size_t j = i + 1;
+        if (j < lines.size() && !lines[j].empty() && numeric_cells(j, d) == 0) ++j;  // a units row
+        std::size_t rows = 0;
+        for (; j < lines.size() && !lines[j].empty() && numeric_cells(j, d) >= 2; ++j) ++rows;
+        if (header == lines.size() || rows > most_rows) {
             header = i;
             delim = d;
-            break;
+            most_rows = rows;
         }
     }
-    // Preamble (and comment lines anywhere): "key: value", "key = value" or "key;value".
-    auto read_meta = [&](const std::string& raw) {
-        std::string l = trim(raw);
-        if (!l.empty() && l[0] == '#') l = trim(l.substr(1));
+    // Preamble: "key: value", "key = value", or cells "key;value", "Crosshead speed:,240,mm/min",
+    // "Prüfgeschwindigkeit<TAB>240<TAB>mm/min", quoted or not. A speed is the test speed unless
+    // its key says it is another phase's (preload, return, approach); two test speeds that differ
+    // are refused, not one of them picked.
+    struct DeclaredSpeed {
+        std::size_t line;
+        std::string key;
+        double mm_min;
+    };
+    std::vector<DeclaredSpeed> speeds;
+    auto other_phase = [](const std::string& key) {
+        for (const char* w : {"vorkraft", "vorlast", "preload", "pre-load", "pretension", "return", "rueck", "anfahr", "approach", "positionier"})
+            if (key.find(w) != std::string::npos) return true;
+        return false;
+    };
+    auto read_meta = [&](std::size_t line) {
+        std::string l = lines[line];
+        if (!l.empty() && l[0] == '#') l = strip(l.substr(1));
         if (l.empty()) return;
         if (lower(l).find("synthetic") != std::string::npos) rec.synthetic = true;
-        std::size_t p = l.find_first_of(":=;\t");
-        if (p == std::string::npos) return;
-        if (l[p] != ';' && l[p] != '\t') {
-            // a comma-separated preamble "Speed,240,mm/min" also works
+        const auto cells = split(l, pick_delim(l));
+        std::string key, value;
+        const std::size_t p = cells[0].find_first_of(":=");
+        if (p != std::string::npos && p + 1 < cells[0].size()) {
+            // "key: value" with the value in the same cell: the rest of the line, as written
+            const std::size_t q = l.find_first_of(":=");
+            key = l.substr(0, q);
+            value = l.substr(q + 1);
+            std::replace(value.begin(), value.end(), ';', ' ');
+            std::replace(value.begin(), value.end(), '\t', ' ');
+        } else if (p != std::string::npos || cells.size() >= 2) {
+            key = p != std::string::npos ? cells[0].substr(0, p) : cells[0];
+            for (std::size_t k = 1; k < cells.size(); ++k)
+                if (!cells[k].empty()) value += (value.empty() ? "" : " ") + cells[k];
+        } else {
+            return;
         }
-        std::string key = lower(trim(l.substr(0, p)));
-        std::string value = trim(l.substr(p + 1));
-        std::replace(value.begin(), value.end(), ';', ' ');
-        std::replace(value.begin(), value.end(), '\t', ' ');
+        const std::string key_as_written = trim(key);
+        key = lower(key_as_written);
+        value = trim(value);
         if (key.empty()) return;
         rec.metadata[key] = value;
-        if ((key.find("speed") != std::string::npos || key.find("geschwindigkeit") != std::string::npos) && !options.speed_mm_min) {
-            if (auto v = parse_speed(value)) rec.speed_mm_min = *v;
-            else throw RecordingError(fmt::format("{}: preamble '{}': cannot read a speed with its unit from '{}' (e.g. 240 mm/min)", source, key, value));
-        }
+        if ((key.find("speed") == std::string::npos && key.find("geschwindigkeit") == std::string::npos) || options.speed_mm_min) return;
+        auto v = parse_speed(value);
+        const std::string key_unit = name_and_unit(key).second;  // "speed (mm/min): 240"
+        if (!v && !key_unit.empty()) v = parse_speed(value + " " + key_unit);
+        if (other_phase(key)) return;  // kept as metadata only
+        if (!v)
+            throw RecordingError(fmt::format("{}: preamble '{}': cannot read a speed with its unit from '{}' (e.g. 240 mm/min)", where(line), key_as_written, value));
+        speeds.push_back({line, key_as_written, *v});
     };
     if (header == lines.size()) {
         std::string found;
         for (std::size_t i = 0; i < lines.size() && found.empty(); ++i)
-            if (!trim(lines[i]).empty() && trim(lines[i])[0] != '#') found = trim(lines[i]);
+            if (!lines[i].empty() && lines[i][0] != '#') found = lines[i];
         throw RecordingError(fmt::format("{}: no header row with a force column (Load, Force, Standardkraft, ...) and a time or displacement "
                                          "column (Time, Extension, Traversenweg, ...){}; name them with --map force=NAME:UNIT",
                                          source, found.empty() ? " — the file has no data" : fmt::format(" — first row: '{}'", found)));
     }
-    for (std::size_t i = 0; i < header; ++i) read_meta(lines[i]);
+    for (std::size_t i = 0; i < header; ++i) read_meta(i);
+    for (const auto& s : speeds)
+        if (std::abs(s.mm_min - speeds.front().mm_min) > 1e-9 * speeds.front().mm_min)
+            throw RecordingError(fmt::format("{}: the preamble declares two test speeds, '{}' {:.4g} mm/min (line {}) and '{}' {:.4g} mm/min (line "
+                                             "{}): pass the test's with --speed",
+                                             source, speeds.front().key, speeds.front().mm_min, speeds.front().line + 1, s.key, s.mm_min, s.line + 1));
+    if (!speeds.empty()) rec.speed_mm_min = speeds.front().mm_min;
     if (options.speed_mm_min) rec.speed_mm_min = options.speed_mm_min;
 
     // 2. Columns and their units (in the header or a units row).
-    const auto hdr = split(trim(lines[header]), delim);
+    const auto hdr = split(lines[header], delim);
     struct Col {
         int index = -1;
         std::string name, unit;
@@ -396,9 +524,9 @@ Recording parse_recording(const std::string& text_in, const std::string& source,
         c.unit = unit;
     }
     std::size_t first_data = header + 1;
-    while (first_data < lines.size() && (trim(lines[first_data]).empty() || trim(lines[first_data])[0] == '#')) ++first_data;
+    while (first_data < lines.size() && (lines[first_data].empty() || lines[first_data][0] == '#')) ++first_data;
     if (first_data < lines.size()) {
-        const auto units = split(trim(lines[first_data]), delim);
+        const auto units = split(lines[first_data], delim);
         bool any_numeric = false;
         for (const auto& u : units) any_numeric = any_numeric || looks_numeric(u);
         if (!any_numeric) {
@@ -413,18 +541,19 @@ Recording parse_recording(const std::string& text_in, const std::string& source,
         Col& c = cols[r];
         if (mapped[r]->has_value() && c.index < 0)
             throw RecordingError(fmt::format("{}: --map {}={}: no such column in the header ({})", where(header), role_name(static_cast<Role>(r)),
-                                             (*mapped[r])->name, trim(lines[header])));
+                                             (*mapped[r])->name, lines[header]));
         if (c.index < 0) continue;
         if (mapped[r]->has_value() && !(*mapped[r])->unit.empty()) c.unit = (*mapped[r])->unit;
         if (clean_unit(c.unit).empty())
             throw RecordingError(fmt::format("{}: column '{}' ({}) has no unit: add a units row such as (sec),(mm),(N), write it in the header "
-                                             "as '{} (N)', or map it with --map {}={}:UNIT — units are never assumed",
-                                             where(header), c.name, role_name(static_cast<Role>(r)), c.name, role_name(static_cast<Role>(r)), c.name));
+                                             "as '{} ({})', or map it with --map {}={}:UNIT — units are never assumed",
+                                             where(header), c.name, role_name(static_cast<Role>(r)), c.name, r == 1 ? "s" : r == 2 ? "mm" : "N",
+                                             role_name(static_cast<Role>(r)), c.name));
         const auto f = unit_factor(static_cast<Role>(r), c.unit);
         if (!f)
             throw RecordingError(fmt::format("{}: column '{}': unknown {} unit '{}' (known: {})", where(header), c.name, role_name(static_cast<Role>(r)),
                                              clean_unit(c.unit),
-                                             r == 1 ? "s, ms, min" : r == 2 ? "mm, m, cm, um, in" : "N, kN, mN, lbf"));
+                                             r == 1 ? "s, ms, min, h" : r == 2 ? "mm, m, cm, um, in" : "N, kN, mN, daN, lbf, kgf"));
         c.factor = *f;
         rec.columns[role_name(static_cast<Role>(r))] = fmt::format("{} [{}]", c.name, clean_unit(c.unit));
         if (*f != 1.0) rec.notes.push_back(fmt::format("{} converted from {} (x{})", c.name, clean_unit(c.unit), *f));
@@ -435,40 +564,46 @@ Recording parse_recording(const std::string& text_in, const std::string& source,
     }
     if (options.negate_displacement && cols[2].index < 0)
         throw RecordingError(fmt::format("{}: --negate displacement, but the recording has no displacement column ({})", where(header),
-                                         trim(lines[header])));
+                                         lines[header]));
     const Col& tc = cols[1];
     const Col& dc = cols[2];
     const Col& fc = cols[3];
 
     // 3. The decimal mark: given, or from the data (a field with both marks ends with the decimal).
+    //    Only the columns read count: a date column (12.03.2025) says nothing about the numbers.
+    //    A comma is a decimal mark where some cell cannot be a thousands group (0,050 or 1,5);
+    //    where every one could (1,234), it is the decimal mark unless it is also the delimiter
+    //    (then the cells were quoted: "1,234").
     char decimal = options.decimal;
     if (!decimal) {
-        if (delim == ',') {
-            decimal = '.';
-        } else {
-            int commas = 0, points = 0;
-            for (std::size_t i = first_data; i < lines.size() && decimal == 0; ++i) {
-                const std::string l = trim(lines[i]);
-                if (l.empty() || l[0] == '#') continue;
-                for (const auto& f : split(l, delim)) {
-                    const auto c = f.rfind(','), p = f.rfind('.');
-                    if (c != std::string::npos && p != std::string::npos) {
-                        decimal = c > p ? ',' : '.';
-                        break;
-                    }
-                    commas += c != std::string::npos;
-                    points += p != std::string::npos;
+        int commas = 0, points = 0;
+        bool comma_not_thousands = false;
+        static const std::regex thousands(R"(^[-+]?[1-9][0-9]{0,2}(,[0-9]{3})+$)");
+        for (std::size_t i = first_data; i < lines.size() && decimal == 0; ++i) {
+            const std::string& l = lines[i];
+            if (l.empty() || l[0] == '#') continue;
+            const auto fields = split(l, delim);
+            for (const Col* col : {&tc, &dc, &fc}) {
+                if (col->index < 0 || col->index >= static_cast<int>(fields.size())) continue;
+                const std::string& f = fields[col->index];
+                const auto c = f.rfind(','), p = f.rfind('.');
+                if (c != std::string::npos && p != std::string::npos) {
+                    decimal = c > p ? ',' : '.';
+                    break;
                 }
+                commas += c != std::string::npos;
+                points += p != std::string::npos;
+                if (c != std::string::npos && !std::regex_match(f, thousands)) comma_not_thousands = true;
             }
-            if (!decimal) decimal = (commas > 0 && points == 0) ? ',' : '.';
         }
+        if (!decimal) decimal = commas > 0 && points == 0 && (comma_not_thousands || delim != ',') ? ',' : '.';
     }
 
     // 4. Data rows.
     const int need = std::max({tc.index, dc.index, fc.index}) + 1;
     std::vector<double> t, d, f;
     for (std::size_t i = first_data; i < lines.size(); ++i) {
-        const std::string l = trim(lines[i]);
+        const std::string l = lines[i];
         if (l.empty() || l[0] == '#') continue;
         const auto fields = split(l, delim);
         if (static_cast<int>(fields.size()) < need)

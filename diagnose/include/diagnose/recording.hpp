@@ -1,10 +1,14 @@
 // diagnose/recording.hpp — a laboratory recording of the test (force against displacement or time)
-// as testing machines export it: CSV or tab/semicolon separated, optional preamble lines, a header
-// row, a units row (or units in the header: "Load (N)", "Standardkraft [kN]"), decimal comma or
-// point, thousands separators. Columns are found by name and unit (Instron Time/Extension/Load,
-// Zwick Prüfzeit/Traversenweg/Standardkraft, ...) or by an explicit mapping. Nothing is guessed
-// silently: every bad cell, missing unit or backwards time throws RecordingError naming the file,
-// the line and the column.
+// as testing machines export it: CSV or tab/semicolon separated, cells quoted or not, optional
+// preamble lines ("Crosshead speed:,240,mm/min", "Prüfgeschwindigkeit<TAB>240<TAB>mm/min"), a
+// header row, a units row (or units in the header: "Load (N)", "Standardkraft [kN]", "Kraft in N",
+// "Load/N", "Force, N"), decimal comma or point, thousands separators; UTF-8, UTF-16 (Excel's
+// "Unicode text") or Latin-1; LF, CR LF or CR line ends. Columns are found by name and unit
+// (Instron Time/Extension/Load, Zwick Prüfzeit/Traversenweg/Standardkraft, ...) or by an explicit
+// mapping. Where a results table sits above the curve, the header with the most rows of numbers
+// under it is the curve's. Nothing is guessed silently: every bad cell, missing unit, backwards
+// time or pair of differing test speeds throws RecordingError naming the file, the line and the
+// column, and every conversion made (units, encoding, a sign reversed) is listed in the notes.
 //
 // Example:
 //   diagnose::Recording r = diagnose::read_recording("examples/rice_straw/recordings/r240_a.csv");
