@@ -11,7 +11,7 @@
 // column, and every conversion made (units, encoding, a sign reversed) is listed in the notes.
 //
 // Example:
-//   diagnose::Recording r = diagnose::read_recording("examples/rice_straw/recordings/r240_a.csv");
+//   diagnose::Recording r = diagnose::read_recording("examples/rice_straw/recordings/compliance_240.csv");
 //   std::cout << r.report();   // source, samples, units found, speed, sampling rate
 #pragma once
 
