@@ -252,6 +252,14 @@ TEST_CASE("diagnose: a recording with compression negative is refused with the -
     CHECK(o.exit_code != 0);
     CHECK(o.err.find("--negate 'torque': unknown role") != std::string::npos);
     CHECK_FALSE(fs::exists(dir / "c"));
+    // the recordings' decimal mark and delimiter, when given, are checked too
+    o = cli(base + " --decimal ,, --out " + (dir / "d").string());
+    CHECK(o.exit_code != 0);
+    CHECK(o.err.find("--decimal ',,': expected ',' or '.'") != std::string::npos);
+    o = cli(base + " --delimiter '|' --out " + (dir / "e").string());
+    CHECK(o.exit_code != 0);
+    CHECK(o.err.find("delimiter must be ',', ';' or tab") != std::string::npos);
+    CHECK_FALSE(fs::exists(dir / "e"));
 }
 
 TEST_CASE("synthesize-recording: bad input is one line naming the cause, and no recording is written") {

@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <filesystem>
 #include <map>
+#include <set>
 #include <cmath>
 #include <random>
 #include <string>
@@ -194,12 +195,23 @@ TEST_CASE("one test in many export formats: each read as the same test, or refus
         {"26u_negative_force_unquoted.csv", "pass --negate force"},
         {"35_partial_trailing_delim.csv", "35_partial_trailing_delim.csv:82: column 'Load' is empty"},
         {"37_two_test_speeds.tsv", "the preamble declares two test speeds, 'Prüfgeschwindigkeit' 240 mm/min (line 1) and 'Geschwindigkeit' 10 mm/min (line 2)"},
+        {"38_two_curves.csv", "2 curves in one file (headers at lines 1 and 63, with 60 and 80 rows of numbers under them)"},
+        {"44_mixed_decimal_marks.csv", "some numbers have a decimal comma and others a decimal point: export the file again with one mark"},
+        {"50_spreadsheet.xlsx", "NUL bytes in a file that is not UTF-16 text: is it a spreadsheet (.xlsx)"},
     };
+    // a speed the preamble declares, in its own way (cells, a results table, the unit in the key,
+    // beside a preload's speed, after the preload)
+    const std::set<std::string> declared = {"03_instron_speed_cells.csv", "03u_speed_cells_unquoted.csv", "05_zwick_kN.tsv", "06_zwick_two_speeds_notime.tsv",
+                                            "32_speed_unit_in_key.csv", "40_results_table_speed.csv", "47_speed_after_preload.tsv", "48_quoted_key_cells.csv"};
     // what reading must say it did (a conversion, an encoding)
     const std::map<std::string, std::string> noted = {
         {"04_zwick_latin1.tsv", "read as Latin-1"},      {"31_latin1_micron.tsv", "Weg converted from um (x0.001)"},
         {"28_excel_utf16.txt", "read as UTF-16 (little-endian)"}, {"15_shimadzu_kgf.csv", "Force converted from kgf (x9.80665)"},
         {"18_lbf_inch.csv", "Extension converted from in (x25.4)"}, {"05_zwick_kN.tsv", "Standardkraft converted from kN (x1000)"},
+        {"39_results_after.csv", "the curve ends at line 82: the 3 line(s) after it, from 'Results', are not read"},
+        {"41_utf16_no_bom.txt", "read as UTF-16 (little-endian) without its byte-order mark"},
+        {"43_comma_thousands_mN.csv", "the commas are read as thousands separators"},
+        {"49_utf8_stray_byte.csv", "1 byte(s) that are not UTF-8 read as Latin-1"},
     };
     const std::filesystem::path dir = data("diagnose_formats");
     int read = 0;
@@ -224,14 +236,15 @@ TEST_CASE("one test in many export formats: each read as the same test, or refus
         // 70.3 N less the 0.3 N baseline; the files print 3-5 decimals (kN at 4 significant digits)
         CHECK(a.peak_N == doctest::Approx(70.0).epsilon(2e-4));
         CHECK(r.speed() == doctest::Approx(240.0).epsilon(1e-3));
-        if (!r.time_s.empty() && name != "06_zwick_two_speeds_notime.tsv") CHECK(r.sampling_hz == doctest::Approx(20.0).epsilon(1e-6));
+        if (r.columns.count("time")) CHECK(r.sampling_hz == doctest::Approx(20.0).epsilon(1e-6));  // from a time column, not made from the speed
         CHECK(r.size() == 80);
         CHECK(a.onset_mm > 2.3);  // the rise starts at sample 15, 3.0 mm
         CHECK(a.onset_mm < 3.1);
+        if (declared.count(name)) CHECK(r.speed_mm_min.has_value());
         const auto note = noted.find(name);
         if (note != noted.end()) CHECK_MESSAGE(r.report().find(note->second) != std::string::npos, r.report());
     }
-    CHECK(read == 36);  // every file not refused was read (49 in all)
+    CHECK(read == 46);  // every file not refused was read (62 in all)
 }
 
 TEST_CASE("alignment: onset, baseline and noise of a synthetic ramp") {

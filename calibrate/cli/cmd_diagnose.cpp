@@ -29,7 +29,7 @@
 namespace {
 
 struct Args {
-    std::string config, params, out, negate;
+    std::string config, params, out, negate, decimal, delimiter;
     std::vector<std::string> recordings, maps;
     std::vector<std::string> candidates;
     double speed = 0;
@@ -231,6 +231,8 @@ void register_diagnose(CLI::App& app) {
     sub->add_option("--out", a->out, "Output directory")->required();
     sub->add_option("--map", a->maps, "Column mapping ROLE=COLUMN[:UNIT], ROLE time|displacement|force (repeatable)");
     sub->add_option("--speed", a->speed, "Test speed of the recordings, mm/min (overrides their preamble)");
+    sub->add_option("--decimal", a->decimal, "The recordings' decimal mark, ',' or '.' (default: from the numbers)");
+    sub->add_option("--delimiter", a->delimiter, "The recordings' cell delimiter: ',', ';' or tab (default: from each line)");
     sub->add_option("--negate", a->negate, "Read these columns with their sign reversed: force, displacement or force,displacement (machines that record compression as negative)");
     sub->add_option("--candidates", a->candidates, "Candidates to test (default: all)")->delimiter(',');
     sub->add_option("--threads", a->threads, "DEM threads (0: the scenario's)");
@@ -279,6 +281,15 @@ void register_diagnose(CLI::App& app) {
         for (const auto& m : a->maps) ro.add_mapping(m);
         if (a->speed > 0) ro.speed_mm_min = a->speed;
         if (!a->negate.empty()) ro.add_negation(a->negate);
+        if (!a->decimal.empty()) {
+            if (a->decimal.size() != 1) throw diagnose::RecordingError(fmt::format("--decimal '{}': expected ',' or '.'", a->decimal));
+            ro.decimal = a->decimal[0];
+        }
+        if (!a->delimiter.empty()) {
+            const std::string d = a->delimiter == "tab" || a->delimiter == "\\t" ? "\t" : a->delimiter;
+            if (d.size() != 1) throw diagnose::RecordingError(fmt::format("--delimiter '{}': expected ',', ';' or tab", a->delimiter));
+            ro.delimiter = d[0];
+        }
         diagnose::Inputs in;
         for (const auto& r : a->recordings) in.recordings.push_back(diagnose::read_recording(r, ro));
         // what was read, before minutes of simulation: columns, units converted, signs, speed, rate

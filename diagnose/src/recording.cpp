@@ -7,6 +7,7 @@
 #include <cctype>
 #include <cmath>
 #include <fstream>
+#include <functional>
 #include <regex>
 #include <sstream>
 
@@ -100,16 +101,23 @@ Role role_of(const std::string& name) {
     return Role::none;
 }
 
+std::optional<double> unit_factor(Role r, const std::string& unit_raw);
+
 /// Splits "Load (N)" / "Standardkraft [kN]" / "Load/N" into name and unit.
 std::pair<std::string, std::string> name_and_unit(const std::string& field) {
+    if (field.size() > 200) return {trim(field), ""};  // no header cell: and std::regex recurses per character
     static const std::regex br(R"(^(.*?)\s*[\(\[]\s*([^\)\]]*?)\s*[\)\]]\s*$)");
     std::smatch m;
     if (std::regex_match(field, m, br)) return {trim(m[1]), trim(m[2])};
     static const std::regex in(R"(^(.*?)\s+in\s+(\S+)$)");
     if (std::regex_match(field, m, in)) return {trim(m[1]), trim(m[2])};
-    // "Load/N", "Time/s" (the quantity over its unit, as DIN 1313 writes it) and "Force, N"
+    // "Load/N", "Time/s" (the quantity over its unit, as DIN 1313 writes it) and "Force, N"; only
+    // before a unit, so that "Dehnung/Weg" or "Standard, Load" stay whole names
     static const std::regex over(R"(^(.*?[^\s/])\s*[/,]\s*([^\s/,]+)$)");
-    if (std::regex_match(field, m, over)) return {trim(m[1]), trim(m[2])};
+    if (std::regex_match(field, m, over)) {
+        const std::string u = m[2];
+        if (u == "%" || unit_factor(Role::time, u) || unit_factor(Role::displacement, u) || unit_factor(Role::force, u)) return {trim(m[1]), trim(u)};
+    }
     return {trim(field), ""};
 }
 
@@ -158,7 +166,7 @@ std::optional<double> unit_factor(Role r, const std::string& unit_raw) {
 
 /// "240 mm/min", "4 mm/s", "0,004 m/s" -> mm/min.
 std::optional<double> parse_speed(const std::string& text) {
-    static const std::regex re(R"(([-+]?[0-9]+(?:[.,][0-9]+)?(?:[eE][-+]?[0-9]+)?)\s*\(?\s*(mm/min|mm/s|mm/sec|m/s|m/min|mm min-1|mm s-1)?)");
+    static const std::regex re(R"(([-+]?[0-9]+(?:[.,][0-9]+)?(?:[eE][-+]?[0-9]+)?)[\s,;]*\(?\s*(mm/min|mm/s|mm/sec|m/s|m/min|mm min-1|mm s-1)?)");
     std::smatch m;
     if (!std::regex_search(text, m, re)) return std::nullopt;
     std::string num = m[1];
@@ -205,7 +213,7 @@ void append_utf8(std::string& out, unsigned cp) {
 /// The file's text as UTF-8, whatever the machine or Excel saved it as: UTF-8 with or without its
 /// byte-order mark, UTF-16 with one (Excel's "Unicode text"), or, where the bytes are not valid
 /// UTF-8, Latin-1 (Windows exports of Prüfzeit and µm). `note` says which conversion was made.
-std::string utf8_text(const std::string& raw, std::string& note) {
+std::string utf8_text(const std::string& raw, const std::string& source, std::string& note) {
     auto byte = [&](std::size_t i) { return static_cast<unsigned char>(raw[i]); };
     if (raw.size() >= 3 && byte(0) == 0xEF && byte(1) == 0xBB && byte(2) == 0xBF) return raw.substr(3);
     if (raw.size() >= 2 && ((byte(0) == 0xFF && byte(1) == 0xFE) || (byte(0) == 0xFE && byte(1) == 0xFF))) {
@@ -223,10 +231,42 @@ std::string utf8_text(const std::string& raw, std::string& note) {
         note = fmt::format("read as UTF-16 ({})", little ? "little-endian" : "big-endian");
         return out;
     }
+    if (raw.size() >= 8 && raw.find('\0') != std::string::npos) {
+        // UTF-16 without its byte-order mark: ASCII text with a NUL beside each character
+        std::size_t even = 0, odd = 0;
+        for (std::size_t i = 0; i + 1 < raw.size(); i += 2) {
+            even += raw[i] == '\0';
+            odd += raw[i + 1] == '\0';
+        }
+        const std::size_t pairs = raw.size() / 2;
+        if (odd * 10 >= pairs * 9 || even * 10 >= pairs * 9) {
+            std::string bom = odd >= even ? std::string("\xFF\xFE") : std::string("\xFE\xFF");
+            std::string out = utf8_text(bom + raw, source, note);
+            note += " without its byte-order mark";
+            return out;
+        }
+        throw RecordingError(fmt::format("{}: NUL bytes in a file that is not UTF-16 text: is it a spreadsheet (.xlsx) or another binary "
+                                         "file? Export it as CSV", source));
+    }
     if (valid_utf8(raw)) return raw;
+    // Each valid UTF-8 sequence as it is, each other byte as Latin-1 (the first 256 code points):
+    // a Latin-1 file comes out whole, and so does a UTF-8 file with a stray byte or one cut
+    // inside its last character.
     std::string out;
-    for (const char c : raw) append_utf8(out, static_cast<unsigned char>(c));  // Latin-1 is the first 256 code points
-    note = "read as Latin-1 (the file is not valid UTF-8)";
+    std::size_t latin1 = 0;
+    for (std::size_t i = 0; i < raw.size();) {
+        const unsigned char c = byte(i);
+        const int n = (c >> 5) == 0x6 ? 1 : (c >> 4) == 0xE ? 2 : (c >> 3) == 0x1E ? 3 : 0;
+        if (c >= 0x80 && n > 0 && valid_utf8(raw.substr(i, n + 1))) {
+            out.append(raw, i, n + 1);
+            i += n + 1;
+            continue;
+        }
+        append_utf8(out, c);
+        latin1 += c >= 0x80;
+        ++i;
+    }
+    note = fmt::format("{} byte(s) that are not UTF-8 read as Latin-1", latin1);
     return out;
 }
 
@@ -355,23 +395,31 @@ Recording read_recording(const std::filesystem::path& path, const RecordingOptio
 Recording parse_recording(const std::string& text_in, const std::string& source, const RecordingOptions& options) {
     options.validate();
     std::string encoding_note;
-    std::string text = utf8_text(text_in, encoding_note);
+    std::string text = utf8_text(text_in, source, encoding_note);
     std::vector<std::string> lines;
     {
         // lines end in LF, CR LF or a lone CR (old Mac exports); each kept without its end
         // and without the whitespace around it
         std::string cur;
+        if (!text.empty() && text.back() != '\n' && text.back() != '\r') text += '\n';  // the last line ended like the others
         for (std::size_t i = 0; i < text.size(); ++i) {
             const char c = text[i];
             if (c == '\n' || c == '\r') {
-                if (c == '\r' && i + 1 < text.size() && text[i + 1] == '\n') ++i;
-                lines.push_back(strip(cur));
+                if (c == '\r') {  // CR LF, and CR CR LF (a CR LF file saved again as CR LF) as one end
+                    std::size_t k = i + 1;
+                    while (k < text.size() && text[k] == '\r') ++k;
+                    if (k < text.size() && text[k] == '\n') i = k;
+                }
+                std::string line = strip(cur);
+                // a whole row in one pair of quotes ("0.1,0.02,5.3"): its cells
+                if (line.size() >= 2 && line.front() == '"' && line.find('"', 1) == line.size() - 1 && line.find_first_of(",;\t") != std::string::npos)
+                    line = line.substr(1, line.size() - 2);
+                lines.push_back(line);
                 cur.clear();
             } else {
                 cur += c;
             }
         }
-        if (!cur.empty()) lines.push_back(strip(cur));
     }
     Recording rec;
     rec.source = source;
@@ -400,41 +448,59 @@ Recording parse_recording(const std::string& text_in, const std::string& source,
         return r;
     };
 
+    // A header cell's name and unit; a mapping that names the whole cell takes it whole.
+    auto split_field = [&](const std::string& field) -> std::pair<std::string, std::string> {
+        const std::string whole = lower(trim(field));
+        for (const auto* m : {&options.time, &options.displacement, &options.force})
+            if (*m && lower((*m)->name) == whole) return {trim(field), ""};
+        return name_and_unit(field);
+    };
+
     // 1. Find the header: the first line (not a comment) with a force column and a time or
     //    displacement column. Lines before it are the preamble.
     //    Where several lines qualify (a results table "Maximum Load (N),Time at Break (s)" above
     //    the curve), the one with the most rows of numbers under it (past a units row) is the
     //    curve's.
+    //    Two headers with a recording's worth of rows each (two tests in one file, a multi-specimen
+    //    export) are refused: which one is meant is not guessed.
+    constexpr std::size_t kRecordingRows = 10;
     std::size_t header = lines.size();
     char delim = ',';
     std::size_t most_rows = 0;
+    std::vector<std::pair<std::size_t, std::size_t>> curves;  // (header line, rows) with a recording's rows
     auto numeric_cells = [&](std::size_t i, char d) {
         std::size_t k = 0;
         for (const auto& c : split(lines[i], d)) k += looks_numeric(c) ? 1 : 0;
         return k;
     };
+    auto blank = [&](std::size_t j) { return lines[j].empty() || lines[j][0] == '#'; };
     for (std::size_t i = 0; i < lines.size(); ++i) {
-        const std::string& l = lines[i];
-        if (l.empty() || l[0] == '#') continue;
-        const char d = pick_delim(l);
-        const auto fields = split(l, d);
+        if (blank(i)) continue;
+        const char d = pick_delim(lines[i]);
         bool f = false, other = false;
-        for (const auto& fld : fields) {
-            const Role r = mapped_role(name_and_unit(fld).first);
+        for (const auto& fld : split(lines[i], d)) {
+            if (looks_numeric(fld)) continue;  // a data row's cells are no names
+            const Role r = mapped_role(split_field(fld).first);
             f = f || r == Role::force;
             other = other || r == Role::time || r == Role::displacement;
         }
         if (!(f && other)) continue;
         std::size_t j = i + 1;
-        if (j < lines.size() && !lines[j].empty() && numeric_cells(j, d) == 0) ++j;  // a units row
+        while (j < lines.size() && blank(j)) ++j;
+        if (j < lines.size() && numeric_cells(j, d) == 0) ++j;  // a units row
         std::size_t rows = 0;
-        for (; j < lines.size() && !lines[j].empty() && numeric_cells(j, d) >= 2; ++j) ++rows;
+        for (; j < lines.size() && (blank(j) || numeric_cells(j, d) >= 2); ++j) rows += blank(j) ? 0 : 1;
+        if (rows >= kRecordingRows) curves.emplace_back(i, rows);
         if (header == lines.size() || rows > most_rows) {
             header = i;
             delim = d;
             most_rows = rows;
         }
     }
+    if (curves.size() >= 2)
+        throw RecordingError(fmt::format("{}: {} curves in one file (headers at lines {} and {}, with {} and {} rows of numbers under them): "
+                                         "two tests, or several specimens exported together? Give one test per file",
+                                         source, curves.size(), curves[0].first + 1, curves[1].first + 1, curves[0].second, curves[1].second));
     // Preamble: "key: value", "key = value", or cells "key;value", "Crosshead speed:,240,mm/min",
     // "Prüfgeschwindigkeit<TAB>240<TAB>mm/min", quoted or not. A speed is the test speed unless
     // its key says it is another phase's (preload, return, approach); two test speeds that differ
@@ -446,10 +512,18 @@ Recording parse_recording(const std::string& text_in, const std::string& source,
     };
     std::vector<DeclaredSpeed> speeds;
     auto other_phase = [](const std::string& key) {
-        for (const char* w : {"vorkraft", "vorlast", "preload", "pre-load", "pretension", "return", "rueck", "anfahr", "approach", "positionier"})
-            if (key.find(w) != std::string::npos) return true;
+        for (const char* w : {"vorkraft", "vorlast", "preload", "pre-load", "pretension", "return", "rueck", "anfahr", "approach", "positionier"}) {
+            const std::size_t at = key.find(w);
+            if (at == std::string::npos) continue;
+            const std::string before = key.substr(0, at);
+            // "Prüfgeschwindigkeit nach Vorkraft", "speed after preload": the test's own
+            if (before.size() >= 5 && (before.compare(before.size() - 5, 5, "nach ") == 0 || (before.size() >= 6 && before.compare(before.size() - 6, 6, "after ") == 0)))
+                continue;
+            return true;
+        }
         return false;
     };
+    std::function<void(std::size_t, const std::string&, const std::string&)> meta_entry;
     auto read_meta = [&](std::size_t line) {
         std::string l = lines[line];
         if (!l.empty() && l[0] == '#') l = strip(l.substr(1));
@@ -463,6 +537,7 @@ Recording parse_recording(const std::string& text_in, const std::string& source,
             const std::size_t q = l.find_first_of(":=");
             key = l.substr(0, q);
             value = l.substr(q + 1);
+            for (std::string* t : {&key, &value}) t->erase(std::remove(t->begin(), t->end(), '"'), t->end());
             std::replace(value.begin(), value.end(), ';', ' ');
             std::replace(value.begin(), value.end(), '\t', ' ');
         } else if (p != std::string::npos || cells.size() >= 2) {
@@ -472,9 +547,13 @@ Recording parse_recording(const std::string& text_in, const std::string& source,
         } else {
             return;
         }
-        const std::string key_as_written = trim(key);
-        key = lower(key_as_written);
-        value = trim(value);
+        meta_entry(line, key, value);
+    };
+    // one preamble entry: kept in the metadata, and a speed taken as the test's where it is one
+    meta_entry = [&](std::size_t line, const std::string& key_raw, const std::string& value_raw) {
+        const std::string key_as_written = trim(key_raw);
+        const std::string key = lower(key_as_written);
+        const std::string value = trim(value_raw);
         if (key.empty()) return;
         rec.metadata[key] = value;
         if ((key.find("speed") == std::string::npos && key.find("geschwindigkeit") == std::string::npos) || options.speed_mm_min) return;
@@ -494,7 +573,21 @@ Recording parse_recording(const std::string& text_in, const std::string& source,
                                          "column (Time, Extension, Traversenweg, ...){}; name them with --map force=NAME:UNIT",
                                          source, found.empty() ? " — the file has no data" : fmt::format(" — first row: '{}'", found)));
     }
-    for (std::size_t i = 0; i < header; ++i) read_meta(i);
+    for (std::size_t i = 0; i < header; ++i) {
+        // a results table above the curve ("Speed (mm/min),Maximum Load (N)" over "240,70.3"):
+        // each column's name with the value under it
+        const char d = pick_delim(lines[i]);
+        const auto names = split(lines[i], d);
+        if (names.size() >= 2 && i + 1 < header && numeric_cells(i, d) == 0 && !blank(i)) {
+            const auto values = split(lines[i + 1], d);
+            if (values.size() == names.size() && numeric_cells(i + 1, d) * 2 >= values.size()) {
+                for (std::size_t k = 0; k < names.size(); ++k) meta_entry(i, names[k], values[k]);
+                ++i;
+                continue;
+            }
+        }
+        read_meta(i);
+    }
     for (const auto& s : speeds)
         if (std::abs(s.mm_min - speeds.front().mm_min) > 1e-9 * speeds.front().mm_min)
             throw RecordingError(fmt::format("{}: the preamble declares two test speeds, '{}' {:.4g} mm/min (line {}) and '{}' {:.4g} mm/min (line "
@@ -512,7 +605,7 @@ Recording parse_recording(const std::string& text_in, const std::string& source,
     };
     Col cols[4];
     for (std::size_t j = 0; j < hdr.size(); ++j) {
-        const auto [name, unit] = name_and_unit(hdr[j]);
+        const auto [name, unit] = split_field(hdr[j]);
         const Role r = mapped_role(name);
         if (r == Role::none) continue;
         Col& c = cols[static_cast<int>(r)];
@@ -574,11 +667,17 @@ Recording parse_recording(const std::string& text_in, const std::string& source,
     //    A comma is a decimal mark where some cell cannot be a thousands group (0,050 or 1,5);
     //    where every one could (1,234), it is the decimal mark unless it is also the delimiter
     //    (then the cells were quoted: "1,234").
+    //    Where commas and points both appear but never in one cell, the mark that some cell could
+    //    not use as a thousands separator is the decimal (0,00 beside 1.406: 1406). Where only one
+    //    mark appears, each followed by three digits and the first group not 0, beside whole
+    //    numbers (966, 1.006 or 966, 1,006), it separates thousands: said in the notes.
     char decimal = options.decimal;
     if (!decimal) {
-        int commas = 0, points = 0;
-        bool comma_not_thousands = false;
+        int commas = 0, points = 0, whole = 0;
+        bool comma_not_thousands = false, point_not_thousands = false;
         static const std::regex thousands(R"(^[-+]?[1-9][0-9]{0,2}(,[0-9]{3})+$)");
+        static const std::regex point_thousands(R"(^[-+]?[1-9][0-9]{0,2}(\.[0-9]{3})+$)");
+        static const std::regex integer(R"(^[-+]?[0-9]+$)");
         for (std::size_t i = first_data; i < lines.size() && decimal == 0; ++i) {
             const std::string& l = lines[i];
             if (l.empty() || l[0] == '#') continue;
@@ -593,19 +692,51 @@ Recording parse_recording(const std::string& text_in, const std::string& source,
                 }
                 commas += c != std::string::npos;
                 points += p != std::string::npos;
+                whole += std::regex_match(f, integer) ? 1 : 0;
                 if (c != std::string::npos && !std::regex_match(f, thousands)) comma_not_thousands = true;
+                if (p != std::string::npos && !std::regex_match(f, point_thousands)) point_not_thousands = true;
             }
         }
-        if (!decimal) decimal = commas > 0 && points == 0 && (comma_not_thousands || delim != ',') ? ',' : '.';
+        if (!decimal) {
+            if (commas > 0 && points == 0 && !comma_not_thousands && whole > 0) {
+                decimal = '.';
+                rec.notes.push_back("the commas are read as thousands separators: each is followed by three digits, and the numbers beside them "
+                                    "are whole");
+            } else if (commas > 0 && points == 0) {
+                decimal = comma_not_thousands || delim != ',' ? ',' : '.';
+            }
+            else if (commas > 0 && points > 0 && comma_not_thousands && point_not_thousands)
+                throw RecordingError(fmt::format("{}: some numbers have a decimal comma and others a decimal point: export the file again "
+                                                 "with one mark, or say which it is with --decimal , or --decimal .", source));
+            else if (commas > 0 && points > 0) decimal = comma_not_thousands ? ',' : '.';
+            else if (points > 0 && !point_not_thousands && whole > 0 && delim != ',') {
+                decimal = ',';
+                rec.notes.push_back("the points are read as thousands separators: each is followed by three digits, and the numbers beside them "
+                                    "are whole");
+            } else {
+                decimal = '.';
+            }
+        }
     }
 
     // 4. Data rows.
     const int need = std::max({tc.index, dc.index, fc.index}) + 1;
     std::vector<double> t, d, f;
+    bool after_blank = false;
     for (std::size_t i = first_data; i < lines.size(); ++i) {
         const std::string l = lines[i];
-        if (l.empty() || l[0] == '#') continue;
+        if (l.empty() || l[0] == '#') {
+            after_blank = after_blank || l.empty();
+            continue;
+        }
         const auto fields = split(l, delim);
+        // past a blank line, a row that is not one of the curve's (a results block after it,
+        // "Results" / "Maximum Load (N),..."): the curve has ended; what follows is said, not read
+        if (after_blank && !f.empty() && numeric_cells(i, delim) < 2) {
+            rec.notes.push_back(fmt::format("the curve ends at line {}: the {} line(s) after it, from '{}', are not read", i, lines.size() - i, l));
+            break;
+        }
+        after_blank = false;
         if (static_cast<int>(fields.size()) < need)
             throw RecordingError(fmt::format("{}: {} fields, the header needs at least {} (a truncated row?)", where(i), fields.size(), need));
         auto cell = [&](const Col& c) {

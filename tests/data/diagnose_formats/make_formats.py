@@ -123,3 +123,34 @@ write('35_partial_trailing_delim.csv', 'Time (s),Extension (mm),Load (N)\n' + ro
 write('36_zwick_two_speeds_time.tsv', 'Prüfgeschwindigkeit\t240\tmm/min\nGeschwindigkeit Vorkraft\t10\tmm/min\n\nPrüfzeit\tStandardweg\tStandardkraft\ns\tmm\tN\n' + rows([t(3, ','), x(3, ','), f(4, ',')], '\t'), enc='latin-1')
 # 37 two test speeds that differ (neither a preload's): refused, not one of them picked
 write('37_two_test_speeds.tsv', 'Prüfgeschwindigkeit\t240\tmm/min\nGeschwindigkeit\t10\tmm/min\n\nStandardweg\tStandardkraft\nmm\tN\n' + rows([x(3, ','), f(4, ',')], '\t'))
+# --- added with the reader's second round (a review's adversarial cases) ---
+H = 'Time (s),Extension (mm),Load (N)\n'
+# 38 two tests in one file: refused, neither picked
+write('38_two_curves.csv', H + rows([t(), x(), f()], n=60) + '\n' + H + rows([t(), x(), f(4, '.', 2.0)]))
+# 39 a results block after the curve: the curve read, the block named in the notes
+write('39_results_after.csv', H + rows([t(), x(), f()]) + '\nResults\nMaximum Load (N),Time at Maximum Load (s)\n70.3,2.5\n')
+# 40 a results table above the curve whose first column is the speed
+write('40_results_table_speed.csv', 'Speed (mm/min),Maximum Load (N),Time at Break (s)\n240,70.3,2.5\n\n' + H + rows([t(), x(), f()]))
+# 41 UTF-16LE without its byte-order mark
+write('41_utf16_no_bom.txt', 'Time\tExtension\tLoad\n(s)\t(mm)\t(N)\n' + rows([t(), x(), f()], '\t'), enc='utf-16-le')
+# 42 force in mN as whole numbers with points between thousands (70.300 mN = 70.3 N)
+mN = lambda sep: (lambda i: f"{round(FF[i] * 1000):,}".replace(',', sep))
+write('42_point_thousands_mN.csv', 'Zeit [s];Weg [mm];Kraft [mN]\n' + rows([t(2, ','), x(2, ','), mN('.')], ';'))
+# 43 the same with commas between thousands and decimal points elsewhere... none: all whole
+write('43_comma_thousands_mN.csv', 'Zeit [ms];Weg [um];Kraft [mN]\n' + rows([lambda i: str(50 * i), lambda i: f"{200 * i:,}", mN(',')], ';'))
+# 44 decimal commas and decimal points mixed: refused
+write('44_mixed_decimal_marks.csv', 'Zeit [s];Weg [mm];Kraft [N]\n' + rows([t(3, ','), x(3, '.'), f(4, ',')], ';'))
+# 45 every row in one pair of quotes
+write('45_whole_row_quoted.csv', '"Time (s),Extension (mm),Load (N)"\n' + ''.join(f'"{l}"\n' for l in rows([t(), x(), f()]).splitlines()))
+# 46 CR CR LF line ends (a CR LF file saved again) with a results table first
+write('46_crcrlf_results_first.csv', 'Maximum Load (N),Time at Break (s)\n70.3,2.5\n\n' + H + rows([t(), x(), f()]), nl='\r\r\n')
+# 47 the test speed named as the speed after the preload
+write('47_speed_after_preload.tsv', 'Vorkraft\t0,1\tN\nPrüfgeschwindigkeit nach Vorkraft\t240\tmm/min\n\nStandardweg\tStandardkraft\nmm\tN\n' + rows([x(3, ','), f(4, ',')], '\t'))
+# 48 a quoted "key: value" cell followed by the value's cells
+write('48_quoted_key_cells.csv', '"Speed: crosshead","240","mm/min"\n' + H + rows([t(), x(), f()]))
+# 49 UTF-8 with one stray Latin-1 byte in the preamble (µm in the header stays UTF-8)
+with open('49_utf8_stray_byte.csv', 'wb') as out:
+    out.write('Operator: M\xfcller\n'.encode('latin-1') + ('Time (s),Extension (µm),Load (N)\n' + rows([t(), x(1, '.', 1000), f()])).encode('utf-8'))
+# 50 a spreadsheet (.xlsx is a zip archive) given as a recording: refused
+with open('50_spreadsheet.xlsx', 'wb') as out:
+    out.write(b'PK\x03\x04\x14\x00\x06\x00\x08\x00\x00\x00!\x00' + bytes(range(256)) * 4)
