@@ -496,6 +496,7 @@ Recording parse_recording(const std::string& text_in, const std::string& source,
             delim = d;
             most_rows = rows;
         }
+        if (j > i + 1) i = j - 1;  // the block's rows are numbers, no header among them
     }
     if (curves.size() >= 2)
         throw RecordingError(fmt::format("{}: {} curves in one file (headers at lines {} and {}, with {} and {} rows of numbers under them): "
@@ -675,9 +676,22 @@ Recording parse_recording(const std::string& text_in, const std::string& source,
     if (!decimal) {
         int commas = 0, points = 0, whole = 0;
         bool comma_not_thousands = false, point_not_thousands = false;
-        static const std::regex thousands(R"(^[-+]?[1-9][0-9]{0,2}(,[0-9]{3})+$)");
-        static const std::regex point_thousands(R"(^[-+]?[1-9][0-9]{0,2}(\.[0-9]{3})+$)");
-        static const std::regex integer(R"(^[-+]?[0-9]+$)");
+        // [-+]1-3 digits (not led by 0), then groups of sep + 3 digits; sep 0: digits only
+        auto grouped = [](const std::string& f, char sep) {
+            std::size_t i = (!f.empty() && (f[0] == '-' || f[0] == '+')) ? 1 : 0;
+            const std::size_t start = i;
+            while (i < f.size() && std::isdigit(static_cast<unsigned char>(f[i]))) ++i;
+            if (i == start) return false;
+            if (sep == 0) return i == f.size();
+            if (i - start > 3 || f[start] == '0' || i == f.size()) return false;
+            while (i < f.size()) {
+                if (f[i] != sep || f.size() - i < 4) return false;
+                for (std::size_t k = i + 1; k <= i + 3; ++k)
+                    if (!std::isdigit(static_cast<unsigned char>(f[k]))) return false;
+                i += 4;
+            }
+            return true;
+        };
         for (std::size_t i = first_data; i < lines.size() && decimal == 0; ++i) {
             const std::string& l = lines[i];
             if (l.empty() || l[0] == '#') continue;
@@ -692,9 +706,9 @@ Recording parse_recording(const std::string& text_in, const std::string& source,
                 }
                 commas += c != std::string::npos;
                 points += p != std::string::npos;
-                whole += std::regex_match(f, integer) ? 1 : 0;
-                if (c != std::string::npos && !std::regex_match(f, thousands)) comma_not_thousands = true;
-                if (p != std::string::npos && !std::regex_match(f, point_thousands)) point_not_thousands = true;
+                whole += grouped(f, 0) ? 1 : 0;
+                if (c != std::string::npos && !grouped(f, ',')) comma_not_thousands = true;
+                if (p != std::string::npos && !grouped(f, '.')) point_not_thousands = true;
             }
         }
         if (!decimal) {
