@@ -66,6 +66,21 @@ TEST_CASE("parse_number") {
     CHECK_FALSE(parse_number("12abc", '.'));
 }
 
+TEST_CASE("a clock time column: its unit may be mapped, colons and all") {
+    // 22_hhmmss.csv has no unit for its clock column: refused, then read with the unit mapped
+    const std::string file = data("diagnose_formats/22_hhmmss.csv");
+    CHECK_THROWS_WITH_AS(read_recording(file), doctest::Contains("column 'Time' (time) has no unit"), RecordingError);
+    RecordingOptions o;
+    o.add_mapping("time=Time:hh:mm:ss.sss");
+    REQUIRE(o.time);
+    CHECK(o.time->name == "Time");
+    CHECK(o.time->unit == "hh:mm:ss.sss");
+    const Recording r = read_recording(file, o);
+    CHECK(r.time_s[1] == doctest::Approx(0.05).epsilon(1e-12));  // 00:00:00.050
+    CHECK(r.sampling_hz == doctest::Approx(20.0).epsilon(1e-6));
+    CHECK(r.speed_from_data_mm_min == doctest::Approx(240.0).epsilon(1e-6));
+}
+
 TEST_CASE("explicit mapping for unusual names") {
     CHECK(error_of("diagnose_unusual.csv").find("no header row with a force column") != std::string::npos);
     RecordingOptions o;
@@ -187,8 +202,6 @@ TEST_CASE("one test in many export formats: each read as the same test, or refus
         {"19u_strain_only_unquoted.csv", "no displacement column and no declared speed"},
         {"20_deformation_percent.csv", "column 'Deformation': unknown displacement unit '%'"},
         {"22_hhmmss.csv", "column 'Time' (time) has no unit"},
-        {"22b_hhmmss_unit.csv", "unknown time unit 'hh:mm:ss.sss'"},
-        {"22c_hhmmss_s.csv", "column 'Time': '00:00:00.000' is not a number"},
         {"25_negative_both.csv", "pass --negate force,displacement"},
         {"25u_negative_both_unquoted.csv", "pass --negate force,displacement"},
         {"26_negative_force.csv", "the force falls 70 N below the baseline"},
@@ -212,6 +225,8 @@ TEST_CASE("one test in many export formats: each read as the same test, or refus
         {"41_utf16_no_bom.txt", "read as UTF-16 (little-endian) without its byte-order mark"},
         {"43_comma_thousands_mN.csv", "the commas are read as thousands separators"},
         {"49_utf8_stray_byte.csv", "1 byte(s) that are not UTF-8 read as Latin-1"},
+        {"22b_hhmmss_unit.csv", "Time read as clock times (hh:mm:ss), in seconds"},
+        {"22c_hhmmss_s.csv", "Time read as clock times (hh:mm:ss), in seconds"},
     };
     const std::filesystem::path dir = data("diagnose_formats");
     int read = 0;
@@ -244,7 +259,7 @@ TEST_CASE("one test in many export formats: each read as the same test, or refus
         const auto note = noted.find(name);
         if (note != noted.end()) CHECK_MESSAGE(r.report().find(note->second) != std::string::npos, r.report());
     }
-    CHECK(read == 46);  // every file not refused was read (62 in all)
+    CHECK(read == 48);  // every file not refused was read (62 in all)
 }
 
 TEST_CASE("alignment: onset, baseline and noise of a synthetic ramp") {

@@ -103,6 +103,21 @@ Role role_of(const std::string& name) {
 
 std::optional<double> unit_factor(Role r, const std::string& unit_raw);
 
+/// "hh:mm:ss", "hh:mm:ss.sss", "h:mm:ss,ss": the unit of a time column written as a clock.
+bool is_clock_unit(const std::string& lowered) {
+    return lowered.rfind("hh:mm:ss", 0) == 0 || lowered.rfind("h:mm:ss", 0) == 0;
+}
+
+/// A clock time "14:31:05.25" or "0:00:01,5" in seconds (hours unbounded); nullopt otherwise.
+std::optional<double> clock_seconds(const std::string& cell) {
+    static const std::regex clock(R"(^([0-9]+):([0-5][0-9]):([0-5][0-9](?:[.,][0-9]+)?)$)");
+    std::smatch m;
+    if (cell.size() > 40 || !std::regex_match(cell, m, clock)) return std::nullopt;
+    std::string sec = m[3];
+    std::replace(sec.begin(), sec.end(), ',', '.');
+    return std::stod(m[1]) * 3600.0 + std::stod(m[2]) * 60.0 + std::stod(sec);
+}
+
 /// Splits "Load (N)" / "Standardkraft [kN]" / "Load/N" into name and unit.
 std::pair<std::string, std::string> name_and_unit(const std::string& field) {
     if (field.size() > 200) return {trim(field), ""};  // no header cell: and std::regex recurses per character
@@ -146,6 +161,7 @@ std::optional<double> unit_factor(Role r, const std::string& unit_raw) {
         if (l == "ms") return 1e-3;
         if (l == "min") return 60.0;
         if (l == "h") return 3600.0;
+        if (is_clock_unit(l)) return 1.0;  // the cells are clock times, read to seconds
     } else if (r == Role::displacement) {
         if (l == "mm") return 1.0;
         if (l == "m") return 1000.0;
@@ -323,7 +339,11 @@ void RecordingOptions::add_mapping(const std::string& text) {
     const std::string role = lower(trim(text.substr(0, eq)));
     std::string rest = text.substr(eq + 1);
     ColumnSpec c;
-    const auto colon = rest.rfind(':');
+    // a clock unit has colons of its own: "time=Zeit:hh:mm:ss" is the column Zeit in hh:mm:ss
+    const std::string lowered = lower(rest);
+    std::size_t colon = rest.rfind(':');
+    for (const char* clock : {":hh:mm:ss", ":h:mm:ss"})
+        if (const auto at = lowered.find(clock); at != std::string::npos) colon = at;
     if (colon != std::string::npos) {
         c.name = trim(rest.substr(0, colon));
         c.unit = trim(rest.substr(colon + 1));
@@ -647,7 +667,7 @@ Recording parse_recording(const std::string& text_in, const std::string& source,
         if (!f)
             throw RecordingError(fmt::format("{}: column '{}': unknown {} unit '{}' (known: {})", where(header), c.name, role_name(static_cast<Role>(r)),
                                              clean_unit(c.unit),
-                                             r == 1 ? "s, ms, min, h" : r == 2 ? "mm, m, cm, um, in" : "N, kN, mN, daN, lbf, kgf"));
+                                             r == 1 ? "s, ms, min, h, hh:mm:ss" : r == 2 ? "mm, m, cm, um, in" : "N, kN, mN, daN, lbf, kgf"));
         c.factor = *f;
         rec.columns[role_name(static_cast<Role>(r))] = fmt::format("{} [{}]", c.name, clean_unit(c.unit));
         if (*f != 1.0) rec.notes.push_back(fmt::format("{} converted from {} (x{})", c.name, clean_unit(c.unit), *f));
@@ -736,7 +756,7 @@ Recording parse_recording(const std::string& text_in, const std::string& source,
     // 4. Data rows.
     const int need = std::max({tc.index, dc.index, fc.index}) + 1;
     std::vector<double> t, d, f;
-    bool after_blank = false;
+    bool after_blank = false, clock_note = false;
     for (std::size_t i = first_data; i < lines.size(); ++i) {
         const std::string l = lines[i];
         if (l.empty() || l[0] == '#') {
@@ -756,7 +776,15 @@ Recording parse_recording(const std::string& text_in, const std::string& source,
         auto cell = [&](const Col& c) {
             const std::string& v = fields[c.index];
             if (trim(v).empty()) throw RecordingError(fmt::format("{}: column '{}' is empty — gaps are not filled in", where(i), c.name));
-            const auto x = parse_number(v, decimal);
+            auto x = parse_number(v, decimal);
+            if (!x && &c == &tc) {
+                // a clock (14:31:05.25): seconds of the day, the same whatever the column's unit says
+                if (const auto clock = clock_seconds(trim(v))) {
+                    if (!clock_note) rec.notes.push_back(fmt::format("{} read as clock times (hh:mm:ss), in seconds", c.name));
+                    clock_note = true;
+                    return *clock;
+                }
+            }
             if (!x) {
                 const std::string lv = lower(trim(v));
                 if (lv == "nan" || lv == "-nan" || lv == "inf" || lv == "-inf")
