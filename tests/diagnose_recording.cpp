@@ -66,6 +66,25 @@ TEST_CASE("parse_number") {
     CHECK_FALSE(parse_number("12abc", '.'));
 }
 
+TEST_CASE("a point between three digits separates thousands only in a column whose other numbers are whole") {
+    // whole seconds in the time column, and every force and travel with exactly three decimals,
+    // all of them 1 or more: decimals, not thousands (a column of whole numbers is not evidence)
+    std::string decimals = "Zeit [s];Weg [mm];Kraft [N]\n";
+    for (int i = 0; i < 20; ++i) decimals += fmt::format("{};{}.{:03d};{}.{:03d}\n", i, i + 1, 7 * i, i + 10, 37 * i);
+    const Recording d = parse_recording(decimals, "decimals.csv");
+    CHECK(d.force_N[1] == doctest::Approx(11.037).epsilon(1e-12));
+    CHECK(d.displacement_mm[2] == doctest::Approx(3.014).epsilon(1e-12));
+    // a German-locale export with no decimals anywhere (points between thousands): travel in whole
+    // µm, force in whole mN, 966 then 1.006 (1006 mN) in one column, one quantity growing
+    std::string grouped = "Zeit [s];Weg [um];Kraft [mN]\n";
+    auto german = [](int v) { return v < 1000 ? std::to_string(v) : fmt::format("{}.{:03d}", v / 1000, v % 1000); };
+    for (int i = 0; i < 20; ++i) grouped += fmt::format("{};{};{}\n", i, german(400 * i), german(900 + 53 * i));
+    const Recording g = parse_recording(grouped, "grouped.csv");
+    CHECK(g.force_N[3] == doctest::Approx(1.059).epsilon(1e-12));         // "1.059" is 1059 mN, 1.059 N
+    CHECK(g.displacement_mm[5] == doctest::Approx(2.0).epsilon(1e-12));   // "2.000" is 2000 µm, 2 mm
+    CHECK(g.report().find("the points are read as thousands separators") != std::string::npos);
+}
+
 TEST_CASE("a clock time column: its unit may be mapped, colons and all") {
     // 22_hhmmss.csv has no unit for its clock column: refused, then read with the unit mapped
     const std::string file = data("diagnose_formats/22_hhmmss.csv");

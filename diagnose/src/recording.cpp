@@ -694,7 +694,8 @@ Recording parse_recording(const std::string& text_in, const std::string& source,
     //    numbers (966, 1.006 or 966, 1,006), it separates thousands: said in the notes.
     char decimal = options.decimal;
     if (!decimal) {
-        int commas = 0, points = 0, whole = 0;
+        int commas = 0, points = 0;
+        int col_whole[3] = {0, 0, 0}, col_commas[3] = {0, 0, 0}, col_points[3] = {0, 0, 0};  // per column read
         bool comma_not_thousands = false, point_not_thousands = false;
         // [-+]1-3 digits (not led by 0), then groups of sep + 3 digits; sep 0: digits only
         auto grouped = [](const std::string& f, char sep) {
@@ -716,7 +717,9 @@ Recording parse_recording(const std::string& text_in, const std::string& source,
             const std::string& l = lines[i];
             if (l.empty() || l[0] == '#') continue;
             const auto fields = split(l, delim);
-            for (const Col* col : {&tc, &dc, &fc}) {
+            const Col* read[3] = {&tc, &dc, &fc};
+            for (int k = 0; k < 3; ++k) {
+                const Col* col = read[k];
                 if (col->index < 0 || col->index >= static_cast<int>(fields.size())) continue;
                 const std::string& f = fields[col->index];
                 const auto c = f.rfind(','), p = f.rfind('.');
@@ -726,16 +729,24 @@ Recording parse_recording(const std::string& text_in, const std::string& source,
                 }
                 commas += c != std::string::npos;
                 points += p != std::string::npos;
-                whole += grouped(f, 0) ? 1 : 0;
+                col_commas[k] += c != std::string::npos;
+                col_points[k] += p != std::string::npos;
+                col_whole[k] += grouped(f, 0) ? 1 : 0;
                 if (c != std::string::npos && !grouped(f, ',')) comma_not_thousands = true;
                 if (p != std::string::npos && !grouped(f, '.')) point_not_thousands = true;
             }
         }
+        // whole numbers in the same column as the marks: 966 then 1.006 is one quantity growing
+        bool whole_beside_commas = false, whole_beside_points = false;
+        for (int k = 0; k < 3; ++k) {
+            whole_beside_commas = whole_beside_commas || (col_whole[k] > 0 && col_commas[k] > 0);
+            whole_beside_points = whole_beside_points || (col_whole[k] > 0 && col_points[k] > 0);
+        }
         if (!decimal) {
-            if (commas > 0 && points == 0 && !comma_not_thousands && whole > 0) {
+            if (commas > 0 && points == 0 && !comma_not_thousands && whole_beside_commas) {
                 decimal = '.';
-                rec.notes.push_back("the commas are read as thousands separators: each is followed by three digits, and the numbers beside them "
-                                    "are whole");
+                rec.notes.push_back("the commas are read as thousands separators: each is followed by three digits, and the column's other "
+                                    "numbers are whole");
             } else if (commas > 0 && points == 0) {
                 decimal = comma_not_thousands || delim != ',' ? ',' : '.';
             }
@@ -743,10 +754,10 @@ Recording parse_recording(const std::string& text_in, const std::string& source,
                 throw RecordingError(fmt::format("{}: some numbers have a decimal comma and others a decimal point: export the file again "
                                                  "with one mark, or say which it is with --decimal , or --decimal .", source));
             else if (commas > 0 && points > 0) decimal = comma_not_thousands ? ',' : '.';
-            else if (points > 0 && !point_not_thousands && whole > 0 && delim != ',') {
+            else if (points > 0 && !point_not_thousands && whole_beside_points && delim != ',') {
                 decimal = ',';
-                rec.notes.push_back("the points are read as thousands separators: each is followed by three digits, and the numbers beside them "
-                                    "are whole");
+                rec.notes.push_back("the points are read as thousands separators: each is followed by three digits, and the column's other "
+                                    "numbers are whole");
             } else {
                 decimal = '.';
             }
