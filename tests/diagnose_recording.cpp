@@ -12,6 +12,7 @@
 #include <set>
 #include <cmath>
 #include <random>
+#include <sstream>
 #include <string>
 
 using namespace diagnose;
@@ -83,6 +84,111 @@ TEST_CASE("a point between three digits separates thousands only in a column who
     CHECK(g.force_N[3] == doctest::Approx(1.059).epsilon(1e-12));         // "1.059" is 1059 mN, 1.059 N
     CHECK(g.displacement_mm[5] == doctest::Approx(2.0).epsilon(1e-12));   // "2.000" is 2000 µm, 2 mm
     CHECK(g.report().find("the points are read as thousands separators") != std::string::npos);
+}
+
+// The standard test of diagnose_formats as rows "time<sep>travel<sep>force" (20 Hz, 240 mm/min,
+// 0.3 N baseline, 70.3 N peak at row 50), for the layouts below.
+static std::string standard_rows(int n = 80, double time_offset = 0, double travel_offset = 0) {
+    std::string s;
+    for (int i = 0; i < n; ++i) {
+        const double f = i < 15 ? 0.3 + 0.05 * std::sin(1.7 * i) : i <= 50 ? 0.3 + 2.0 * (i - 15) : std::max(10.0, 70.3 - 12.0 * (i - 50));
+        s += fmt::format("{:.3f},{:.3f},{:.4f}\n", time_offset + 0.05 * i, travel_offset + 0.2 * i, f);
+    }
+    return s;
+}
+
+TEST_CASE("layouts around the curve: results, markers, page breaks, summary rows, each read or refused by its cause") {
+    const std::string header = "Time (s),Extension (mm),Load (N)\n";
+    SUBCASE("a results block after the curve, with a specimen number, and the curve's values all 1 or more with 3 decimals") {
+        // absolute crosshead position (102.5 mm on) and time after the preload (12 s on): every
+        // value has 3 decimals and is above 1; the block's whole test number must not make them thousands
+        std::string text = "Zeit [s];Traversenweg absolut [mm];Standardkraft [N]\n";
+        for (int i = 0; i < 80; ++i) {
+            const double f = i < 15 ? 2.3 : i <= 50 ? 2.3 + 2.0 * (i - 15) : std::max(12.0, 72.3 - 12.0 * (i - 50));
+            text += fmt::format("{:.3f};{:.3f};{:.3f}\n", 12.0 + 0.05 * i, 102.5 + 0.2 * i, f);
+        }
+        std::replace(text.begin(), text.end(), '.', ',');
+        text += "\nErgebnisse\nPrüfnummer;Fmax [N]\n20240317;72,300\n";  // a whole test number under the time column
+        const Recording r = parse_recording(text, "results_after.csv");
+        CHECK(r.size() == 80);
+        CHECK(r.force_N[50] == doctest::Approx(72.3).epsilon(1e-12));
+        CHECK(r.displacement_mm[1] == doctest::Approx(102.7).epsilon(1e-12));
+        CHECK(r.sampling_hz == doctest::Approx(20.0).epsilon(1e-6));
+        CHECK(r.report().find("the curve ends at line 82") != std::string::npos);
+    }
+    SUBCASE("a marker line inside the data: refused, not cut") {
+        std::string rows = standard_rows();
+        const std::size_t at = [&] { std::size_t p = 0; for (int k = 0; k < 40; ++k) p = rows.find('\n', p) + 1; return p; }();
+        rows.insert(at, "\nHold 5 s\n");
+        CHECK_THROWS_WITH_AS(parse_recording(header + rows, "marker.csv"),
+                             doctest::Contains("the curve stops at 'Hold 5 s', and 40 more rows of numbers as wide as it follow"), RecordingError);
+    }
+    SUBCASE("an end-of-data line, and the header repeated on every page") {
+        const Recording end = parse_recording(header + standard_rows() + "End of data\n", "end.csv");
+        CHECK(end.size() == 80);
+        std::string pages;
+        const std::string rows = standard_rows();
+        std::size_t p = 0;
+        for (int k = 0; k < 80; ++k) {
+            if (k % 8 == 0) pages += header + "(s),(mm),(N)\n";
+            const std::size_t q = rows.find('\n', p) + 1;
+            pages += rows.substr(p, q - p);
+            p = q;
+        }
+        const Recording paged = parse_recording(pages, "pages.csv");
+        CHECK(paged.size() == 80);
+        CHECK(paged.force_N == parse_recording(header + rows, "plain.csv").force_N);
+    }
+    SUBCASE("a summary row at the end: the time's jump refuses it") {
+        CHECK_THROWS_WITH_AS(parse_recording(header + standard_rows() + "80.000,15.800,70.3000\n", "summary.csv"),
+                             doctest::Contains("the time jumps from 3.95 s to 80 s between two rows"), RecordingError);
+    }
+    SUBCASE("a tared zero among 3-decimal forces is no evidence of thousands separators") {
+        std::string text = "Time (s)\tExtension (mm)\tLoad (N)\n0\t0\t0\n";
+        for (int i = 1; i < 20; ++i) text += fmt::format("{}\t{}\t{:.3f}\n", i, i, 1.0 + 0.237 * i);
+        const Recording r = parse_recording(text, "tared.txt");
+        CHECK(r.force_N[1] == doctest::Approx(1.237).epsilon(1e-12));
+    }
+}
+
+TEST_CASE("preamble speeds: the test's taken, other phases' and other quantities' left as metadata") {
+    const std::string curve = "Extension (mm),Load (N)\n" + [] {
+        std::string s;
+        for (int i = 0; i < 30; ++i) s += fmt::format("{:.3f},{:.4f}\n", 0.2 * i, i < 10 ? 0.3 : 0.3 + 2.0 * (i - 10));
+        return s;
+    }();
+    auto speed_of = [&](const std::string& preamble) { return parse_recording(preamble + curve, "speeds.csv").speed_mm_min; };
+    CHECK_FALSE(speed_of("Unloading speed: 500 mm/min\n").has_value());
+    CHECK_FALSE(speed_of("Max. crosshead speed: 1000 mm/min\n").has_value());
+    CHECK_FALSE(speed_of("Speed of sound: 343 m/s\n").has_value());
+    CHECK_FALSE(speed_of("Sampling speed: 20 Hz\nSpeed control: position\n").has_value());
+    CHECK(*speed_of("Unloading speed: 500 mm/min\nTest speed: 240 mm/min\n") == doctest::Approx(240.0).epsilon(1e-12));
+    CHECK(*speed_of("Geschwindigkeit E-Modul: 1 mm/min\nPrüfgeschwindigkeit: 240 mm/min\n") == doctest::Approx(240.0).epsilon(1e-12));
+    CHECK(*speed_of("Crosshead speed: 1,000 mm/min\n") == doctest::Approx(1000.0).epsilon(1e-12));  // a '.' file: a thousands comma
+    CHECK(*speed_of("Crosshead speed: 9.449 in/min\n") == doctest::Approx(240.0).epsilon(1e-4));
+    CHECK_THROWS_WITH_AS(speed_of("Test speed: 240\n"), doctest::Contains("cannot read a speed with its unit from '240'"), RecordingError);
+}
+
+TEST_CASE("columns: exact names before names that only contain a role's word, and a unit in two places refused") {
+    const std::string rows = standard_rows(30);
+    auto with_header = [&](const std::string& h) {
+        std::string out = h + "\n";
+        std::istringstream in(rows);
+        for (std::string l; std::getline(in, l);) out += l + "," + l.substr(l.find(',') + 1) + "\n";  // a 4th and 5th column: travel and force again
+        return out;
+    };
+    // Zwick: Standardweg beside Traversenweg absolut; a crosshead speed and a load cell's temperature are no travel or force
+    const Recording z = parse_recording(with_header("Zeit (s),Standardweg (mm),Standardkraft (N),Traversenweg absolut (mm),Load cell temperature (C)"), "z.csv");
+    CHECK(z.columns.at("displacement") == "Standardweg [mm]");
+    CHECK(z.columns.at("force") == "Standardkraft [N]");
+    const Recording c = parse_recording(with_header("Time (s),Extension (mm),Load (N),Crosshead speed (mm/min),Max Load (N)"), "c.csv");
+    CHECK(c.columns.at("displacement") == "Extension [mm]");
+    CHECK(c.columns.at("force") == "Load [N]");
+    CHECK_THROWS_WITH_AS(parse_recording("Time (s),Extension (mm),Load (kN)\n(s),(mm),(N)\n" + rows, "two_units.csv"),
+                         doctest::Contains("column 'Load' has the unit 'kN' in the header and 'N' in the units row"), RecordingError);
+    // a column in mm that no name places, where there is no displacement column: not replaced by speed x time
+    CHECK_THROWS_WITH_AS(parse_recording("# speed: 240 mm/min\nTime (s),Hub (mm),Load (N)\n" + rows, "hub.csv"),
+                         doctest::Contains("column 'Hub' is in mm but is not known as the displacement"), RecordingError);
 }
 
 TEST_CASE("a clock time column: its unit may be mapped, colons and all") {
@@ -226,7 +332,7 @@ TEST_CASE("one test in many export formats: each read as the same test, or refus
         {"26_negative_force.csv", "the force falls 70 N below the baseline"},
         {"26u_negative_force_unquoted.csv", "pass --negate force"},
         {"35_partial_trailing_delim.csv", "35_partial_trailing_delim.csv:82: column 'Load' is empty"},
-        {"37_two_test_speeds.tsv", "the preamble declares two test speeds, 'Prüfgeschwindigkeit' 240 mm/min (line 1) and 'Geschwindigkeit' 10 mm/min (line 2)"},
+        {"37_two_test_speeds.tsv", "the preamble declares two test speeds, 'Prüfgeschwindigkeit' 240 mm/min (line 1) and 'Traversengeschwindigkeit' 10 mm/min (line 2)"},
         {"38_two_curves.csv", "2 curves in one file (headers at lines 1 and 63, with 60 and 80 rows of numbers under them)"},
         {"44_mixed_decimal_marks.csv", "some numbers have a decimal comma and others a decimal point: export the file again with one mark"},
         {"50_spreadsheet.xlsx", "NUL bytes in a file that is not UTF-16 text: is it a spreadsheet (.xlsx)"},

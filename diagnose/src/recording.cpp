@@ -83,20 +83,31 @@ const char* role_name(Role r) {
     }
 }
 
-Role role_of(const std::string& name) {
+/// The role a header name plays, and whether it is one of the names exactly (an exact name wins
+/// over one that only contains a role's word: Standardweg over Traversenweg absolut).
+Role role_of(const std::string& name, bool* exact = nullptr) {
     const std::string n = lower(name);
+    if (exact) *exact = true;
     static const std::vector<std::string> time_exact = {"t", "time", "zeit", "pruefzeit", "testzeit", "test time", "elapsed time", "total time", "time_s"};
     static const std::vector<std::string> disp_exact = {"extension", "displacement", "traversenweg", "weg", "standardweg", "position", "crosshead",
-                                                        "deformation", "stroke", "verformung", "deflection", "travel", "displacement_mm", "dehnweg"};
+                                                        "deformation", "stroke", "verformung", "deflection", "travel", "displacement_mm", "dehnweg",
+                                                        "elongation", "distance", "verlaengerung"};
     static const std::vector<std::string> force_exact = {"f", "load", "force", "standardkraft", "kraft", "pruefkraft", "force_n", "last"};
     auto in = [&](const std::vector<std::string>& v) { return std::find(v.begin(), v.end(), n) != v.end(); };
     if (in(time_exact)) return Role::time;
     if (in(disp_exact)) return Role::displacement;
     if (in(force_exact)) return Role::force;
-    // longer headers: "Test time", "Crosshead extension", "Standard force"
+    // longer headers: "Test time", "Crosshead extension", "Standard force"; not a quantity of
+    // another kind that names one of them ("Crosshead speed", "Load cell temperature",
+    // "Kraft-Weg-Energie", "Lifetime counter")
+    if (exact) *exact = false;
     auto has = [&](const char* w) { return n.find(w) != std::string::npos; };
+    for (const char* other : {"speed", "geschwindigkeit", "rate", "temperat", "energ", "counter", "zaehler", "lifetime", "stiffness", "steifigkeit",
+                              "max", "min.", "at break", "bei bruch", "stress", "spannung", "strain", "dehnung "})
+        if (has(other)) return Role::none;
     if (has("kraft") || has("force") || has("load")) return Role::force;
-    if (has("extension") || has("displacement") || has("traverse") || has("weg") || has("crosshead") || has("stroke")) return Role::displacement;
+    if (has("extension") || has("displacement") || has("traverse") || has("weg") || has("crosshead") || has("stroke") || has("elongation"))
+        return Role::displacement;
     if (has("zeit") || has("time")) return Role::time;
     return Role::none;
 }
@@ -181,19 +192,30 @@ std::optional<double> unit_factor(Role r, const std::string& unit_raw) {
 }
 
 /// "240 mm/min", "4 mm/s", "0,004 m/s" -> mm/min.
-std::optional<double> parse_speed(const std::string& text) {
-    static const std::regex re(R"(([-+]?[0-9]+(?:[.,][0-9]+)?(?:[eE][-+]?[0-9]+)?)[\s,;]*\(?\s*(mm/min|mm/s|mm/sec|m/s|m/min|mm min-1|mm s-1)?)");
+/// "240 mm/min", "4 mm/s", "0,004 m/s", "240,mm/min" (cells), "1,000 mm/min" -> mm/min, the
+/// number read with the file's decimal mark (the other where it is no number with that one).
+/// nullopt where there is no number with a speed unit; `bare` says whether the text is a number
+/// and nothing else (a speed without its unit, which is not taken).
+std::optional<double> parse_speed(const std::string& text, char decimal, bool* bare = nullptr) {
+    static const std::regex re(R"(([-+]?[0-9]+(?:[.,'][0-9]+)*(?:[eE][-+]?[0-9]+)?)[\s,;]*\(?\s*(mm/min|mm/s|mm/sec|m/s|m/min|mm min-1|mm s-1|in/min|in/s)?)");
     std::smatch m;
+    if (bare) *bare = false;
     if (!std::regex_search(text, m, re)) return std::nullopt;
-    std::string num = m[1];
-    std::replace(num.begin(), num.end(), ',', '.');
-    double v = std::stod(num);
     const std::string unit = m[2];
-    if (unit.empty()) return std::nullopt;  // a speed without a unit is not taken
-    if (unit == "mm/s" || unit == "mm/sec" || unit == "mm s-1") v *= 60.0;
-    else if (unit == "m/s") v *= 60000.0;
-    else if (unit == "m/min") v *= 1000.0;
-    return std::abs(v);
+    if (unit.empty()) {
+        if (bare) *bare = trim(text) == trim(m[1]);
+        return std::nullopt;
+    }
+    auto v = parse_number(m[1], decimal);
+    if (!v) v = parse_number(m[1], decimal == ',' ? '.' : ',');
+    if (!v) return std::nullopt;
+    double mm_min = *v;
+    if (unit == "mm/s" || unit == "mm/sec" || unit == "mm s-1") mm_min *= 60.0;
+    else if (unit == "m/s") mm_min *= 60000.0;
+    else if (unit == "m/min") mm_min *= 1000.0;
+    else if (unit == "in/min") mm_min *= 25.4;
+    else if (unit == "in/s") mm_min *= 25.4 * 60.0;
+    return std::abs(mm_min);
 }
 
 bool valid_utf8(const std::string& s) {
@@ -528,12 +550,13 @@ Recording parse_recording(const std::string& text_in, const std::string& source,
     // are refused, not one of them picked.
     struct DeclaredSpeed {
         std::size_t line;
-        std::string key;
-        double mm_min;
+        std::string key, value;  // read once the file's decimal mark is known
+        double mm_min = 0;
     };
     std::vector<DeclaredSpeed> speeds;
     auto other_phase = [](const std::string& key) {
-        for (const char* w : {"vorkraft", "vorlast", "preload", "pre-load", "pretension", "return", "rueck", "anfahr", "approach", "positionier"}) {
+        for (const char* w : {"vorkraft", "vorlast", "preload", "pre-load", "pretension", "return", "rueck", "anfahr", "approach", "positionier", "unload",
+                              "entlast", "max", "limit", "range", "sound", "schall", "modul", "sampling", "abtast", "control", "regel"}) {
             const std::size_t at = key.find(w);
             if (at == std::string::npos) continue;
             const std::string before = key.substr(0, at);
@@ -578,13 +601,9 @@ Recording parse_recording(const std::string& text_in, const std::string& source,
         if (key.empty()) return;
         rec.metadata[key] = value;
         if ((key.find("speed") == std::string::npos && key.find("geschwindigkeit") == std::string::npos) || options.speed_mm_min) return;
-        auto v = parse_speed(value);
-        const std::string key_unit = name_and_unit(key).second;  // "speed (mm/min): 240"
-        if (!v && !key_unit.empty()) v = parse_speed(value + " " + key_unit);
         if (other_phase(key)) return;  // kept as metadata only
-        if (!v)
-            throw RecordingError(fmt::format("{}: preamble '{}': cannot read a speed with its unit from '{}' (e.g. 240 mm/min)", where(line), key_as_written, value));
-        speeds.push_back({line, key_as_written, *v});
+        const std::string key_unit = name_and_unit(key).second;  // "speed (mm/min): 240"
+        speeds.push_back({line, key_as_written, key_unit.empty() ? value : value + " " + key_unit});
     };
     if (header == lines.size()) {
         std::string found;
@@ -609,13 +628,6 @@ Recording parse_recording(const std::string& text_in, const std::string& source,
         }
         read_meta(i);
     }
-    for (const auto& s : speeds)
-        if (std::abs(s.mm_min - speeds.front().mm_min) > 1e-9 * speeds.front().mm_min)
-            throw RecordingError(fmt::format("{}: the preamble declares two test speeds, '{}' {:.4g} mm/min (line {}) and '{}' {:.4g} mm/min (line "
-                                             "{}): pass the test's with --speed",
-                                             source, speeds.front().key, speeds.front().mm_min, speeds.front().line + 1, s.key, s.mm_min, s.line + 1));
-    if (!speeds.empty()) rec.speed_mm_min = speeds.front().mm_min;
-    if (options.speed_mm_min) rec.speed_mm_min = options.speed_mm_min;
 
     // 2. Columns and their units (in the header or a units row).
     const auto hdr = split(lines[header], delim);
@@ -625,28 +637,54 @@ Recording parse_recording(const std::string& text_in, const std::string& source,
         double factor = 1;
     };
     Col cols[4];
+    bool exact_name[4] = {false, false, false, false};
+    std::vector<std::pair<int, std::string>> unplaced;  // columns of no role: (index, name), for the length-unit check
     for (std::size_t j = 0; j < hdr.size(); ++j) {
         const auto [name, unit] = split_field(hdr[j]);
-        const Role r = mapped_role(name);
-        if (r == Role::none) continue;
+        bool exact = true;
+        Role r = mapped_role(name);
+        if (r != Role::none) role_of(name, &exact);
+        const bool mapped_here = (r == Role::time && options.time) || (r == Role::displacement && options.displacement) || (r == Role::force && options.force);
+        if (mapped_here) exact = true;
+        if (r == Role::none) {
+            unplaced.emplace_back(static_cast<int>(j), trim(hdr[j]));  // the whole cell: its unit too
+            continue;
+        }
         Col& c = cols[static_cast<int>(r)];
-        if (c.index >= 0)
+        if (c.index >= 0 && exact_name[static_cast<int>(r)] != exact) {
+            // one exact name and one that only contains the role's word: the exact one
+            if (!exact) continue;
+        } else if (c.index >= 0) {
             throw RecordingError(fmt::format("{}: columns '{}' and '{}' both look like the {} column; pick one with --map {}=NAME", where(header),
                                              c.name, name, role_name(r), role_name(r)));
+        }
         c.index = static_cast<int>(j);
         c.name = name;
         c.unit = unit;
+        exact_name[static_cast<int>(r)] = exact;
     }
     std::size_t first_data = header + 1;
+    std::size_t units_line = lines.size();
     while (first_data < lines.size() && (lines[first_data].empty() || lines[first_data][0] == '#')) ++first_data;
     if (first_data < lines.size()) {
         const auto units = split(lines[first_data], delim);
         bool any_numeric = false;
         for (const auto& u : units) any_numeric = any_numeric || looks_numeric(u);
         if (!any_numeric) {
-            for (int r = 1; r <= 3; ++r)
-                if (cols[r].index >= 0 && cols[r].index < static_cast<int>(units.size()) && !clean_unit(units[cols[r].index]).empty())
-                    cols[r].unit = units[cols[r].index];
+            units_line = first_data;
+            for (int r = 1; r <= 3; ++r) {
+                if (cols[r].index < 0 || cols[r].index >= static_cast<int>(units.size()) || clean_unit(units[cols[r].index]).empty()) continue;
+                const std::string row_unit = units[cols[r].index];
+                if (!clean_unit(cols[r].unit).empty() && clean_unit(cols[r].unit) != clean_unit(row_unit))
+                    throw RecordingError(fmt::format("{}: column '{}' has the unit '{}' in the header and '{}' in the units row: which is it? Fix "
+                                                     "one, or map it with --map {}={}:UNIT",
+                                                     where(first_data), cols[r].name, clean_unit(cols[r].unit), clean_unit(row_unit),
+                                                     role_name(static_cast<Role>(r)), cols[r].name));
+                cols[r].unit = row_unit;
+            }
+            for (auto& [index, field] : unplaced)
+                if (index < static_cast<int>(units.size()) && !clean_unit(units[index]).empty() && split_field(field).second.empty())
+                    field += " (" + clean_unit(units[index]) + ")";
             ++first_data;
         }
     }
@@ -676,12 +714,57 @@ Recording parse_recording(const std::string& text_in, const std::string& source,
             rec.notes.push_back(fmt::format("{} negated (--negate {}): read with its sign reversed", c.name, role_name(static_cast<Role>(r))));
         }
     }
+    if (cols[2].index < 0) {
+        // a column in a length unit that no name placed: it may be the travel, under a name of its
+        // own; travel made from speed x time instead would be a guess
+        for (const auto& [index, field] : unplaced) {
+            const std::string u = split_field(field).second;
+            if (!u.empty() && unit_factor(Role::displacement, u))
+                throw RecordingError(fmt::format("{}: column '{}' is in {} but is not known as the displacement: map it with --map "
+                                                 "displacement=NAME, or another column with --map",
+                                                 where(header), split_field(field).first, clean_unit(u)));
+        }
+    }
     if (options.negate_displacement && cols[2].index < 0)
         throw RecordingError(fmt::format("{}: --negate displacement, but the recording has no displacement column ({})", where(header),
                                          lines[header]));
     const Col& tc = cols[1];
     const Col& dc = cols[2];
     const Col& fc = cols[3];
+
+    // The curve's rows: from the first to the line that is neither a row of numbers nor a repeat
+    // of the header or units row (a logger's page break): a results block, "End of data". Where
+    // rows of numbers as wide as the curve follow that line ("Hold 5 s", then more data), the
+    // curve was interrupted, not ended: refused, not cut.
+    const int need = std::max({tc.index, dc.index, fc.index}) + 1;
+    auto repeat_of_header = [&](std::size_t i) { return lines[i] == lines[header] || (units_line < lines.size() && lines[i] == lines[units_line]); };
+    auto data_row = [&](std::size_t i) {
+        const auto fields = split(lines[i], delim);
+        std::size_t numbers = 0, gaps = 0;
+        for (const auto& c : fields) {
+            const std::string v = lower(trim(c));
+            if (looks_numeric(c) || clock_seconds(trim(c))) ++numbers;
+            else if (v.empty() || v == "nan" || v == "-nan" || v == "inf" || v == "-inf") ++gaps;
+        }
+        return numbers >= 2 || (numbers + gaps == fields.size() && static_cast<int>(fields.size()) >= need);
+    };
+    std::size_t curve_end = lines.size();
+    for (std::size_t i = first_data; i < lines.size(); ++i) {
+        if (lines[i].empty() || lines[i][0] == '#' || repeat_of_header(i) || data_row(i)) continue;
+        curve_end = i;
+        break;
+    }
+    if (curve_end < lines.size()) {
+        std::size_t more = 0, from = 0;
+        for (std::size_t k = curve_end + 1; k < lines.size(); ++k)
+            if (!lines[k].empty() && lines[k][0] != '#' && !repeat_of_header(k) && data_row(k) && static_cast<int>(split(lines[k], delim).size()) >= need) {
+                if (more++ == 0) from = k;
+            }
+        if (more >= 2)
+            throw RecordingError(fmt::format("{}: the curve stops at '{}', and {} more rows of numbers as wide as it follow from line {}: a marker "
+                                             "inside the data, or a second block? Remove the line, or give one block per file",
+                                             where(curve_end), lines[curve_end], more, from + 1));
+    }
 
     // 3. The decimal mark: given, or from the data (a field with both marks ends with the decimal).
     //    Only the columns read count: a date column (12.03.2025) says nothing about the numbers.
@@ -713,9 +796,9 @@ Recording parse_recording(const std::string& text_in, const std::string& source,
             }
             return true;
         };
-        for (std::size_t i = first_data; i < lines.size() && decimal == 0; ++i) {
+        for (std::size_t i = first_data; i < curve_end && decimal == 0; ++i) {
             const std::string& l = lines[i];
-            if (l.empty() || l[0] == '#') continue;
+            if (l.empty() || l[0] == '#' || repeat_of_header(i)) continue;
             const auto fields = split(l, delim);
             const Col* read[3] = {&tc, &dc, &fc};
             for (int k = 0; k < 3; ++k) {
@@ -731,7 +814,11 @@ Recording parse_recording(const std::string& text_in, const std::string& source,
                 points += p != std::string::npos;
                 col_commas[k] += c != std::string::npos;
                 col_points[k] += p != std::string::npos;
-                col_whole[k] += grouped(f, 0) ? 1 : 0;
+                // a whole number of 3 digits or more (966): a tared 0 or a count says nothing of thousands
+                col_whole[k] += grouped(f, 0) && f.find_first_not_of("+-") != std::string::npos && f[f.find_first_not_of("+-")] != '0' &&
+                                        f.size() - f.find_first_not_of("+-") >= 3
+                                    ? 1
+                                    : 0;
                 if (c != std::string::npos && !grouped(f, ',')) comma_not_thousands = true;
                 if (p != std::string::npos && !grouped(f, '.')) point_not_thousands = true;
             }
@@ -764,24 +851,46 @@ Recording parse_recording(const std::string& text_in, const std::string& source,
         }
     }
 
+    // The declared speed, its number read with the decimal mark. A key that says it is the test's
+    // ("Test speed", "Prüfgeschwindigkeit", "Crosshead speed") is preferred to one that does not.
+    {
+        std::vector<DeclaredSpeed> taken;
+        for (auto& sp : speeds) {
+            bool bare = false;
+            const auto v = parse_speed(sp.value, decimal, &bare);
+            if (!v && bare)
+                throw RecordingError(fmt::format("{}: preamble '{}': cannot read a speed with its unit from '{}' (e.g. 240 mm/min)", where(sp.line),
+                                                 sp.key, sp.value));
+            if (!v) continue;  // "Speed control: position", "Sampling speed: 20 Hz": no speed, metadata only
+            sp.mm_min = *v;
+            taken.push_back(sp);
+        }
+        auto of_test = [](const DeclaredSpeed& sp) {
+            const std::string k = lower(sp.key);
+            for (const char* w : {"test", "pruef", "crosshead", "travers"})
+                if (k.find(w) != std::string::npos) return true;
+            return false;
+        };
+        if (std::any_of(taken.begin(), taken.end(), of_test)) taken.erase(std::remove_if(taken.begin(), taken.end(), [&](const DeclaredSpeed& sp) { return !of_test(sp); }), taken.end());
+        for (const auto& sp : taken)
+            if (std::abs(sp.mm_min - taken.front().mm_min) > 1e-9 * taken.front().mm_min)
+                throw RecordingError(fmt::format("{}: the preamble declares two test speeds, '{}' {:.4g} mm/min (line {}) and '{}' {:.4g} mm/min (line "
+                                                 "{}): pass the test's with --speed",
+                                                 source, taken.front().key, taken.front().mm_min, taken.front().line + 1, sp.key, sp.mm_min, sp.line + 1));
+        if (!taken.empty()) rec.speed_mm_min = taken.front().mm_min;
+        if (options.speed_mm_min) rec.speed_mm_min = options.speed_mm_min;
+    }
+
     // 4. Data rows.
-    const int need = std::max({tc.index, dc.index, fc.index}) + 1;
     std::vector<double> t, d, f;
-    bool after_blank = false, clock_note = false;
-    for (std::size_t i = first_data; i < lines.size(); ++i) {
+    bool clock_note = false;
+    if (curve_end < lines.size())
+        rec.notes.push_back(fmt::format("the curve ends at line {}: the {} line(s) after it, from '{}', are not read", curve_end, lines.size() - curve_end,
+                                        lines[curve_end]));
+    for (std::size_t i = first_data; i < curve_end; ++i) {
         const std::string l = lines[i];
-        if (l.empty() || l[0] == '#') {
-            after_blank = after_blank || l.empty();
-            continue;
-        }
+        if (l.empty() || l[0] == '#' || repeat_of_header(i)) continue;
         const auto fields = split(l, delim);
-        // past a blank line, a row that is not one of the curve's (a results block after it,
-        // "Results" / "Maximum Load (N),..."): the curve has ended; what follows is said, not read
-        if (after_blank && !f.empty() && numeric_cells(i, delim) < 2) {
-            rec.notes.push_back(fmt::format("the curve ends at line {}: the {} line(s) after it, from '{}', are not read", i, lines.size() - i, l));
-            break;
-        }
-        after_blank = false;
         if (static_cast<int>(fields.size()) < need)
             throw RecordingError(fmt::format("{}: {} fields, the header needs at least {} (a truncated row?)", where(i), fields.size(), need));
         auto cell = [&](const Col& c) {
@@ -819,8 +928,16 @@ Recording parse_recording(const std::string& text_in, const std::string& source,
         rec.time_s = t;
         std::vector<double> dt;
         for (std::size_t i = 1; i < t.size(); ++i) dt.push_back(t[i] - t[i - 1]);
+        std::vector<double> steps = dt;
         std::nth_element(dt.begin(), dt.begin() + dt.size() / 2, dt.end());
         rec.sampling_hz = 1.0 / dt[dt.size() / 2];
+        // a step of a hundred samples or more in one: a summary row appended, or the logging
+        // stopped; either way not samples of one curve
+        for (std::size_t k = 0; k < steps.size(); ++k)
+            if (steps[k] > 100 * dt[dt.size() / 2])
+                throw RecordingError(fmt::format("{}: the time jumps from {} s to {} s between two rows ({:.0f} sampling steps in one): a summary row "
+                                                 "at the end, or a gap in the recording? Give the curve's samples only",
+                                                 source, t[k], t[k + 1], steps[k] * rec.sampling_hz));
     }
     if (dc.index >= 0) {
         rec.displacement_mm = d;

@@ -121,8 +121,8 @@ write('34_comma3_control.csv', 'Zeit [s];Weg [mm];Kraft [N]\n' + rows([t(3, ',')
 write('35_partial_trailing_delim.csv', 'Time (s),Extension (mm),Load (N)\n' + rows([t(), x(), f()]) + '4.000,16.000,')
 # 36 Zwick Latin-1 with the test speed given as Prüfgeschwindigkeit and a time column: declared vs data
 write('36_zwick_two_speeds_time.tsv', 'Prüfgeschwindigkeit\t240\tmm/min\nGeschwindigkeit Vorkraft\t10\tmm/min\n\nPrüfzeit\tStandardweg\tStandardkraft\ns\tmm\tN\n' + rows([t(3, ','), x(3, ','), f(4, ',')], '\t'), enc='latin-1')
-# 37 two test speeds that differ (neither a preload's): refused, not one of them picked
-write('37_two_test_speeds.tsv', 'Prüfgeschwindigkeit\t240\tmm/min\nGeschwindigkeit\t10\tmm/min\n\nStandardweg\tStandardkraft\nmm\tN\n' + rows([x(3, ','), f(4, ',')], '\t'))
+# 37 two test speeds that differ (neither a preload's, both named as the test's): refused, not one of them picked
+write('37_two_test_speeds.tsv', 'Prüfgeschwindigkeit\t240\tmm/min\nTraversengeschwindigkeit\t10\tmm/min\n\nStandardweg\tStandardkraft\nmm\tN\n' + rows([x(3, ','), f(4, ',')], '\t'))
 # --- added with the reader's second round (a review's adversarial cases) ---
 H = 'Time (s),Extension (mm),Load (N)\n'
 # 38 two tests in one file: refused, neither picked
