@@ -184,6 +184,7 @@ TEST_CASE("columns: exact names before names that only contain a role's word, an
     const Recording c = parse_recording(with_header("Time (s),Extension (mm),Load (N),Crosshead speed (mm/min),Max Load (N)"), "c.csv");
     CHECK(c.columns.at("displacement") == "Extension [mm]");
     CHECK(c.columns.at("force") == "Load [N]");
+    CHECK(parse_recording("Time (s),Extension (mm),Load (N)\n(sec),(mm),(N)\n" + rows, "same_unit_twice.csv").size() == 30);  // s and sec: one unit
     CHECK_THROWS_WITH_AS(parse_recording("Time (s),Extension (mm),Load (kN)\n(s),(mm),(N)\n" + rows, "two_units.csv"),
                          doctest::Contains("column 'Load' has the unit 'kN' in the header and 'N' in the units row"), RecordingError);
     // a column in mm that no name places, where there is no displacement column: not replaced by speed x time

@@ -675,7 +675,9 @@ Recording parse_recording(const std::string& text_in, const std::string& source,
             for (int r = 1; r <= 3; ++r) {
                 if (cols[r].index < 0 || cols[r].index >= static_cast<int>(units.size()) || clean_unit(units[cols[r].index]).empty()) continue;
                 const std::string row_unit = units[cols[r].index];
-                if (!clean_unit(cols[r].unit).empty() && clean_unit(cols[r].unit) != clean_unit(row_unit))
+                // the same unit spelt twice ("s" and "sec") is one unit
+                const auto a = unit_factor(static_cast<Role>(r), cols[r].unit), b = unit_factor(static_cast<Role>(r), row_unit);
+                if (!clean_unit(cols[r].unit).empty() && clean_unit(cols[r].unit) != clean_unit(row_unit) && !(a && b && *a == *b))
                     throw RecordingError(fmt::format("{}: column '{}' has the unit '{}' in the header and '{}' in the units row: which is it? Fix "
                                                      "one, or map it with --map {}={}:UNIT",
                                                      where(first_data), cols[r].name, clean_unit(cols[r].unit), clean_unit(row_unit),
