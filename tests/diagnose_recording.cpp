@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <map>
 #include <set>
+#include <sstream>
 #include <cmath>
 #include <random>
 #include <sstream>
@@ -143,6 +144,24 @@ TEST_CASE("layouts around the curve: results, markers, page breaks, summary rows
         CHECK_THROWS_WITH_AS(parse_recording(header + standard_rows() + "80.000,15.800,70.3000\n", "summary.csv"),
                              doctest::Contains("the time jumps from 3.95 s to 80 s between two rows"), RecordingError);
     }
+    SUBCASE("a summary row at the end without a time column: the peak repeated at the last travel refuses it") {
+        // the curve's travel and force only (no clock to jump), as some exports write it
+        std::string rows;
+        std::istringstream in(standard_rows());
+        for (std::string line; std::getline(in, line);) rows += line.substr(line.find(',') + 1) + "\n";
+        const std::string two = "Extension (mm),Load (N)\n";
+        CHECK(parse_recording(two + rows, "no_time.csv").size() == 80);
+        CHECK_THROWS_WITH_AS(parse_recording(two + rows + "15.800,70.3000\n", "summary_no_time.csv"),
+                             doctest::Contains("the last row (15.8 mm, 70.3 N) repeats the curve's peak force without the travel advancing"),
+                             RecordingError);
+        // the displacement at the peak (behind the last travel) is refused the same way
+        CHECK_THROWS_WITH_AS(parse_recording(two + rows + "7.000,70.3000\n", "summary_at_peak.csv"), doctest::Contains("a summary row appended"),
+                             RecordingError);
+        // a test stopped at its peak, the travel advancing, is a curve: read
+        std::string rising;
+        for (int i = 0; i < 40; ++i) rising += fmt::format("{:.3f},{:.4f}\n", 0.2 * i, i < 15 ? 0.3 : 0.3 + 2.0 * (i - 15));
+        CHECK(parse_recording(two + rising + "8.000,50.3000\n", "stopped_at_peak.csv").force_N.back() == doctest::Approx(50.3).epsilon(1e-12));
+    }
     SUBCASE("a tared zero among 3-decimal forces is no evidence of thousands separators") {
         std::string text = "Time (s)\tExtension (mm)\tLoad (N)\n0\t0\t0\n";
         for (int i = 1; i < 20; ++i) text += fmt::format("{}\t{}\t{:.3f}\n", i, i, 1.0 + 0.237 * i);
@@ -255,6 +274,16 @@ TEST_CASE("bad input: declared speed against the data") {
 TEST_CASE("bad input: a recording that never reaches contact") {
     const Recording r = read_recording(data("diagnose_no_contact.csv"));
     CHECK_THROWS_WITH_AS(align_recording(r), doctest::Contains("never reaches contact"), RecordingError);
+}
+
+TEST_CASE("bad input: a curve that reaches contact in its last few samples is told so, not told it never reaches contact") {
+    // 12 rows rising from the eighth: the rise is plain, what is short is the curve after it (the onset
+    // backs up one row, to where the 5-point smoothed force leaves the baseline: 10 mm, 7 samples)
+    std::string text = "Time (s),Extension (mm),Load (N)\n";
+    for (int i = 0; i < 12; ++i) text += fmt::format("{:.2f},{:.2f},{:.3f}\n", 0.5 * i, 2.0 * i, i < 7 ? 0.3 + 0.01 * (i % 2) : 0.3 + 8.0 * (i - 6));
+    const Recording r = parse_recording(text, "short.csv");
+    CHECK_THROWS_WITH_AS(align_recording(r), doctest::Contains("short.csv: only 7 samples from contact (at 10 mm) to the end of the recording"),
+                         RecordingError);
 }
 
 // A test written as machines that count compression negative write it: load and travel both

@@ -154,7 +154,11 @@ AlignedRecording align_recording(const Recording& r, const AlignOptions& o) {
     };
     while (io > 0 && smooth(io - 1) > baseline + noise.sigma_N) --io;
     if (n - io < 10)
-        throw RecordingError(fmt::format("{}: the recording never reaches contact: the force rises only in its last {} samples", r.source, n - io));
+        // The rise passed the contact test above, so contact is reached: what is short is the curve
+        // after it (too few rows, or too slow a sampling for the test's travel).
+        throw RecordingError(fmt::format("{}: only {} samples from contact (at {:.4g} mm) to the end of the recording, fewer than the 10 a "
+                                         "comparison needs: sample faster, or give the whole test",
+                                         r.source, n - io, x[io]));
     a.onset_mm = x[io];
     a.baseline_N = baseline;
     a.pre_contact_samples = io;

@@ -941,6 +941,21 @@ Recording parse_recording(const std::string& text_in, const std::string& source,
                                                  "at the end, or a gap in the recording? Give the curve's samples only",
                                                  source, t[k], t[k + 1], steps[k] * rec.sampling_hz));
     }
+    // A last row at the travel of the row before it (or behind it) that repeats the curve's peak
+    // force after the force had fallen: the maxima appended as a summary, not a sample. (With a
+    // time column such a row is mostly refused by the time's jump, above; without one nothing else
+    // would catch it.) A real last sample cannot climb back to the peak without the travel advancing.
+    if (dc.index >= 0 && f.size() >= 3) {
+        const std::size_t last = f.size() - 1;
+        const double peak_before = *std::max_element(f.begin(), f.begin() + last);
+        const double floor_before = *std::min_element(f.begin(), f.begin() + last);
+        const double range = peak_before - floor_before;
+        if (d[last] <= d[last - 1] && range > 0 && std::abs(f[last] - peak_before) <= 1e-3 * std::max(std::abs(peak_before), range) &&
+            peak_before - f[last - 1] > 0.1 * range)
+            throw RecordingError(fmt::format("{}: the last row ({} mm, {} N) repeats the curve's peak force without the travel advancing: "
+                                             "a summary row appended to the curve? Give the curve's samples only",
+                                             source, d[last], f[last]));
+    }
     if (dc.index >= 0) {
         rec.displacement_mm = d;
     } else {
