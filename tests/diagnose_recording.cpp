@@ -139,6 +139,25 @@ TEST_CASE("layouts around the curve: results, markers, page breaks, summary rows
         const Recording paged = parse_recording(pages, "pages.csv");
         CHECK(paged.size() == 80);
         CHECK(paged.force_N == parse_recording(header + rows, "plain.csv").force_N);
+        // pages of 40 rows, each a recording's worth: one curve, not two
+        const std::size_t half = [&] { std::size_t q = 0; for (int k = 0; k < 40; ++k) q = rows.find('\n', q) + 1; return q; }();
+        const Recording long_pages = parse_recording(header + rows.substr(0, half) + "\n" + header + rows.substr(half), "long_pages.csv");
+        CHECK(long_pages.force_N == paged.force_N);
+        // two tests under one header: the clock, or without one the travel, starts again
+        CHECK_THROWS_WITH_AS(parse_recording(header + rows.substr(0, half) + header + rows, "two_tests.csv"),
+                             doctest::Contains("two_tests.csv:43: the time starts again after the header repeated at line 42 (0 s after 1.95 s)"),
+                             RecordingError);
+        std::string travel_only, two = "Extension (mm),Load (N)\n";
+        std::istringstream in(rows);
+        for (std::string line; std::getline(in, line);) travel_only += line.substr(line.find(',') + 1) + "\n";
+        const std::size_t half2 = [&] { std::size_t q = 0; for (int k = 0; k < 40; ++k) q = travel_only.find('\n', q) + 1; return q; }();
+        CHECK(parse_recording(two + travel_only.substr(0, half2) + two + travel_only.substr(half2), "pages_no_time.csv").size() == 80);
+        // two curves under different headers: refused before any row is read
+        CHECK_THROWS_WITH_AS(parse_recording(header + rows.substr(0, half) + "\nTime (s),Position (mm),Force (N)\n" + rows, "two_headers.csv"),
+                             doctest::Contains("2 curves in one file (headers at lines 1 and 43, with 40 and 80 rows of numbers under them)"),
+                             RecordingError);
+        CHECK_THROWS_WITH_AS(parse_recording(two + travel_only.substr(0, half2) + two + travel_only, "two_tests_no_time.csv"),
+                             doctest::Contains("the travel starts again after the header repeated at line 42 (0 mm after 7.8 mm)"), RecordingError);
     }
     SUBCASE("a summary row at the end: the time's jump refuses it") {
         CHECK_THROWS_WITH_AS(parse_recording(header + standard_rows() + "80.000,15.800,70.3000\n", "summary.csv"),
@@ -363,7 +382,7 @@ TEST_CASE("one test in many export formats: each read as the same test, or refus
         {"26u_negative_force_unquoted.csv", "pass --negate force"},
         {"35_partial_trailing_delim.csv", "35_partial_trailing_delim.csv:82: column 'Load' is empty"},
         {"37_two_test_speeds.tsv", "the preamble declares two test speeds, 'Prüfgeschwindigkeit' 240 mm/min (line 1) and 'Traversengeschwindigkeit' 10 mm/min (line 2)"},
-        {"38_two_curves.csv", "2 curves in one file (headers at lines 1 and 63, with 60 and 80 rows of numbers under them)"},
+        {"38_two_curves.csv", "64: the time starts again after the header repeated at line 63 (0 s after 2.95 s): two tests under one header"},
         {"44_mixed_decimal_marks.csv", "some numbers have a decimal comma and others a decimal point: export the file again with one mark"},
         {"50_spreadsheet.xlsx", "NUL bytes in a file that is not UTF-16 text: is it a spreadsheet (.xlsx)"},
     };

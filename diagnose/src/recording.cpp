@@ -532,6 +532,16 @@ Recording parse_recording(const std::string& text_in, const std::string& source,
         if (j < lines.size() && numeric_cells(j, d) == 0) ++j;  // a units row
         std::size_t rows = 0;
         for (; j < lines.size() && (blank(j) || numeric_cells(j, d) >= 2); ++j) rows += blank(j) ? 0 : 1;
+        // The same header line again is a logger's page header, however long its pages: its rows
+        // count with the first's. (Two tests written with one header are told apart when the
+        // rows are read: the time runs backwards, or the travel starts again.)
+        const auto same = std::find_if(curves.begin(), curves.end(), [&](const auto& c) { return lines[c.first] == lines[i]; });
+        if (same != curves.end()) {
+            same->second += rows;
+            if (same->first == header) most_rows = std::max(most_rows, same->second);
+            if (j > i + 1) i = j - 1;
+            continue;
+        }
         if (rows >= kRecordingRows) curves.emplace_back(i, rows);
         if (header == lines.size() || rows > most_rows) {
             header = i;
@@ -889,9 +899,18 @@ Recording parse_recording(const std::string& text_in, const std::string& source,
     if (curve_end < lines.size())
         rec.notes.push_back(fmt::format("the curve ends at line {}: the {} line(s) after it, from '{}', are not read", curve_end, lines.size() - curve_end,
                                         lines[curve_end]));
+    std::size_t page_header = 0;  // the last repeat of the header crossed (0: none yet)
+    double travel_before_page = 0;
     for (std::size_t i = first_data; i < curve_end; ++i) {
         const std::string l = lines[i];
-        if (l.empty() || l[0] == '#' || repeat_of_header(i)) continue;
+        if (l.empty() || l[0] == '#') continue;
+        if (repeat_of_header(i)) {
+            if (lines[i] == lines[header] && !f.empty()) {
+                page_header = i;
+                travel_before_page = d.empty() ? 0 : d.back();
+            }
+            continue;
+        }
         const auto fields = split(l, delim);
         if (static_cast<int>(fields.size()) < need)
             throw RecordingError(fmt::format("{}: {} fields, the header needs at least {} (a truncated row?)", where(i), fields.size(), need));
@@ -918,6 +937,20 @@ Recording parse_recording(const std::string& text_in, const std::string& source,
         if (tc.index >= 0) t.push_back(cell(tc));
         if (dc.index >= 0) d.push_back(cell(dc));
         f.push_back(cell(fc));
+        if (page_header) {
+            // the first row after a repeated header: a page continues the clock and the travel, a
+            // second test starts them again (the travel by more than a tenth of its run so far:
+            // noise does not)
+            const bool time_again = tc.index >= 0 && t.size() >= 2 && t.back() < t[t.size() - 2];
+            const bool travel_again = dc.index >= 0 && d.back() < travel_before_page - 0.1 * std::abs(travel_before_page - d.front());
+            if (time_again || travel_again)
+                throw RecordingError(fmt::format("{}: the {} starts again after the header repeated at line {} ({} after {}): two tests under one "
+                                                 "header? Give one test per file",
+                                                 where(i), time_again ? "time" : "travel", page_header + 1,
+                                                 time_again ? fmt::format("{} s", t.back()) : fmt::format("{} mm", d.back()),
+                                                 time_again ? fmt::format("{} s", t[t.size() - 2]) : fmt::format("{} mm", travel_before_page)));
+            page_header = 0;
+        }
         if (tc.index >= 0 && t.size() >= 2 && t.back() < t[t.size() - 2])
             throw RecordingError(fmt::format("{}: time runs backwards ({} s after {} s) — is the file two tests concatenated, or sorted by "
                                              "another column?", where(i), t.back(), t[t.size() - 2]));
