@@ -124,6 +124,21 @@ TEST_CASE("layouts around the curve: results, markers, page breaks, summary rows
         CHECK_THROWS_WITH_AS(parse_recording(header + rows, "marker.csv"),
                              doctest::Contains("the curve stops at 'Hold 5 s', and 40 more rows of numbers as wide as it follow"), RecordingError);
     }
+    SUBCASE("a results table as wide as the curve below it: the curve ends at its header; a header-like marker amid the curve is refused") {
+        std::string results = "\nSpecimen,Maximum Load (N),Extension at Maximum Load (mm)\n";
+        for (int k = 1; k <= 12; ++k) results += fmt::format("{},{:.2f},{:.2f}\n", k, 70.0 + 0.1 * k, 10.0 + 0.01 * k);
+        const Recording r = parse_recording(header + standard_rows() + results, "results_below.csv");
+        CHECK(r.size() == 80);
+        CHECK(r.force_N == parse_recording(header + standard_rows(), "plain.csv").force_N);
+        CHECK(r.report().find("the curve ends at line 82: the 13 line(s) after it, from 'Specimen,Maximum Load (N)") != std::string::npos);
+        // the same kind of line with the curve going on under it (its time continues): an interruption
+        std::string rows = standard_rows();
+        const std::size_t at = [&] { std::size_t p = 0; for (int k = 0; k < 40; ++k) p = rows.find('\n', p) + 1; return p; }();
+        rows.insert(at, "Segment,Hold\n");
+        CHECK_THROWS_WITH_AS(parse_recording(header + rows, "segment.csv"),
+                             doctest::Contains("the curve stops at 'Segment,Hold', and 40 more rows of numbers as wide as it follow from line 43"),
+                             RecordingError);
+    }
     SUBCASE("an end-of-data line, and the header repeated on every page") {
         const Recording end = parse_recording(header + standard_rows() + "End of data\n", "end.csv");
         CHECK(end.size() == 80);

@@ -766,16 +766,30 @@ Recording parse_recording(const std::string& text_in, const std::string& source,
         curve_end = i;
         break;
     }
+    // Where the line that stops the curve is a table's header (two or more names, no number:
+    // "Specimen,Maximum Load (N),Extension at Maximum Load (mm)"), the rows under it are that
+    // table's, not the curve's, unless they go on from the curve's last time or travel: that is
+    // checked once the rows are read (table_after_from).
+    std::size_t table_after_from = 0;
+    auto interrupted = [&](std::size_t more, std::size_t from) {
+        return RecordingError(fmt::format("{}: the curve stops at '{}', and {} more rows of numbers as wide as it follow from line {}: a marker "
+                                          "inside the data, or a second block? Remove the line, or give one block per file",
+                                          where(curve_end), lines[curve_end], more, from + 1));
+    };
+    std::size_t more_rows = 0;
     if (curve_end < lines.size()) {
         std::size_t more = 0, from = 0;
         for (std::size_t k = curve_end + 1; k < lines.size(); ++k)
             if (!lines[k].empty() && lines[k][0] != '#' && !repeat_of_header(k) && data_row(k) && static_cast<int>(split(lines[k], delim).size()) >= need) {
                 if (more++ == 0) from = k;
             }
-        if (more >= 2)
-            throw RecordingError(fmt::format("{}: the curve stops at '{}', and {} more rows of numbers as wide as it follow from line {}: a marker "
-                                             "inside the data, or a second block? Remove the line, or give one block per file",
-                                             where(curve_end), lines[curve_end], more, from + 1));
+        const auto stop_cells = split(lines[curve_end], delim);
+        const bool table_header = stop_cells.size() >= 2 && std::all_of(stop_cells.begin(), stop_cells.end(), [](const std::string& c) {
+            return !trim(c).empty() && !looks_numeric(c);
+        });
+        if (more >= 2 && !table_header) throw interrupted(more, from);
+        if (more >= 2) table_after_from = from;
+        more_rows = more;
     }
 
     // 3. The decimal mark: given, or from the data (a field with both marks ends with the decimal).
@@ -956,6 +970,18 @@ Recording parse_recording(const std::string& text_in, const std::string& source,
                                              "another column?", where(i), t.back(), t[t.size() - 2]));
         if (tc.index >= 0 && t.size() >= 2 && t.back() == t[t.size() - 2])
             throw RecordingError(fmt::format("{}: time does not advance ({} s twice)", where(i), t.back()));
+    }
+    if (table_after_from && !f.empty()) {
+        // the table after the curve: its first row, read in the curve's time (or travel) column,
+        // must not go on from the curve's last sample (then the "header" was a marker in the data)
+        const auto fields = split(lines[table_after_from], delim);
+        const Col& clock = tc.index >= 0 ? tc : dc;
+        const std::vector<double>& run = tc.index >= 0 ? t : d;
+        if (clock.index >= 0 && static_cast<int>(fields.size()) > clock.index && run.size() >= 2) {
+            const auto next = parse_number(fields[clock.index], decimal);
+            const double step = (run.back() - run.front()) / static_cast<double>(run.size() - 1);
+            if (next && *next * clock.factor > run.back() && *next * clock.factor <= run.back() + 100 * std::abs(step)) throw interrupted(more_rows, table_after_from);
+        }
     }
     if (f.size() < 10) throw RecordingError(fmt::format("{}: {} data rows; a recording needs at least 10", source, f.size()));
     rec.force_N = f;
