@@ -222,6 +222,39 @@ TEST_CASE("diagnose: a parameter set from another material or config is refused,
 }
 #endif
 
+TEST_CASE("diagnose: a run's parameters.toml with a fixed vector is read; a bad --range is refused before anything is written") {
+    const fs::path dir = scratch("diagnose_dem_range");
+    const std::string rec = src + "/examples/rice_straw/recordings/compliance_240.csv";
+    // `calibrate run quick.toml` writes its [fixed] keys with the factors, the blade's centre a vector
+    std::ofstream(dir / "run_params.toml") << slurp(params) << "walls.blade.center_mm = [ 4.0, 0.0, 8.0 ]\n";
+    const std::string base = "diagnose --config " + quick + " --params " + (dir / "run_params.toml").string() + " --recording " + rec;
+    auto o = cli(base + " --range machine_compliance.compliance=0:0.2 --out " + (dir / "a").string());
+    CHECK(o.exit_code != 0);
+    CHECK(o.err.find("--range machine_compliance.compliance=0:0.2: range 'machine_compliance.compliance': machine_compliance has no parameter "
+                     "'compliance' (its parameters: compliance_mm_per_N)") != std::string::npos);
+    CHECK_FALSE(fs::exists(dir / "a"));
+    o = cli(base + " --range machine_compliance.compliance_mm_per_N=0-0.2 --out " + (dir / "b").string());
+    CHECK(o.exit_code != 0);
+    CHECK(o.err.find("--range 'machine_compliance.compliance_mm_per_N=0-0.2': expected CANDIDATE.PARAMETER=LOW:HIGH") != std::string::npos);
+    o = cli(base + " --range machine_compliance.compliance_mm_per_N=0:0.2 --range machine_compliance.compliance_mm_per_N=0:0.3 --out " +
+            (dir / "c").string());
+    CHECK(o.err.find("is given twice") != std::string::npos);
+    // the config's range is named by its file and line
+    std::string config = slurp(quick);
+    const auto at = config.find("scenario = \"shear.toml\"");
+    REQUIRE(at != std::string::npos);
+    config.replace(at, 23, "scenario = \"" + src + "/examples/rice_straw/shear.toml\"");
+    config += "\n[diagnose.ranges.seating_offset]\ntoe_force_N = [0, 40]\n";
+    const fs::path own = dir / "range_quick.toml";
+    std::ofstream(own) << config;
+    o = cli("diagnose --config " + own.string() + " --params " + (dir / "run_params.toml").string() + " --recording " + rec + " --out " +
+            (dir / "d").string());
+    CHECK(o.exit_code != 0);
+    CHECK(o.err.find("range_quick.toml:" + std::to_string(std::count(config.begin(), config.end(), '\n')) +
+                     ": range 'seating_offset.toe_force_N': the low end 0 N is not physical: it must be above 0") != std::string::npos);
+    CHECK_FALSE(fs::exists(dir / "d"));
+}
+
 TEST_CASE("diagnose: a recording with compression negative is refused with the --negate to pass, nothing written") {
     const fs::path dir = scratch("diagnose_dem_negative");
     // compliance_240.csv as a machine that counts compression negative writes it: each data cell

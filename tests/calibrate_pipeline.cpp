@@ -13,7 +13,9 @@
 #include <dem/version.hpp>
 #endif
 #include <doctest/doctest.h>
+#include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 
 using namespace support;
@@ -64,6 +66,26 @@ TEST_CASE("config: bad input names the file, the line and the key") {
               .find("key 'calibration.scenario': scenario file 'nowhere.toml' does not exist") != std::string::npos);
     CHECK(config_error(model_config({{"runs = 12", "runs = 16"}})).find("12, 20 or 24 runs") != std::string::npos);
     CHECK(config_error("[calibration\n").find("cfg.toml:1:") == 0);  // a TOML syntax error keeps its line
+}
+
+TEST_CASE("config: [diagnose.ranges] read with where each was given, malformed ones refused by key") {
+    const std::string ranges = "\n[diagnose.ranges.machine_compliance]\ncompliance_mm_per_N = [0, 0.2]\n[diagnose.ranges.seating_offset]\ntoe_mm = [0.0, 8]\n";
+    const auto c = parse_config(model_config() + ranges, "cfg.toml");
+    REQUIRE(c.diagnose.ranges.size() == 2);
+    const auto& r = c.diagnose.ranges[0];
+    CHECK(r.candidate == "machine_compliance");
+    CHECK(r.parameter == "compliance_mm_per_N");
+    CHECK(r.low == 0.0);
+    CHECK(r.high == 0.2);
+    const std::string base = model_config();
+    const std::size_t lines_before = static_cast<std::size_t>(std::count(base.begin(), base.end(), '\n'));
+    CHECK(r.where == fmt::format("cfg.toml:{}", lines_before + 3));
+    CHECK(c.diagnose.ranges[1].high == 8.0);
+    CHECK(config_error(model_config() + "\n[diagnose.ranges.machine_compliance]\ncompliance_mm_per_N = 0.2\n")
+              .find("key 'diagnose.ranges.machine_compliance.compliance_mm_per_N': must be [low, high], two numbers") != std::string::npos);
+    CHECK(config_error(model_config() + "\n[diagnose.ranges.machine_compliance]\ncompliance_mm_per_N = [0.2, 0.1]\n")
+              .find("[0.2, 0.1] is not a range") != std::string::npos);
+    CHECK(config_error(model_config() + "\n[diagnose]\nrange = 1\n").find("key 'diagnose.range': unknown key") != std::string::npos);
 }
 
 TEST_CASE("store: FNV-1a test vectors and stable, order-independent keys") {

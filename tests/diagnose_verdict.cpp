@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <filesystem>
@@ -41,6 +42,42 @@ TEST_CASE("registry: six candidates with ranges that hold their defaults") {
     CHECK(names == std::set<std::string>{"machine_compliance", "seating_offset", "blade_friction", "rate_dependence", "bond_softening",
                                          "strength_heterogeneity"});
     CHECK_THROWS_WITH_AS(candidate("gravity"), doctest::Contains("unknown candidate 'gravity'"), std::invalid_argument);
+}
+
+TEST_CASE("registry_with: a material's own ranges in place of rice straw's, each bad one refused by where it was given") {
+    const auto lib = registry_with({{"machine_compliance", "compliance_mm_per_N", 0.01, 0.2, "C.toml:40"},
+                                    {"seating_offset", "toe_force_N", 1.0, 500.0, "--range"}});
+    auto find = [&](const std::string& name) -> const Candidate& {
+        return *std::find_if(lib.begin(), lib.end(), [&](const Candidate& c) { return c.name == name; });
+    };
+    const ParameterSpec& c = find("machine_compliance").parameters[0];
+    CHECK(c.low == 0.01);
+    CHECK(c.high == 0.2);
+    CHECK(c.default_value == 0.01);  // the registry's 0.005 moved inside the range
+    const ParameterSpec& toe_force = find("seating_offset").parameters[1];
+    CHECK(toe_force.high == 500.0);
+    CHECK(toe_force.high_per_peak == 0);  // the range as given: no cap by the peak
+    CHECK(toe_force.default_value == 2.0);
+    CHECK(find("blade_friction").parameters[0].high == candidate("blade_friction").parameters[0].high);  // the others as registered
+    CHECK(candidate("machine_compliance").parameters[0].high == 0.05);  // the registry itself unchanged
+    auto error = [](RangeOverride r) {
+        try {
+            registry_with({r});
+        } catch (const std::invalid_argument& e) {
+            return std::string(e.what());
+        }
+        return std::string("no error");
+    };
+    CHECK(error({"machine_complience", "compliance_mm_per_N", 0, 1, "C.toml:7"}).starts_with("C.toml:7: range 'machine_complience.compliance_mm_per_N': no candidate"));
+    CHECK(error({"machine_compliance", "compliance", 0, 1, "C.toml:7"}).find("machine_compliance has no parameter 'compliance' (its parameters: compliance_mm_per_N)") != std::string::npos);
+    CHECK(error({"machine_compliance", "compliance_mm_per_N", 0.2, 0.1, "x"}).find("[0.2, 0.1] is not a range") != std::string::npos);
+    CHECK(error({"machine_compliance", "compliance_mm_per_N", -0.1, 0.1, "x"}).find("the low end -0.1 mm/N is not physical: it must be at least 0") != std::string::npos);
+    CHECK(error({"seating_offset", "toe_force_N", 0, 10, "x"}).find("it must be above 0") != std::string::npos);
+    CHECK_THROWS_WITH_AS(registry_with({{"blade_friction", "friction_coefficient", 0, 1, "a"}, {"blade_friction", "friction_coefficient", 0, 2, "b"}}),
+                         doctest::Contains("b: range 'blade_friction.friction_coefficient': given twice"), std::invalid_argument);
+    Options o;
+    o.ranges = {{"machine_compliance", "compliance", 0, 1, "C.toml:7"}};
+    CHECK_THROWS_WITH_AS(o.validate(), doctest::Contains("C.toml:7: range 'machine_compliance.compliance'"), RecordingError);
 }
 
 TEST_CASE("machine compliance on a linear specimen: apparent stiffness k / (1 + k C)") {
@@ -938,4 +975,34 @@ TEST_CASE("benchmark cases side by side: the same report with one case at a time
         CHECK(one.cases[i].verdict == two.cases[i].verdict);
         CHECK(one.cases[i].magnitude_found == two.cases[i].magnitude_found);
     }
+}
+
+// A compliance beyond the registry's range (0.08 mm/N; rice straw's range ends at 0.05): fitted at
+// the range's end, and said so; with the range widened, recovered.
+TEST_CASE("a compliance beyond rice straw's range is recovered within the user's range") {
+    BundleParams truth;
+    truth.compliance_mm_per_N = 0.08;
+    Options o;
+    o.starts = 2;
+    o.max_evaluations = 600;
+    o.candidates = {"machine_compliance"};
+    o.recentre_rounds = 0;
+    o.refit_in_full = false;
+    o.profile_interval = false;
+    o.rerun = false;
+    const Inputs in = stand_in(truth, 240);
+    const Diagnosis capped = diagnose::diagnose(o, in);
+    REQUIRE(capped.candidates.size() == 1);
+    const auto& held = capped.candidates[0].parameters.at(0);
+    CHECK(held.range_high == 0.05);
+    CHECK(held.value == doctest::Approx(0.05).epsilon(0.01));  // at the range's end
+    o.ranges = {{"machine_compliance", "compliance_mm_per_N", 0.0, 0.2, "--range"}};
+    const Diagnosis d = diagnose::diagnose(o, in);
+    CHECK(d.verdict == "machine_compliance");
+    REQUIRE(!d.parameters.empty());
+    CHECK(d.parameters[0].range_high == 0.2);
+    CHECK(d.parameters[0].value == doctest::Approx(0.08).epsilon(0.2));  // the issue's 20 %
+    CHECK(std::find_if(d.notes.begin(), d.notes.end(), [](const std::string& n) {
+              return n.find("machine_compliance.compliance_mm_per_N fitted within [0, 0.2] mm/N (--range)") != std::string::npos;
+          }) != d.notes.end());
 }

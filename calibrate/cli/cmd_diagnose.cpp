@@ -31,7 +31,7 @@ namespace {
 struct Args {
     std::string config, params, out, negate, decimal, delimiter;
     std::vector<std::string> recordings, maps;
-    std::vector<std::string> candidates;
+    std::vector<std::string> candidates, ranges;
     double speed = 0;
     bool no_rerun = false;
     int threads = 0;
@@ -46,18 +46,19 @@ struct Args {
     bool no_tentative_correction = false;
 };
 
-void flatten(const toml::table& t, const std::string& prefix, std::map<std::string, std::string>& out) {
+void flatten(const toml::table& t, const std::string& prefix, std::map<std::string, std::string>& out, const std::string& file) {
     for (const auto& [k, v] : t) {
         const std::string key = prefix.empty() ? std::string(k.str()) : prefix + "." + std::string(k.str());
         if (const auto* sub = v.as_table()) {
-            flatten(*sub, key, out);
+            flatten(*sub, key, out, file);
         } else {
             std::ostringstream s;
             if (const auto* st = v.as_string()) s << '"' << st->get() << '"';
             else if (const auto* d = v.as_floating_point()) s << fmt::format("{}", d->get());
             else if (const auto* i = v.as_integer()) s << i->get();
             else if (const auto* bo = v.as_boolean()) s << (bo->get() ? "true" : "false");
-            else throw diagnose::RecordingError(fmt::format("parameter '{}': arrays and dates are not parameters", key));
+            else if (const auto* arr = v.as_array()) s << *arr;  // a fixed key's vector (walls.blade.center_mm), as the run wrote it
+            else throw diagnose::RecordingError(fmt::format("{}: parameter '{}': dates are not parameters", file, key));
             out[key] = s.str();
         }
     }
@@ -81,7 +82,7 @@ std::map<std::string, std::string> load_params(const std::string& path, const ca
         throw diagnose::RecordingError(fmt::format("{}:{}: {}", path, e.source().begin.line, e.description()));
     }
     std::map<std::string, std::string> kv;
-    flatten(t, "", kv);
+    flatten(t, "", kv, path);
     for (const auto& [k, v] : kv) {
         const calibrate::FactorSpec* fs = nullptr;
         for (const auto& fc : cfg.factors)
@@ -90,7 +91,12 @@ std::map<std::string, std::string> load_params(const std::string& path, const ca
             throw diagnose::RecordingError(fmt::format("{}: key '{}' is neither a factor nor a fixed key of {}: a parameter set from another material "
                                                        "or config?", path, k, cfg.path.string()));
         if (fs) {
-            const double x = std::stod(v);
+            double x = 0;
+            try {
+                x = std::stod(v);
+            } catch (const std::exception&) {
+                throw diagnose::RecordingError(fmt::format("{}: factor '{}' = {} is not a number", path, k, v));
+            }
             if (x < fs->low * (1 - 1e-9) || x > fs->high * (1 + 1e-9))
                 throw diagnose::RecordingError(fmt::format("{}: '{}' = {} lies outside the config's range [{}, {}] {}: a parameter set from another "
                                                            "material?", path, k, v, fs->low, fs->high, fs->unit));
@@ -220,6 +226,36 @@ diagnose::Simulator dem_simulator(const calibrate::Config& cfg, const std::map<s
     return sim;
 }
 
+/// The candidates' ranges: the config's [diagnose.ranges], each replaced by a --range
+/// CANDIDATE.PARAMETER=LOW:HIGH of the same key. The names are checked by the diagnosis.
+std::vector<diagnose::RangeOverride> candidate_ranges(const calibrate::Config& cfg, const std::vector<std::string>& given) {
+    std::vector<diagnose::RangeOverride> out;
+    for (const auto& r : cfg.diagnose.ranges) out.push_back({r.candidate, r.parameter, r.low, r.high, r.where});
+    static const std::regex form(R"(^\s*([A-Za-z_]+)\.([A-Za-z_]+)\s*=\s*([^:]+):([^:]+)$)");
+    for (const auto& g : given) {
+        std::smatch m;
+        auto number = [](const std::string& t) -> std::optional<double> {
+            std::size_t used = 0;
+            try {
+                const double v = std::stod(t, &used);
+                if (t.find_first_not_of(" \t", used) == std::string::npos) return v;
+            } catch (const std::exception&) {
+            }
+            return std::nullopt;
+        };
+        std::optional<double> low, high;
+        if (std::regex_match(g, m, form)) low = number(m[3]), high = number(m[4]);
+        if (!low || !high)
+            throw diagnose::RecordingError(fmt::format("--range '{}': expected CANDIDATE.PARAMETER=LOW:HIGH, e.g. machine_compliance.compliance_mm_per_N=0:0.2", g));
+        for (const auto& r : out)
+            if (r.candidate == m[1] && r.parameter == m[2] && r.where.starts_with("--range"))
+                throw diagnose::RecordingError(fmt::format("--range '{}': {}.{} is given twice", g, std::string(m[1]), std::string(m[2])));
+        std::erase_if(out, [&](const diagnose::RangeOverride& r) { return r.candidate == m[1] && r.parameter == m[2]; });
+        out.push_back({m[1], m[2], *low, *high, fmt::format("--range {}", g)});
+    }
+    return out;
+}
+
 }  // namespace
 
 void register_diagnose(CLI::App& app) {
@@ -235,6 +271,9 @@ void register_diagnose(CLI::App& app) {
     sub->add_option("--delimiter", a->delimiter, "The recordings' cell delimiter: ',', ';' or tab (default: from each line)");
     sub->add_option("--negate", a->negate, "Read these columns with their sign reversed: force, displacement or force,displacement (machines that record compression as negative)");
     sub->add_option("--candidates", a->candidates, "Candidates to test (default: all)")->delimiter(',');
+    sub->add_option("--range", a->ranges,
+                    "A candidate parameter's range CANDIDATE.PARAMETER=LOW:HIGH in the parameter's unit, in place of the registry's (rice "
+                    "straw's) and of the config's [diagnose.ranges] (repeatable), e.g. machine_compliance.compliance_mm_per_N=0:0.2");
     sub->add_option("--threads", a->threads, "DEM threads (0: the scenario's)");
     sub->add_option("--jobs", a->jobs,
                     "Simulations run side by side where they do not depend on each other (0: one per core, or the cores over "
@@ -290,19 +329,9 @@ void register_diagnose(CLI::App& app) {
             if (d.size() != 1) throw diagnose::RecordingError(fmt::format("--delimiter '{}': expected ',', ';' or tab", a->delimiter));
             ro.delimiter = d[0];
         }
-        diagnose::Inputs in;
-        for (const auto& r : a->recordings) in.recordings.push_back(diagnose::read_recording(r, ro));
-        // what was read, before minutes of simulation: columns, units converted, signs, speed, rate
-        for (const auto& r : in.recordings) fmt::print("read {}\n", r.report());
-        std::string identity;
-        in.simulator = dem_simulator(cfg, params, a->threads, &in.nominal_speed_mm_min, &identity);
-        // each finished simulation kept under DIR/simulations: a diagnosis cut off, or run again
-        // with other options, resumes from them and gives the same diagnosis
-        auto kept = std::make_shared<diagnose::StoreCounts>();
-        const std::filesystem::path kept_dir = std::filesystem::path(a->out) / "simulations";
-        in.simulator = diagnose::stored(std::move(in.simulator), kept_dir, identity, kept);
         diagnose::Options o;
         o.candidates = a->candidates;
+        o.ranges = candidate_ranges(cfg, a->ranges);
         o.rerun = !a->no_rerun;
         o.specimens = a->specimens;
         o.recentre_rounds = a->recentre_rounds;
@@ -314,6 +343,18 @@ void register_diagnose(CLI::App& app) {
         o.tentative_correction = !a->no_tentative_correction;
         // each simulation on --threads of its own: no more side by side than the cores hold
         o.jobs = a->jobs > 0 || a->threads <= 1 ? a->jobs : std::max(1, static_cast<int>(std::thread::hardware_concurrency()) / a->threads);
+        o.validate();  // bad options refused before anything is simulated or written
+        diagnose::Inputs in;
+        for (const auto& r : a->recordings) in.recordings.push_back(diagnose::read_recording(r, ro));
+        // what was read, before minutes of simulation: columns, units converted, signs, speed, rate
+        for (const auto& r : in.recordings) fmt::print("read {}\n", r.report());
+        std::string identity;
+        in.simulator = dem_simulator(cfg, params, a->threads, &in.nominal_speed_mm_min, &identity);
+        // each finished simulation kept under DIR/simulations: a diagnosis cut off, or run again
+        // with other options, resumes from them and gives the same diagnosis
+        auto kept = std::make_shared<diagnose::StoreCounts>();
+        const std::filesystem::path kept_dir = std::filesystem::path(a->out) / "simulations";
+        in.simulator = diagnose::stored(std::move(in.simulator), kept_dir, identity, kept);
         const diagnose::Diagnosis d = diagnose::diagnose(o, in);
         d.write(a->out);
         fmt::print("{}", d.report());

@@ -314,6 +314,33 @@ void read_stages(Reader& top, Config& c) {
         c.faults.on_failure = r.choice("on_failure", "exclude", {"exclude", "stop"});
         r.reject_unknown();
     }
+    if (const toml::table* t = top.table("diagnose")) {
+        Reader r = sub(top, *t, "diagnose");
+        if (const toml::table* ranges = r.table("ranges")) {
+            for (const auto& [cand, node] : *ranges) {
+                const std::string name(cand.str());
+                const toml::table* params = node.as_table();
+                if (!params) r.fail_at(&node, "ranges." + name, "must be a table of PARAMETER = [low, high]");
+                for (const auto& [param, value] : *params) {
+                    const std::string key = fmt::format("ranges.{}.{}", name, param.str());
+                    const toml::array* a = value.as_array();
+                    auto number = [&](std::size_t i) -> std::optional<double> {
+                        if (const auto* f = a->get(i)->as_floating_point()) return f->get();
+                        if (const auto* n = a->get(i)->as_integer()) return static_cast<double>(n->get());
+                        return std::nullopt;
+                    };
+                    std::optional<double> low, high;
+                    if (a && a->size() == 2) low = number(0), high = number(1);
+                    if (!low || !high) r.fail_at(&value, key, "must be [low, high], two numbers");
+                    if (!std::isfinite(*low) || !std::isfinite(*high) || !(*low < *high))
+                        r.fail_at(&value, key, fmt::format("[{}, {}] is not a range (low < high, both finite)", *low, *high));
+                    c.diagnose.ranges.push_back({name, std::string(param.str()), *low, *high,
+                                                 fmt::format("{}:{}", r.file(), value.source().begin.line)});
+                }
+            }
+        }
+        r.reject_unknown();
+    }
     if (const toml::table* t = top.table("execution")) {
         Reader r = sub(top, *t, "execution");
         c.jobs = static_cast<int>(r.integer("jobs", 0));

@@ -4,6 +4,9 @@
 #include "diagnose/align.hpp"
 #include "curve_integral.hpp"
 
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -232,6 +235,42 @@ const Candidate& candidate(const std::string& name) {
     std::string names;
     for (const auto& c : registry()) names += (names.empty() ? "" : ", ") + c.name;
     throw std::invalid_argument("unknown candidate '" + name + "' (known: " + names + ")");
+}
+
+std::vector<Candidate> registry_with(const std::vector<RangeOverride>& ranges) {
+    std::vector<Candidate> library = registry();
+    std::vector<std::string> seen;
+    for (const auto& r : ranges) {
+        const std::string key = r.candidate + "." + r.parameter;
+        auto bad = [&](const std::string& what) { return std::invalid_argument(fmt::format("{}: range '{}': {}", r.where, key, what)); };
+        const auto c = std::find_if(library.begin(), library.end(), [&](const Candidate& x) { return x.name == r.candidate; });
+        if (c == library.end()) {
+            std::vector<std::string> names;
+            for (const auto& x : library) names.push_back(x.name);
+            throw bad(fmt::format("no candidate '{}' (known: {})", r.candidate, fmt::join(names, ", ")));
+        }
+        const auto p = std::find_if(c->parameters.begin(), c->parameters.end(), [&](const ParameterSpec& x) { return x.name == r.parameter; });
+        if (p == c->parameters.end()) {
+            std::vector<std::string> names;
+            for (const auto& x : c->parameters) names.push_back(x.name);
+            throw bad(fmt::format("{} has no parameter '{}' (its parameters: {})", r.candidate, r.parameter, fmt::join(names, ", ")));
+        }
+        if (std::find(seen.begin(), seen.end(), key) != seen.end()) throw bad("given twice");
+        seen.push_back(key);
+        if (!std::isfinite(r.low) || !std::isfinite(r.high) || !(r.low < r.high))
+            throw bad(fmt::format("[{}, {}] is not a range (low < high, both finite)", r.low, r.high));
+        // physical floors: no negative compliance, toe, friction, rate gain, softening or spread;
+        // where the registry's own range starts above 0 (the force a seating layer closes over,
+        // which divides), above 0
+        const ParameterSpec& own = registry()[c - library.begin()].parameters[p - c->parameters.begin()];
+        if (r.low < 0 || (own.low > 0 && r.low <= 0))
+            throw bad(fmt::format("the low end {} {} is not physical: it must be {} 0", r.low, own.unit, own.low > 0 ? "above" : "at least"));
+        p->low = r.low;
+        p->high = r.high;
+        p->high_per_peak = 0;
+        p->default_value = std::clamp(p->default_value, r.low, r.high);
+    }
+    return library;
 }
 
 }  // namespace diagnose

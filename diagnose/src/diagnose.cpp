@@ -140,6 +140,11 @@ private:
 void Options::validate() const {
     align.validate();
     for (const auto& c : candidates) candidate(c);
+    try {
+        registry_with(ranges);
+    } catch (const std::invalid_argument& e) {
+        throw RecordingError(e.what());
+    }
     if (!(decisive_delta_bic > 0)) throw RecordingError(fmt::format("diagnose options: decisive_delta_bic must be > 0 (got {})", decisive_delta_bic));
     if (!(explained_area >= 0 && explained_area < 1))
         throw RecordingError(fmt::format("diagnose options: explained_area must be in [0, 1) (got {})", explained_area));
@@ -224,7 +229,7 @@ public:
     Diagnoser(const Options& options, const Inputs& inputs)
         : o(options), in(inputs), R(inputs.recordings.size()),
           specimens_asked(options.specimens ? *options.specimens : inputs.simulator.fine_structure ? kDefaultSpecimens : 0),
-          simulations(inputs.simulator, options.jobs) {}
+          simulations(inputs.simulator, options.jobs), library(registry_with(options.ranges)) {}
     /// 1. Each recording aligned, simulated at its speed with the calibrated parameters as given, its
     /// noise and weights, and the windows where the as-given simulation differs significantly.
     void compare_as_given();
@@ -317,11 +322,18 @@ private:
     std::vector<double> specimen_errors(const Model& m, std::size_t wi) const;
 
     const Options& o;
+    /// Its candidates: the registry with the user's ranges (Options::ranges) in place.
+    const Candidate& candidate(const std::string& name) const {
+        for (const auto& c : library)
+            if (c.name == name) return c;
+        return diagnose::candidate(name);  // throws, naming the known ones
+    }
     const Inputs& in;
     Diagnosis D;
     const std::size_t R;
     const int specimens_asked;   // other specimens per speed (Options::specimens, or its default for this simulator)
     mutable Simulations simulations;  // every run of the simulator, kept; several at once where they are independent
+    const std::vector<Candidate> library;  // the candidates, with the user's ranges
     // the recordings as compared (stage 1)
     std::vector<AlignedRecording> aligned;
     std::vector<double> speeds;
@@ -367,6 +379,12 @@ private:
 };
 
 void Diagnoser::compare_as_given() {
+    for (const auto& r : o.ranges) {
+        const Candidate& c = candidate(r.candidate);
+        const auto& p = *std::find_if(c.parameters.begin(), c.parameters.end(), [&](const ParameterSpec& x) { return x.name == r.parameter; });
+        D.notes.push_back(fmt::format("{}.{} fitted within [{:g}, {:g}] {} ({}), the registry's range replaced", r.candidate, r.parameter, r.low, r.high,
+                                      p.unit, r.where));
+    }
     for (const auto& rec : in.recordings) {
         AlignedRecording a = align_recording(rec, o.align);
         double v = 0;

@@ -131,6 +131,18 @@ struct FaultSpec {
     std::string on_failure = "exclude";  ///< exclude | stop
 };
 
+/// `[diagnose.ranges.CANDIDATE] PARAMETER = [low, high]`: a diagnosis candidate's parameter range
+/// for this material (calibrate diagnose; the names are checked against its registry there).
+struct DiagnoseRangeSpec {
+    std::string candidate, parameter;
+    double low = 0, high = 0;
+    std::string where;  ///< "FILE:LINE"
+};
+
+struct DiagnoseSpec {
+    std::vector<DiagnoseRangeSpec> ranges;
+};
+
 struct Config {
     std::filesystem::path path;          ///< the config file
     std::string name;
@@ -148,6 +160,7 @@ struct Config {
     RefinementSpec refinement;
     NoiseSpec noise;
     FaultSpec faults;
+    DiagnoseSpec diagnose;
     int jobs = 0;                        ///< 0: all cores
 
     /// The factors as a doe::Coding (codes = factor names).

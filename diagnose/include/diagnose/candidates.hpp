@@ -57,6 +57,22 @@ struct Candidate {
 const std::vector<Candidate>& registry();
 const Candidate& candidate(const std::string& name);  ///< throws std::invalid_argument listing the names
 
+/// A candidate parameter's range set by the user. The registry's ranges are rice straw's (a
+/// compliance up to 0.05 mm/N, a toe up to 3 mm against a peak of about 30 N); another material
+/// sets its own, e.g. `[diagnose.ranges.machine_compliance] compliance_mm_per_N = [0.0, 0.2]` in the
+/// config or `--range machine_compliance.compliance_mm_per_N=0:0.2`.
+struct RangeOverride {
+    std::string candidate, parameter;
+    double low = 0, high = 0;
+    std::string where;  ///< where it was given ("C.toml:42", "--range"), for messages
+};
+
+/// The registry with these ranges in place of its own: the default moved inside the range, a
+/// per-peak cap dropped (the range is taken as given). Throws std::invalid_argument naming `where`
+/// for an unknown candidate or parameter, a range given twice, or one that is not finite, empty,
+/// or below the parameter's physical floor (a negative compliance, a toe force of 0).
+std::vector<Candidate> registry_with(const std::vector<RangeOverride>& ranges);
+
 /// Series elements in the displacement chain: x' = x + delta(F), followed along the machine's
 /// monotone travel (a snap-back becomes a vertical drop, as a displacement-controlled machine sees it).
 void series_element(CurveXY& c, const std::function<double(double)>& delta_mm);

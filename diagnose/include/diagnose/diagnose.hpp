@@ -80,6 +80,9 @@ inline constexpr int kDefaultSpecimens = 4;
 
 struct Options {
     std::vector<std::string> candidates;   ///< empty: all of the registry
+    /// Candidate parameters' ranges in place of the registry's (rice straw's): another material's
+    /// compliance or toe (candidates.hpp, RangeOverride).
+    std::vector<RangeOverride> ranges;
     AlignOptions align;
     double decisive_delta_bic = 10.0;      ///< Kass & Raftery "very strong"
     double speed_ratio_for_rate = 1.5;
