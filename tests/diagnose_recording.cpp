@@ -273,6 +273,11 @@ TEST_CASE("explicit mapping for unusual names") {
     bad.add_mapping("force=Messwert:furlongs");
     CHECK_THROWS_WITH_AS(read_recording(data("diagnose_unusual.csv"), bad), doctest::Contains("unknown force unit 'furlongs'"), RecordingError);
     CHECK_THROWS_WITH_AS(o.add_mapping("weight=Messwert"), doctest::Contains("unknown role 'weight'"), RecordingError);
+    // a mapping that names a column the file does not have is told so, not asked for again
+    RecordingOptions misspelt = o;
+    misspelt.add_mapping("force=Messwerte:N");
+    CHECK_THROWS_WITH_AS(read_recording(data("diagnose_unusual.csv"), misspelt),
+                         doctest::Contains("--map names the column 'Messwerte', which no line of the file has"), RecordingError);
 }
 
 TEST_CASE("bad input: NaN and empty cells name the line and column") {

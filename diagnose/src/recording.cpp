@@ -2,6 +2,7 @@
 #include "diagnose/recording.hpp"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <algorithm>
 #include <cctype>
@@ -619,6 +620,21 @@ Recording parse_recording(const std::string& text_in, const std::string& source,
         std::string found;
         for (std::size_t i = 0; i < lines.size() && found.empty(); ++i)
             if (!lines[i].empty() && lines[i][0] != '#') found = lines[i];
+        // a mapping that names a column no line has: say so, rather than ask for the mapping given
+        std::vector<std::string> absent;
+        for (const auto* m : {&options.time, &options.displacement, &options.force}) {
+            if (!*m) continue;
+            bool seen = false;
+            for (std::size_t i = 0; i < lines.size() && !seen; ++i) {
+                if (blank(i)) continue;
+                for (const auto& c : split(lines[i], pick_delim(lines[i])))
+                    if (lower(trim(c)) == lower((*m)->name) || lower(split_field(c).first) == lower((*m)->name)) seen = true;
+            }
+            if (!seen) absent.push_back((*m)->name);
+        }
+        if (!absent.empty())
+            throw RecordingError(fmt::format("{}: --map names the column '{}', which no line of the file has{}", source, fmt::join(absent, "', '"),
+                                             found.empty() ? " — the file has no data" : fmt::format(" — first row: '{}'", found)));
         throw RecordingError(fmt::format("{}: no header row with a force column (Load, Force, Standardkraft, ...) and a time or displacement "
                                          "column (Time, Extension, Traversenweg, ...){}; name them with --map force=NAME:UNIT",
                                          source, found.empty() ? " — the file has no data" : fmt::format(" — first row: '{}'", found)));
