@@ -7,6 +7,7 @@
 #include <doctest/doctest.h>
 
 #include <limits>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -71,4 +72,18 @@ TEST_CASE("interval_determines: the doc comment's examples and its bounds (estim
     CHECK(!interval_determines(0.01, 0.0, 0.012, 0.2, 0.0, 0.05));     // down to the lower end (0: no effect)
     CHECK(interval_at_range_end(0.2, 3.0, 0.0, 3.0));
     CHECK(!interval_at_range_end(0.2, 2.9, 0.0, 3.0));
+}
+
+TEST_CASE("bench: a selection that selects no case is refused, not run as an empty benchmark") {
+    BenchOptions o;
+    o.only = "machine_complience";
+    CHECK_THROWS_WITH_AS(run_bench(o), doctest::Contains("--only: unknown candidate 'machine_complience' (known: machine_compliance"),
+                         std::invalid_argument);
+    o.only = "machine_compliance";
+    o.per_candidate = 1;
+    o.null_cases = 0;
+    o.out_of_library = 0;
+    o.only_case = 5;
+    CHECK_THROWS_WITH_AS(run_bench(o), doctest::Contains("--case 5: this benchmark has 1 case(s) (1 per candidate of machine_compliance, 0 null, 0 out of the library)"),
+                         std::invalid_argument);
 }

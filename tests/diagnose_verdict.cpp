@@ -970,7 +970,7 @@ TEST_CASE("benchmark cases side by side: the same report with one case at a time
     const BenchResult two = run_bench(o);
     REQUIRE(one.cases.size() == 4);
     CHECK(without_wall_time(one.report()) == without_wall_time(two.report()));
-    CHECK(without_wall_time(one.report()).find("confusion matrix") != std::string::npos);
+    CHECK(without_wall_time(one.report()).find("confusion matrix (rows: concealed truth; columns: the verdicts 1 machine_compliance, 2 seating_offset") != std::string::npos);
     for (std::size_t i = 0; i < one.cases.size(); ++i) {
         CHECK(one.cases[i].verdict == two.cases[i].verdict);
         CHECK(one.cases[i].magnitude_found == two.cases[i].magnitude_found);

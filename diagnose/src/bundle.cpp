@@ -179,6 +179,18 @@ BenchResult run_bench(const BenchOptions& o) {
     for (int i = 0; i < o.null_cases; ++i) kinds.push_back("none");
     const char* ool[] = {"out:node", "out:drift", "out:stick_slip"};
     for (int i = 0; i < o.out_of_library; ++i) kinds.push_back(ool[i % 3]);
+    // a selection that selects nothing is a mistake, not an empty benchmark
+    if (!o.only.empty()) {
+        try {
+            candidate(o.only);
+        } catch (const std::invalid_argument& e) {
+            throw std::invalid_argument(fmt::format("--only: {}", e.what()));
+        }
+    }
+    if (o.only_case > static_cast<int>(kinds.size()))
+        throw std::invalid_argument(fmt::format("--case {}: this benchmark has {} case(s) ({} per candidate{}, {} null, {} out of the library)",
+                                                o.only_case, kinds.size(), o.per_candidate, o.only.empty() ? "" : " of " + o.only, o.null_cases,
+                                                o.out_of_library));
     // Each case's recordings are drawn first, in order (one random sequence for the seed); the
     // diagnoses then run side by side, and their results are gathered in order again.
     struct Pending {
@@ -315,13 +327,17 @@ std::string BenchResult::report() const {
         if (std::find(truths.begin(), truths.end(), c.truth) == truths.end()) truths.push_back(c.truth);
         m[c.truth][c.verdict]++;
     }
-    std::string s = "confusion matrix (rows: concealed truth, columns: verdict)\n";
+    // the columns as numbers, the verdicts they stand for listed above them: the names are too
+    // long for a column each, and cut to 8 letters they ran together
+    std::string s = "confusion matrix (rows: concealed truth; columns: the verdicts";
+    for (std::size_t k = 0; k < verdicts.size(); ++k) s += fmt::format("{} {} {}", k == 0 ? "" : ",", k + 1, verdicts[k]);
+    s += ")\n";
     s += fmt::format("{:<24}", "truth \\ verdict");
-    for (const auto& v : verdicts) s += fmt::format("{:>8.8}", v);
+    for (std::size_t k = 0; k < verdicts.size(); ++k) s += fmt::format("{:>6}", k + 1);
     s += "\n";
     for (const auto& t : truths) {
         s += fmt::format("{:<24}", t);
-        for (const auto& v : verdicts) s += fmt::format("{:>8}", m[t][v]);
+        for (const auto& v : verdicts) s += fmt::format("{:>6}", m[t][v]);
         s += "\n";
     }
     int conc = 0, right = 0, wrong = 0, null = 0, null_ok = 0, null_named = 0, out = 0, out_ok = 0, halved = 0, mags = 0, mag_ok = 0, in_ci = 0;
