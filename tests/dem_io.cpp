@@ -7,12 +7,14 @@
 #include <doctest/doctest.h>
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <numbers>
 #include <sstream>
 #include <string>
+#include <vector>
 
 using dem::Vec3;
 
@@ -92,6 +94,35 @@ TEST_CASE("--check-quasi-static: the rerun runs at the reduced speed and the ver
   const std::string js = slurp(dir / "summary.json");
   for (const char* key : {"\"rerun\": true", "\"rerun_speed_scale\"", "\"rerun_peak_force_N\"", "\"relative_difference\"", "\"tolerance\""})
     CHECK_MESSAGE(js.find(key) != std::string::npos, key);
+  std::filesystem::remove_all(dir);
+}
+
+TEST_CASE("VTK snapshots of a run: the first and the last state always, the stride between") {
+  const auto dir = temp_dir("vtk_run");
+  auto files = [&](const std::filesystem::path& d) {
+    std::vector<std::string> names;
+    for (const auto& e : std::filesystem::directory_iterator(d)) names.push_back(e.path().filename().string());
+    std::sort(names.begin(), names.end());
+    return names;
+  };
+  dem::RunOptions ro;
+  ro.vtk_dir = dir / "none";
+  // no stride (0): the first and the last state
+  const dem::Result r = dem::run(dem::parse_scenario(kStraw, "test.toml", {"output.vtk_every_steps=0"}), ro);
+  CHECK(files(ro.vtk_dir) == std::vector<std::string>{"particles_000000.vtp", "particles_000001.vtp"});
+  // the last is the final state: as many points as particles, as many lines as intact bonds
+  const std::string last = slurp(ro.vtk_dir / "particles_000001.vtp");
+  CHECK(last.find(fmt::format("NumberOfPoints=\"{}\"", r.summary.particles)) != std::string::npos);
+  CHECK(last.find(fmt::format("NumberOfLines=\"{}\"", r.summary.bonds - r.summary.broken_bonds)) != std::string::npos);
+  // a stride: step 0, every stride-th step, and the last step unless it falls on the stride
+  const long stride = r.summary.steps / 3 + 1;  // 3 snapshots on the stride at most, the last not on it
+  ro.vtk_dir = dir / "stride";
+  const dem::Result rs = dem::run(dem::parse_scenario(kStraw, "test.toml", {fmt::format("output.vtk_every_steps={}", stride)}), ro);
+  REQUIRE(rs.summary.steps == r.summary.steps);
+  const long on_stride = rs.summary.steps / stride;
+  CHECK(static_cast<long>(files(ro.vtk_dir).size()) == 1 + on_stride + (rs.summary.steps % stride != 0 ? 1 : 0));
+  // without a directory, nothing is written
+  CHECK(dem::run(dem::parse_scenario(kStraw, "test.toml")).summary.steps == r.summary.steps);
   std::filesystem::remove_all(dir);
 }
 

@@ -25,7 +25,7 @@ void register_simulate(CLI::App& app) {
   sub->add_option("--set", o->sets, "Override a scenario value: dotted.key=value (repeatable)");
   sub->add_option("--out", o->out, "Output directory (curve.csv, summary.json, breaks.csv)")->required();
   sub->add_flag("--check-quasi-static", o->check_qs, "Rerun at a lower speed and compare the peak forces");
-  sub->add_flag("--vtk", o->vtk, "Write VTK (.vtp) snapshots to OUT/vtk at [output] vtk_every_steps");
+  sub->add_flag("--vtk", o->vtk, "Write VTK (.vtp) snapshots for ParaView to OUT/vtk: the first and the last state, and every [output] vtk_every_steps steps between");
   sub->add_option("--threads", o->threads, "OpenMP threads (overrides simulation.threads)");
   sub->add_flag("--quiet", o->quiet, "No progress line");
   sub->callback([o]() {

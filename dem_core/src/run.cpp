@@ -190,8 +190,19 @@ Result run_once(const Scenario& s, const RunOptions& ro) {
   const long every = s.output.curve_every;
   double peak = 0, dpeak = 0;
   std::string reason = "max_steps";
+  // snapshots: the first and the last state always (a test shorter than the stride still shows
+  // both), and every vtk_every_steps between
   int vtk_index = 0;
-  if (s.output.vtk_every > 0 && !ro.vtk_dir.empty()) std::filesystem::create_directories(ro.vtk_dir);
+  long vtk_last_step = -1;
+  const bool vtk = !ro.vtk_dir.empty();
+  auto snapshot = [&](long n) {
+    write_vtp(sim, ro.vtk_dir / fmt::format("particles_{:06d}.vtp", vtk_index++));
+    vtk_last_step = n;
+  };
+  if (vtk) {
+    std::filesystem::create_directories(ro.vtk_dir);
+    snapshot(0);
+  }
   auto sample = [&]() {
     const WallState ws = meas >= 0 ? sim.wall_state(meas) : WallState{};
     const double d = dot(ws.displacement, dir) * 1e3;
@@ -205,8 +216,7 @@ Result run_once(const Scenario& s, const RunOptions& ro) {
   auto last_progress = std::chrono::steady_clock::now();
   for (long n = 1;; ++n) {
     sim.step();
-    if (s.output.vtk_every > 0 && !ro.vtk_dir.empty() && n % s.output.vtk_every == 0)
-      write_vtp(sim, ro.vtk_dir / fmt::format("particles_{:06d}.vtp", vtk_index++));
+    if (vtk && s.output.vtk_every > 0 && n % s.output.vtk_every == 0) snapshot(n);
     if (n % every != 0 && !(s.stop.max_steps > 0 && n >= s.stop.max_steps)) continue;
     const auto [d, f] = sample();
     if (f > peak) {
@@ -238,6 +248,7 @@ Result run_once(const Scenario& s, const RunOptions& ro) {
     }
     if (s.stop.max_steps > 0 && n >= s.stop.max_steps) break;
   }
+  if (vtk && vtk_last_step != sim.steps()) snapshot(sim.steps());
   Summary& sm = res.summary;
   sm.peak_force_N = cv.peak_force_N();
   sm.displacement_at_peak_mm = cv.displacement_at_peak_mm();

@@ -163,7 +163,9 @@ struct Progress {
 
 struct RunOptions {
   bool check_quasi_static = false;
-  std::filesystem::path vtk_dir;  // VTK snapshots go here when the scenario asks for them
+  // VTK snapshots go here (empty: none): the first and the last state, and every
+  // [output] vtk_every_steps steps between (0: those two only)
+  std::filesystem::path vtk_dir;
   std::function<void(const Progress&)> progress;
 };
 
