@@ -168,6 +168,12 @@ TEST_CASE("bad input: one line naming the file, row or option, and no output fil
     SUBCASE("unknown option") {
         check_rejected("analyze " + t11 + " --response Fm_N --factors X1,X2,X5 --modle linear" + json, "--modle", out);
     }
+    SUBCASE("a misspelt command is named, not 'a subcommand is required'") {
+        check_rejected("desing pb --runs 12 --factors X1,X2 --out " + out.string(), "unknown command 'desing' (commands: design, analyze", out);
+    }
+    SUBCASE("a misspelt option is named even where a required one is missing") {
+        check_rejected("design pb --runs 12 --factor X1,X2 --out " + out.string(), "'calibrate design pb' has no option --factor", out);
+    }
     SUBCASE("unknown model") {
         check_rejected("analyze " + t11 + " --response Fm_N --factors X1,X2,X5 --model cubic" + json, "cubic", out);
     }
