@@ -184,3 +184,32 @@ TEST_CASE("bad input: one line naming the file, row or option, and no output fil
         check_rejected("design pb --runs 12 --factors 12 --out " + out.string(), "12", out);
     }
 }
+
+#if __has_include(<dem/version.hpp>)
+#include "dem_support.hpp"
+
+TEST_CASE("simulate --check-quasi-static: a failed check exits non-zero and says why, the results written") {
+    const fs::path dir = scratch() / "qs";
+    fs::create_directories(dir);
+    const fs::path scenario = dir / "straw.toml";
+    std::ofstream(scenario) << dem_test::short_straw("1", "2.0");
+    // a tolerance no rerun meets, the energy criterion out of the way: the force criterion fails
+    const Outcome failed = run("simulate " + scenario.string() + " --out " + (dir / "a").string() +
+                               " --check-quasi-static --quiet --set quasi_static.tolerance=1e-9 --set quasi_static.max_kinetic_to_elastic=1e9");
+    CHECK(failed.exit_code != 0);
+    CHECK(failed.err.find("--check-quasi-static failed: peak") != std::string::npos);
+    CHECK(failed.err.find("tolerance 0 %); the results are written to " + (dir / "a").string()) != std::string::npos);
+    CHECK(count_lines(failed.err) == 1);
+    CHECK(fs::exists(dir / "a" / "curve.csv"));
+    CHECK(fs::exists(dir / "a" / "summary.json"));
+    const Outcome passed = run("simulate " + scenario.string() + " --out " + (dir / "b").string() +
+                               " --check-quasi-static --quiet --set quasi_static.tolerance=1e9 --set quasi_static.max_kinetic_to_elastic=1e9");
+    CHECK(passed.exit_code == 0);
+    CHECK(passed.out.find("quasi-static passed") != std::string::npos);
+    // without the check asked for, the energy criterion's verdict is reported, not an error
+    const Outcome unasked = run("simulate " + scenario.string() + " --out " + (dir / "c").string() +
+                                " --quiet --set quasi_static.max_kinetic_to_elastic=1e-12");
+    CHECK(unasked.exit_code == 0);
+    CHECK(unasked.out.find("quasi-static FAILED") != std::string::npos);
+}
+#endif

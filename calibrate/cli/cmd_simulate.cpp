@@ -9,6 +9,7 @@
 
 #include <cstdio>
 #include <memory>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -50,5 +51,18 @@ void register_simulate(CLI::App& app) {
                "quasi-static {}; {:.2f} s wall\n",
                m.peak_force_N, m.displacement_at_peak_mm, m.particles, m.bonds, m.broken_bonds, m.steps, m.dt_s, m.dt_mode,
                m.quasi_static.passed ? "passed" : "FAILED", m.wall_time_s);
+    // the check was asked for: its failure is the answer, and a script must see it in the exit
+    // status (the results stay written, for a look at why)
+    if (o->check_qs && !m.quasi_static.passed) {
+      const auto& q = m.quasi_static;
+      throw std::runtime_error(fmt::format(
+          "--check-quasi-static failed: {}; the results are written to {} — lower simulation.speed_scale (the blade moves that many times faster than the test)",
+          q.kinetic_to_elastic > q.threshold
+              ? fmt::format("kinetic / elastic energy {:.3g} above {:.3g}", q.kinetic_to_elastic, q.threshold)
+              : fmt::format("peak {:.2f} N against {:.2f} N at {:g}x the speed ({:+.1f} %, tolerance {:.0f} %)", m.peak_force_N, q.rerun_peak_force_N,
+                            q.rerun_speed_scale / m.speed_scale, 100 * (m.peak_force_N - q.rerun_peak_force_N) / q.rerun_peak_force_N,
+                            100 * q.tolerance),
+          o->out));
+    }
   });
 }
