@@ -68,6 +68,32 @@ TEST_CASE("config: bad input names the file, the line and the key") {
     CHECK(config_error("[calibration\n").find("cfg.toml:1:") == 0);  // a TOML syntax error keeps its line
 }
 
+TEST_CASE("config: a unit that contradicts the response or the key's unit suffix is refused, not converted") {
+    // Line numbers refer to tests/data/calibrate_model.toml: the target's unit is line 22, bond_radius's 58.
+    CHECK(config_error(model_config({{"unit = \"N\"", "unit = \"kN\""}})) ==
+          "cfg.toml:22: key 'target[1].unit': 'kN' is not the unit of peak_force_N (N); give the value in N");
+    CHECK(config_error(model_config({{"unit = \"mm\"", "unit = \"m\""}})) ==
+          "cfg.toml:58: key 'factor[5].unit': 'm' is not the unit of bonds.radius_mm (mm); give low and high in mm");
+    CHECK(config_error(model_config({{"unit = \"Pa\"", "unit = \"MPa\""}}))
+              .find("key 'factor[3].unit': 'MPa' is not the unit of bonds.critical_normal_stress_Pa (Pa)") != std::string::npos);
+    CHECK(config_error(model_config({{"unit = \"N/m3\"", "unit = \"N/m\""}}))
+              .find("'N/m' is not the unit of bonds.normal_stiffness_N_m3 (N/m3)") != std::string::npos);
+    // The same unit spelt otherwise, a unit left out, and a key that states no unit are accepted.
+    for (const char* spelling : {"N/m^3", "N m^-3"})
+        CHECK(config_error(model_config({{"unit = \"N/m3\"", fmt::format("unit = \"{}\"", spelling)}})) == "(no error)");
+    CHECK(config_error(model_config({{"unit = \"N\"\n", ""}})) == "(no error)");
+    CHECK(config_error(model_config({{"response = \"peak_force_N\"\nvalue = 35.68\nunit = \"N\"",
+                                      "response = \"initial_slope_N_per_mm\"\nvalue = 80\nunit = \"N/mm\""}})) == "(no error)");
+    CHECK(config_error(model_config({{"key = \"bonds.radius_mm\"\nunit = \"mm\"", "key = \"bonds.radius\"\nunit = \"m\""}})) ==
+          "(no error)");
+    // Every example config still reads.
+    for (const char* example : {"rice_straw/quick.toml", "rice_straw/calibration.toml", "soil_aggregate/calibration.toml",
+                                "yade_beam/calibration.toml"}) {
+        CAPTURE(example);
+        CHECK_NOTHROW(calibrate::load_config(std::string(DEMCAL_SOURCE_DIR) + "/examples/" + example));
+    }
+}
+
 TEST_CASE("config: [diagnose.ranges] read with where each was given, malformed ones refused by key") {
     const std::string ranges = "\n[diagnose.ranges.machine_compliance]\ncompliance_mm_per_N = [0, 0.2]\n[diagnose.ranges.seating_offset]\ntoe_mm = [0.0, 8]\n";
     const auto c = parse_config(model_config() + ranges, "cfg.toml");

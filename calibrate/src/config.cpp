@@ -134,12 +134,48 @@ void flatten(const toml::table& t, const std::string& prefix, std::map<std::stri
     }
 }
 
+/// The unit a name's last component ends in, by the project's convention (`radius_mm`,
+/// `normal_stiffness_N_m3`, `velocity_mm_min`, `peak_force_N`), with the spellings a config may
+/// give it (the first is the one messages use); nullptr where the name states no unit. Longer
+/// suffixes come first, so that `_N_m3` is not read as `_m3`, nor `_mm_min` as `_min`.
+const std::vector<std::string>* suffix_unit(const std::string& name) {
+    static const std::vector<std::pair<std::string, std::vector<std::string>>> units{
+        {"_N_per_mm", {"N/mm", "N per mm", "N mm^-1"}},
+        {"_N_m3", {"N/m3", "N/m^3", "N m^-3"}},
+        {"_kg_m3", {"kg/m3", "kg/m^3", "kg m^-3"}},
+        {"_g_mm", {"g/mm", "g mm^-1"}},
+        {"_m_s2", {"m/s2", "m/s^2", "m s^-2"}},
+        {"_mm_min", {"mm/min", "mm min^-1"}},
+        {"_per_s", {"1/s", "/s", "s^-1"}},
+        {"_Pa", {"Pa"}},
+        {"_mm", {"mm"}},
+        {"_deg", {"deg"}},
+        {"_s", {"s"}},
+        {"_N", {"N"}},
+        {"_J", {"J"}},
+    };
+    const std::string last = name.substr(name.rfind('.') + 1);
+    for (const auto& [suffix, spellings] : units)
+        if (last.size() > suffix.size() && last.ends_with(suffix)) return &spellings;
+    return nullptr;
+}
+
+/// A unit that contradicts the name it labels is a value in another unit (kN for peak_force_N,
+/// m for bonds.radius_mm): nothing converts it, so it is refused rather than taken as the name's.
+void check_unit(Reader& r, const std::string& unit, const std::string& name, const std::string& advice) {
+    const auto* spellings = suffix_unit(name);
+    if (unit.empty() || !spellings || std::find(spellings->begin(), spellings->end(), unit) != spellings->end()) return;
+    r.fail("unit", fmt::format("'{}' is not the unit of {} ({}); {} in {}", unit, name, spellings->front(), advice,
+                               spellings->front()));
+}
+
 Target read_target(Reader r) {
     Target t;
     t.response = r.choice("response", "", known_responses());
     t.value = r.number("value");
     if (t.value == 0) r.fail("value", "must be non-zero (errors are relative to it)");
     t.unit = r.string("unit", "");
+    check_unit(r, t.unit, t.response, "give the value");
     t.source = r.string("source", "");
     t.weight = r.positive("weight", 1.0);
     r.reject_unknown();
@@ -152,6 +188,7 @@ FactorSpec read_factor(Reader r) {
     if (f.name.empty()) r.fail("name", "must not be empty");
     f.key = r.string("key");
     f.unit = r.string("unit", "");
+    check_unit(r, f.unit, f.key, "give low and high");
     f.low = r.number("low");
     f.high = r.number("high");
     if (!(f.low < f.high)) r.fail("low", fmt::format("must be below high ({:g})", f.high));
