@@ -240,7 +240,7 @@ TEST_CASE("fractional_factorial rejects malformed generators") {
                          doe::InputError);
     CHECK_THROWS_WITH_AS(doe::fractional_factorial(4, {"A=BCD"}), Contains("generator 'A=BCD' defines base factor X1"),
                          doe::InputError);
-    CHECK_THROWS_WITH_AS(doe::fractional_factorial(4, {"D=ABQ"}), Contains("generator 'D=ABQ': unknown factor 'ABQ'"),
+    CHECK_THROWS_WITH_AS(doe::fractional_factorial(4, {"D=ABQ"}), Contains("generator 'D=ABQ': unknown factor 'Q' in 'ABQ' (use letters A..D"),
                          doe::InputError);
     CHECK_THROWS_WITH_AS(doe::fractional_factorial(5, {"D=AB", "D=AC"}), Contains("factor X4 has two generators"),
                          doe::InputError);
@@ -274,6 +274,14 @@ TEST_CASE("central_composite: rotatable alpha and rotatability condition") {
     for (int i = 0; i < 3; ++i)
         for (int j = 0; j < 3; ++j)
             if (i != j) CHECK(std::abs(moment(d.coded, i, 4, j, 0) - 3.0 * moment(d.coded, i, 2, j, 2)) <= 1e-9);
+}
+
+TEST_CASE("central_composite: a fractional core under the design's own names") {
+    doe::CcdOptions half;
+    half.generators = {"speed=load*gap*angle*depth"};  // the generator by the user's names, as the notes show them
+    const doe::Design d = doe::central_composite(5, half, {"load", "gap", "angle", "depth", "speed"});
+    CHECK(d.n_runs() == 16 + 10 + 4);
+    CHECK(std::find(d.notes.begin(), d.notes.end(), "core letters: A=load, B=gap, C=angle, D=depth, E=speed") != d.notes.end());
 }
 
 TEST_CASE("central_composite: face-centred and orthogonal alpha") {

@@ -10,11 +10,13 @@ namespace doe {
 
 namespace {
 
-Design factorial_core(int n_factors, const CcdOptions& options) {
+// The core under the design's own names, so that its notes ("letters: A=speed, ...") and its
+// generators may name the factors as the user did.
+Design factorial_core(int n_factors, const CcdOptions& options, const std::vector<std::string>& names = {}) {
     if (n_factors < 2) throw InputError(fmt::format("central_composite: n_factors must be >= 2 (got {})", n_factors));
     if (options.n_center < 0)
         throw InputError(fmt::format("central_composite: n_center must be >= 0 (got {})", options.n_center));
-    return options.generators.empty() ? full_factorial(n_factors) : fractional_factorial(n_factors, options.generators);
+    return options.generators.empty() ? full_factorial(n_factors, names) : fractional_factorial(n_factors, options.generators, names);
 }
 
 double alpha_for(const CcdOptions& options, int n_factors, double n_factorial) {
@@ -45,8 +47,8 @@ double ccd_alpha(int n_factors, const CcdOptions& options) {
 }
 
 Design central_composite(int n_factors, const CcdOptions& options, std::vector<std::string> names) {
-    const Design core = factorial_core(n_factors, options);
     names = detail::names_or_default(std::move(names), n_factors, "central_composite");
+    const Design core = factorial_core(n_factors, options, names);
     const Eigen::Index n_factorial = core.n_runs();
     const double alpha = alpha_for(options, n_factors, static_cast<double>(n_factorial));
 

@@ -117,9 +117,9 @@ private:
         for (char c : piece) {
             const int f = c - 'A';
             if (f < 0 || f >= n_factors_)
-                throw InputError(fmt::format("generator '{}': unknown factor '{}' (use letters A..{} or the names {}..{})",
-                                             text, piece, static_cast<char>('A' + n_factors_ - 1), names_.front(),
-                                             names_.back()));
+                throw InputError(fmt::format("generator '{}': unknown factor '{}'{} (use letters A..{} or the names {}..{})", text,
+                                             std::string(1, c), piece.size() > 1 ? fmt::format(" in '{}'", piece) : std::string(),
+                                             static_cast<char>('A' + n_factors_ - 1), names_.front(), names_.back()));
             out.push_back(f);
         }
         if (out.empty()) throw InputError(fmt::format("generator '{}' has an empty factor between '*'", text));
