@@ -138,6 +138,52 @@ TEST_CASE("store: a DEM result is keyed on the engine's source fingerprint, so a
 }
 #endif
 
+#if __has_include(<dem/version.hpp>)
+TEST_CASE("pipeline: a scenario key the DEM scenario lacks is refused before any evaluation or run directory") {
+    const fs::path dir = scratch("dem_keys");
+    const std::string examples = std::string(DEMCAL_SOURCE_DIR) + "/examples/rice_straw/";
+    // quick.toml, its scenario found from here; `key = "bonds.radius_mm"` is its line 55.
+    const std::string quick = [&] {
+        std::string t = slurp(examples + "quick.toml");
+        t.replace(t.find("scenario = \"shear.toml\""), 23, "scenario = \"" + examples + "shear.toml\"");
+        return t;
+    }();
+    const auto refusal = [&](const std::string& from, const std::string& to) {
+        std::string text = quick;
+        REQUIRE(text.find(from) != std::string::npos);
+        text.replace(text.find(from), from.size(), to);
+        const fs::path cfg = write_config(dir, text, "cfg.toml");
+        calibrate::RunOptions o;
+        o.out = dir / "run";
+        o.quiet = true;
+        std::string error = "(no error)";
+        try {
+            (void)calibrate::run_pipeline(calibrate::load_config(cfg), o);
+        } catch (const doe::InputError& e) {
+            error = e.what();
+        }
+        CHECK_FALSE(fs::exists(dir / "run"));  // refused before the run directory is made
+        return error;
+    };
+    const std::string cfg = (dir / "cfg.toml").string();
+    std::string e = refusal("key = \"bonds.radius_mm\"", "key = \"bonds.radius_m\"");
+    CHECK(e.find(cfg + ":55: key 'factor[5].key': factor 'bond_radius': ") == 0);
+    CHECK(e.find("unknown key 'bonds.radius_m'") != std::string::npos);
+    e = refusal("\"particles.length_mm\" = 16", "\"particles.lenght_mm\" = 16");
+    CHECK(e.find(cfg + ": [fixed]: ") == 0);
+    CHECK(e.find("unknown key 'particles.lenght_mm'") != std::string::npos);
+    e = refusal("seed_key = \"particles.seed\"", "seed_key = \"particles.sead\"");
+    CHECK(e.find(cfg + ": key 'noise.seed_key': ") == 0);
+    CHECK(e.find("unknown key 'particles.sead'") != std::string::npos);
+    // From the command line: one line, a non-zero exit, no run directory.
+    const auto o = cli("run " + cfg + " --out " + (dir / "run").string() + " --quiet");
+    CHECK(o.exit_code == 1);
+    CHECK(o.err.find("unknown key 'particles.sead'") != std::string::npos);
+    CHECK(std::count(o.err.begin(), o.err.end(), '\n') == 1);
+    CHECK_FALSE(fs::exists(dir / "run"));
+}
+#endif
+
 TEST_CASE("store: atomic save and find, and a second store on the same directory is refused") {
     const fs::path dir = scratch("store");
     calibrate::RunStore store(dir / "run");

@@ -187,6 +187,7 @@ FactorSpec read_factor(Reader r) {
     f.name = r.string("name");
     if (f.name.empty()) r.fail("name", "must not be empty");
     f.key = r.string("key");
+    f.where = fmt::format("{}:{}", r.file(), r.node("key")->source().begin.line);
     f.unit = r.string("unit", "");
     check_unit(r, f.unit, f.key, "give low and high");
     f.low = r.number("low");

@@ -11,6 +11,10 @@
 #include "calibrate/store.hpp"
 #include "surrogate/json.hpp"
 
+#if __has_include(<dem/scenario.hpp>)
+#include <dem/scenario.hpp>
+#define DEMCAL_PIPELINE_HAS_DEM 1
+#endif
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -896,8 +900,48 @@ void RunOptions::validate() const {
     if (executor == "slurm") slurm.validate();
 }
 
+namespace {
+
+/// A scenario key the scenario does not have (a misspelt factor key) fails every DEM evaluation
+/// alike, and only after the whole screening has run, its cause inside summary.json. So each key
+/// is put to the scenario once, as an evaluation would give it (the [fixed] keys, then each
+/// factor at its low value, the seed key), before the run directory is made.
+void check_scenario_keys(const Config& c) {
+#ifdef DEMCAL_PIPELINE_HAS_DEM
+    if (c.evaluator.kind != "dem") return;
+    std::vector<std::string> fixed;
+    for (const auto& [k, v] : c.fixed) fixed.push_back(k + "=" + v);
+    const auto refusal = [&](const std::string& override) -> std::optional<std::string> {
+        std::vector<std::string> overrides = fixed;
+        if (!override.empty()) overrides.push_back(override);
+        try {
+            (void)dem::load_scenario(c.scenario, overrides);
+        } catch (const std::exception& e) {
+            return e.what();
+        }
+        return std::nullopt;
+    };
+    const std::string file = c.path.string();
+    if (const auto e = refusal("")) throw InputError(fmt::format("{}: [fixed]: {}", file, *e));
+    for (std::size_t i = 0; i < c.factors.size(); ++i) {
+        const FactorSpec& f = c.factors[i];
+        if (const auto e = refusal(f.key + "=" + exact_text(f.low)))
+            throw InputError(fmt::format("{}: key 'factor[{}].key': factor '{}': {}", f.where.empty() ? file : f.where,
+                                         i + 1, f.name, *e));
+    }
+    if (!c.noise.seed_key.empty())
+        if (const auto e = refusal(c.noise.seed_key + "=1"))
+            throw InputError(fmt::format("{}: key 'noise.seed_key': {}", file, *e));
+#else
+    (void)c;
+#endif
+}
+
+}  // namespace
+
 PipelineSummary run_pipeline(const Config& config, const RunOptions& options) {
     options.validate();
+    check_scenario_keys(config);
     Runner runner(config, options);
     return runner.run();
 }

@@ -36,6 +36,7 @@ struct FactorSpec {
     double low = 0.0, high = 0.0;
     doe::Scale scale = doe::Scale::linear;
     std::optional<double> hold;  ///< value kept when screening drops the factor (default: centre)
+    std::string where;           ///< "FILE:LINE" of its key, for messages about the key
 };
 
 /// Where the command evaluator reads one response (command_evaluator.hpp): a CSV column (its last
