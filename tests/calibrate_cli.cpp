@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -123,6 +124,49 @@ TEST_CASE("analyze without replicates has no lack-of-fit row and says why") {
     REQUIRE_MESSAGE(o.exit_code == 0, o.err);
     CHECK(o.out.find("Lack of Fit") == std::string::npos);
     CHECK(o.out.find("replicate") != std::string::npos);
+}
+
+namespace {
+
+// Table 11 in natural units (Table 10's levels: X1, X2 3e10..5e10 N/m3, X5 0.45..0.55 mm), X5
+// multiplied by `x5_scale` (1e-3: in m) and, where `edit_row` > 0, that run's X1 set to `x1`.
+fs::path natural_table11(const std::string& name, double x5_scale, int edit_row = 0, double x1 = 0) {
+    const fs::path path = scratch() / name;
+    std::ifstream in(paper("table11_box_behnken.csv"));
+    std::ofstream out(path);
+    std::string line;
+    std::getline(in, line);
+    out << line << "\n";
+    while (std::getline(in, line)) {
+        int run = 0;
+        double c1 = 0, c2 = 0, c5 = 0, fm = 0;
+        REQUIRE(std::sscanf(line.c_str(), "%d,%lf,%lf,%lf,%lf", &run, &c1, &c2, &c5, &fm) == 5);
+        const double n1 = run == edit_row ? x1 : 4e10 + 1e10 * c1;
+        out << run << "," << n1 << "," << 4e10 + 1e10 * c2 << "," << (0.50 + 0.05 * c5) * x5_scale << "," << fm << "\n";
+    }
+    return path;
+}
+
+}  // namespace
+
+TEST_CASE("analyze --natural: values in the levels' units fit as coded ones; values far outside them are refused") {
+    const auto out = scratch() / "natural.json";
+    const std::string levels = " --levels " + paper("table10_bbd_factor_levels.csv") + " --natural --json " + out.string();
+    const std::string args = " --response Fm_N --factors X1,X2,X5" + levels;
+    const Outcome o = run("analyze " + natural_table11("natural_mm.csv", 1.0).string() + args);
+    REQUIRE_MESSAGE(o.exit_code == 0, o.err);
+    CHECK(nlohmann::json::parse(doe::read_file_text(out))["fit"]["r2"].get<double>() ==
+          doctest::Approx(0.9969).epsilon(0.00006).scale(0));  // Table 12, as from the coded table
+    // A CCD's axial point at coded 2 (X1 = 6e10) is a design point, not a unit mistake.
+    CHECK(run("analyze " + natural_table11("natural_axial.csv", 1.0, 13, 6e10).string() + args).exit_code == 0);
+    // X5 in m: the first run (line 2) is at the centre, 0.0005 m, 10 half-ranges below it.
+    const fs::path metres = natural_table11("natural_m.csv", 1e-3);
+    check_rejected("analyze " + metres.string() + args,
+                   metres.string() + ":2: factor X5 = 0.0005 lies outside its levels [0.45, 0.55] mm by far (coded -9.99): "
+                   "the wrong unit?", out);
+    // One run 3 half-ranges out, which no alias reveals (the fit would take it).
+    check_rejected("analyze " + natural_table11("natural_far.csv", 1.0, 5, 7e10).string() + args,
+                   "natural_far.csv:6: factor X1 = 7e+10 lies outside its levels [3e+10, 5e+10] N/m3 by far (coded 3)", out);
 }
 
 TEST_CASE("bad input: one line naming the file, row or option, and no output file") {

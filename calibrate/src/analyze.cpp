@@ -48,6 +48,33 @@ bool two_level(const Eigen::MatrixXd& coded) {
     return (coded.array().abs() - 1.0).abs().maxCoeff() < 1e-12;
 }
 
+/// Natural design values coded with the levels, cell by cell so that a bad one is named by its
+/// line. A value far outside its levels is one in another unit (X5 in m where the levels say mm),
+/// not a design point: the fit would call the column aliased, or take it silently. "Far" is beyond
+/// a central composite design's axial points: 2, or the rotatable alpha of a full 2^k core
+/// (doe::ccd_alpha, 2^(k/4)) where that is larger, and a little more for rounded cells.
+Eigen::MatrixXd code_natural(const doe::CsvTable& table, const Eigen::MatrixXd& natural, const doe::Coding& coding) {
+    const double limit = std::max(2.0, std::pow(2.0, static_cast<double>(coding.size()) / 4.0)) + 0.05;
+    Eigen::MatrixXd coded(natural.rows(), natural.cols());
+    for (Eigen::Index r = 0; r < natural.rows(); ++r) {
+        const std::string where = fmt::format("{}:{}", table.path, table.line_numbers[static_cast<std::size_t>(r)]);
+        for (Eigen::Index j = 0; j < natural.cols(); ++j) {
+            const doe::Factor& f = coding.factors[static_cast<std::size_t>(j)];
+            try {
+                coded(r, j) = f.to_coded(natural(r, j));
+            } catch (const doe::InputError& e) {
+                throw doe::InputError(fmt::format("{}: {}", where, e.what()));
+            }
+            if (std::abs(coded(r, j)) > limit)
+                throw doe::InputError(fmt::format("{}: factor {} = {:g} lies outside its levels [{:g}, {:g}]{} by far (coded {:.3g}): "
+                                                  "the wrong unit?",
+                                                  where, f.code, natural(r, j), f.low, f.high, f.unit.empty() ? "" : " " + f.unit,
+                                                  coded(r, j)));
+        }
+    }
+    return coded;
+}
+
 }  // namespace
 
 doe::Design build_design(const DesignRequest& request) {
@@ -104,7 +131,7 @@ AnalyzeResult analyze(const AnalyzeRequest& request) {
     if (!request.levels_path.empty()) coding = levels_for(request.levels_path, names);
     if (request.natural) {
         if (!coding) throw doe::InputError("--natural needs --levels to code the factor columns");
-        coded = coding->to_coded(coded);
+        coded = code_natural(table, coded, *coding);
     }
 
     const auto kind = surrogate::Model::parse_kind(request.model);
