@@ -167,6 +167,12 @@ TEST_CASE("analyze --natural: values in the levels' units fit as coded ones; val
     // One run 3 half-ranges out, which no alias reveals (the fit would take it).
     check_rejected("analyze " + natural_table11("natural_far.csv", 1.0, 5, 7e10).string() + args,
                    "natural_far.csv:6: factor X1 = 7e+10 lies outside its levels [3e+10, 5e+10] N/m3 by far (coded 3)", out);
+    // A value a log scale cannot code is named by its line too.
+    const fs::path log_levels = scratch() / "log_levels.csv";
+    std::ofstream(log_levels) << "code,unit,low,high,scale\nX1,N/m3,3e10,5e10,log\nX2,N/m3,3e10,5e10,linear\nX5,mm,0.45,0.55,linear\n";
+    check_rejected("analyze " + natural_table11("natural_negative.csv", 1.0, 3, -4e10).string() +
+                       " --response Fm_N --factors X1,X2,X5 --natural --levels " + log_levels.string() + " --json " + out.string(),
+                   "natural_negative.csv:4: factor X1: log-coded value must be positive", out);
 }
 
 TEST_CASE("bad input: one line naming the file, row or option, and no output file") {
