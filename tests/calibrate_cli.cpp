@@ -149,7 +149,7 @@ fs::path natural_table11(const std::string& name, double x5_scale, int edit_row 
 
 }  // namespace
 
-TEST_CASE("analyze --natural: values in the levels' units fit as coded ones; values far outside them are refused") {
+TEST_CASE("analyze --natural: values in the levels' units fit as coded ones, and values far outside them are refused") {
     const auto out = scratch() / "natural.json";
     const std::string levels = " --levels " + paper("table10_bbd_factor_levels.csv") + " --natural --json " + out.string();
     const std::string args = " --response Fm_N --factors X1,X2,X5" + levels;

@@ -222,7 +222,7 @@ TEST_CASE("diagnose: a parameter set from another material or config is refused,
 }
 #endif
 
-TEST_CASE("diagnose: a run's parameters.toml with a fixed vector is read; a bad --range is refused before anything is written") {
+TEST_CASE("diagnose: a run's parameters.toml with a fixed vector is read, and a bad --range is refused before anything is written") {
     const fs::path dir = scratch("diagnose_dem_range");
     const std::string rec = src + "/examples/rice_straw/recordings/compliance_240.csv";
     // `calibrate run quick.toml` writes its [fixed] keys with the factors, the blade's centre a vector
