@@ -59,7 +59,7 @@ TEST_CASE("the same run on 1 thread gives the same curve (fixed-order gathers)")
 
 TEST_CASE("unknown keys and syntax errors name the key and the line") {
   const std::string e = error_of(kBase + "\n[extra]\nfoo = 1\n");
-  CHECK(contains(e, "unknown key 'extra'"));
+  CHECK(contains(e, "unknown table 'extra'"));
   const auto line_of = [](const std::string& text, const std::string& what) {
     return 1 + std::count(text.begin(), text.begin() + static_cast<long>(text.find(what)), '\n');
   };
@@ -253,4 +253,51 @@ TEST_CASE("bond extensions through the scenario: read with their units, each cha
   CHECK(soft.summary.peak_force_N > off.summary.peak_force_N);
   CHECK(rated.summary.peak_force_N > off.summary.peak_force_N);
   CHECK(weibull.summary.peak_force_N < off.summary.peak_force_N);
+}
+
+TEST_CASE("a misspelt top-level table is named with its line and the known names, before the required-table checks") {
+  const auto line_of = [](const std::string& text, const std::string& what) {
+    return 1 + std::count(text.begin(), text.begin() + static_cast<long>(text.find(what)), '\n');
+  };
+  std::string t = kBase;
+  t.replace(t.find("[stop]"), 6, "[stopping]");
+  const std::string e = error_of(t);
+  CHECK(contains(e, "test.toml:" + std::to_string(line_of(t, "[stopping]")) + ": unknown table 'stopping' (known: simulation, materials, "
+                    "pairs, particles, bonds, clamps, walls, stop, output, quasi_static)"));
+  CHECK_FALSE(contains(e, "[stop] needs"));
+  std::string m = kBase;
+  m.replace(m.find("[[materials]]"), 13, "[[xmaterials]]");
+  const std::string em = error_of(m);
+  CHECK(contains(em, "test.toml:" + std::to_string(line_of(m, "[[xmaterials]]")) + ": unknown table 'xmaterials' (known: "));
+  CHECK_FALSE(contains(em, "unknown material"));
+}
+
+TEST_CASE("a calibration config given as a scenario is named as one") {
+  CHECK(contains(error_of("[calibration]\nname = \"x\"\n"),
+                 "test.toml is a calibration config (it has [calibration]); run it with `calibrate run`, or simulate its scenario"));
+  CHECK(contains(error_of("[[factor]]\nname = \"X1\"\n"), "test.toml is a calibration config (it has [[factor]])"));
+}
+
+TEST_CASE("a time step override above the stable limit names the key and where its value came from") {
+  CHECK(contains(error_of(kBase, {"simulation.time_step_s=1e-5"}),
+                 "test.toml (--set): key 'simulation.time_step_s': time step override 1e-05 s is above the stable limit"));
+  std::string t = kBase;
+  t.replace(t.find("time_step_safety = 0.5"), 22, "time_step_safety = 0.5\ntime_step_s = 1e-5");
+  CHECK(contains(error_of(t), "test.toml:3: key 'simulation.time_step_s': time step override"));
+}
+
+TEST_CASE("a test estimated to need more steps than stop.max_estimated_steps is refused before stepping") {
+  // the blade speed in m/min where mm/min is meant: 1000x the steps
+  const std::vector<std::string> slow = {"walls.blade.velocity_mm_min=[-0.24,0.0,0.0]"};
+  const std::string e = error_of(kBase, slow);
+  INFO(e);
+  CHECK(contains(e, "test.toml: the test needs about "));
+  CHECK(contains(e, " mm at 0.004 mm/s x speed_scale 1000): a length in m where mm is meant? (stop.max_estimated_steps = 2e6 allows at most that"));
+  // the key lowers the limit for a normal run
+  CHECK(contains(error_of(kBase, {"stop.max_estimated_steps=100"}), "(stop.max_estimated_steps = 100 allows at most that"));
+  CHECK(contains(error_of(kBase, {"stop.max_estimated_steps=-1"}), "stop.max_estimated_steps"));
+  // max_steps below the limit bounds the run: no refusal
+  std::vector<std::string> capped = slow;
+  capped.push_back("stop.max_steps=40");
+  CHECK(error_of(kBase, capped) == "");
 }

@@ -178,7 +178,39 @@ Result run_once(const Scenario& s, const RunOptions& ro) {
   const auto t0 = std::chrono::steady_clock::now();
   int meas = -1;
   Simulation sim = build_simulation(s, &meas);
-  const TimeStepInfo ts = sim.time_step();  // throws for an override above the stable limit
+  TimeStepInfo ts;
+  try {
+    ts = sim.time_step();  // throws for an override above the stable limit
+  } catch (const InputError& e) {
+    // the engine knows the limit but not the scenario: name the key and where its value came from
+    if (s.sim.time_step > 0 && !s.time_step_origin.empty())
+      throw InputError(fmt::format("{}: key 'simulation.time_step_s': {} (lower it, or remove it for the automatic step)",
+                                   s.time_step_origin, e.what()));
+    throw;
+  }
+  // A length in m where mm is meant (radius_mm = 0.00035) makes the step a thousand times
+  // smaller and the run hours long, silently with --quiet or no terminal: estimate the steps the
+  // travel needs and refuse before stepping. The travel stop compares the measured wall's
+  // displacement with stop.travel_mm; max_steps ends the run sooner where it is smaller.
+  if (meas >= 0 && s.stop.travel > 0 && s.stop.max_estimated_steps > 0) {
+    const WallSpec& w = sim.wall_spec(meas);  // velocity already times speed_scale
+    const double v = norm(w.velocity);
+    if (v > 0) {
+      // 5.4e6, 2e6: a step count as people write it (fmt's {:g} gives 2e+06)
+      const auto sci = [](double x) {
+        if (x < 1e5) return fmt::format("{:.0f}", x);
+        const int e = static_cast<int>(std::floor(std::log10(x)));
+        return fmt::format("{:.2g}e{}", x / std::pow(10.0, e), e);
+      };
+      const double needed = (w.start_time + s.stop.travel / v) / ts.dt;
+      const bool capped = s.stop.max_steps > 0 && static_cast<double>(s.stop.max_steps) <= s.stop.max_estimated_steps;
+      if (needed > s.stop.max_estimated_steps && !capped)
+        throw InputError(fmt::format(
+            "{}: the test needs about {} steps of {:.3g} s (travel {:g} mm at {:g} mm/s x speed_scale {:g}): a length in m "
+            "where mm is meant? (stop.max_estimated_steps = {} allows at most that; raise it, or 0 for no limit, if the run is meant)",
+            s.source, sci(needed), ts.dt, s.stop.travel * 1e3, v * 1e3 / s.sim.speed_scale, s.sim.speed_scale, sci(s.stop.max_estimated_steps)));
+    }
+  }
   Result res;
   Curve& cv = res.curve;
   cv.extra_names = {"force_x_N", "force_y_N", "force_z_N", "kinetic_energy_J", "elastic_energy_J", "broken_bonds"};

@@ -5,7 +5,9 @@
 #include <fmt/format.h>
 #include <toml++/toml.h>
 
+#include <algorithm>
 #include <fstream>
+#include <iterator>
 #include <optional>
 #include <set>
 #include <sstream>
@@ -169,10 +171,34 @@ Scenario parse_scenario(const std::string& text, const std::string& src, const s
 
   Scenario s;
   s.source = src;
+  // A calibration config given where a scenario is expected would otherwise fail on its first
+  // missing scenario table ("no [[materials]] defined"), which does not say what the file is.
+  for (const auto& [mark, shown] : {std::pair{"calibration", "[calibration]"}, std::pair{"factor", "[[factor]]"}})
+    if (root.contains(mark))
+      throw InputError(fmt::format("{} is a calibration config (it has {}); run it with `calibrate run`, or simulate its "
+                                   "scenario (calibration.scenario = ...)",
+                                   src, shown));
+  // Unknown top-level names first: a misspelt table ([stopping], [[xmaterials]]) would otherwise be
+  // reported by its consequence (a required table missing) instead of by its name and line.
+  {
+    static const char* const kTop[] = {"simulation", "materials", "pairs",  "particles", "bonds",
+                                       "clamps",     "walls",     "stop",   "output",    "quasi_static"};
+    std::string list;
+    for (const char* k : kTop) list += (list.empty() ? "" : ", ") + std::string(k);
+    for (auto&& [k, v] : root) {
+      const std::string key(k.str());
+      if (std::find(std::begin(kTop), std::end(kTop), key) == std::end(kTop))
+        throw InputError(fmt::format("{}: unknown {} '{}' (known: {})", where(src, &v), v.is_table() || v.is_array() ? "table" : "key",
+                                     key, list));
+    }
+  }
   Reader top(root, "", src);
   if (const toml::table* t = top.table("simulation")) {
     Reader r(*t, "simulation", src);
     s.sim.time_step = r.positive("time_step_s", 0.0, true);
+    // the stable limit is only known once the model is built (dem::run), whose refusal of an
+    // override above it must still name the key and where its value came from
+    if (r.has("time_step_s")) s.time_step_origin = where(src, t->get("time_step_s"));
     s.sim.time_step_safety = r.num("time_step_safety", s.sim.time_step_safety);
     if (!(s.sim.time_step_safety > 0 && s.sim.time_step_safety <= 1)) r.fail("time_step_safety", "must be in (0, 1]");
     s.sim.allow_unstable_time_step = r.boolean("allow_unstable_time_step", false);
@@ -326,6 +352,7 @@ Scenario parse_scenario(const std::string& text, const std::string& src, const s
     if (!(s.stop.force_drop_fraction >= 0 && s.stop.force_drop_fraction < 1)) r.fail("force_drop_fraction", "must be in [0, 1)");
     s.stop.min_peak_force = r.positive("min_peak_force_N", 0.0, true);
     s.stop.max_steps = r.integer("max_steps", 0);
+    s.stop.max_estimated_steps = r.positive("max_estimated_steps", s.stop.max_estimated_steps, true);
     r.finish();
   }
   if (s.stop.travel <= 0 && s.stop.force_drop_fraction <= 0 && s.stop.max_steps <= 0)

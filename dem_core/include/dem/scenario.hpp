@@ -54,6 +54,10 @@ struct StopSpec {
   double force_drop_fraction = 0;  // stop when the force falls below this fraction of its peak
   double min_peak_force = 0.0;     // N, a peak must exceed this before the drop rule applies
   long max_steps = 0;              // 0: no limit
+  // dem::run refuses a test estimated to need more steps than this (travel / (speed x dt)): a
+  // length in m where mm is meant makes the step ~1000x smaller and the run hours long (the rice
+  // straw shear needs ~5e3 steps, with radius_mm in m ~5e6, so 5e7 would not catch it); 0: no limit
+  double max_estimated_steps = 2e6;
 };
 
 struct OutputSpec {
@@ -71,6 +75,7 @@ struct QuasiStaticSpec {
 
 struct Scenario {
   std::string source;  // file name, for messages
+  std::string time_step_origin;  // "file:line" or "file (--set)" of simulation.time_step_s, for messages
   SimulationOptions sim;
   std::vector<Material> materials;
   std::vector<PairSpec> pairs;
