@@ -1,21 +1,67 @@
-// calibrate simulate SCENARIO.toml [--set key=value ...] --out DIR [--check-quasi-static] [--vtk]
+// calibrate simulate SCENARIO.toml [--params RUN_DIR/parameters.toml] [--set key=value ...] --out DIR
+//                   [--check-quasi-static] [--vtk]
 // Runs one DEM scenario (dem_core) and writes DIR/curve.csv, DIR/summary.json, DIR/breaks.csv.
 #include "commands.hpp"
 
 #include <dem/simulation.hpp>
 
 #include <fmt/format.h>
+#include <toml++/toml.h>
 #include <unistd.h>
 
 #include <cstdio>
 #include <memory>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
+namespace {
+
+// One entry of a parameter set: the dotted scenario key, its value as an override's TOML text, and
+// its line in the file (for messages).
+struct Param {
+  std::string key, value;
+  long line = 0;
+};
+
+// `calibrate run` writes dotted keys (bonds.radius_mm = 0.55), which TOML reads as nested tables:
+// flatten them back to the dotted keys the scenario overrides take.
+void flatten(const toml::table& t, const std::string& prefix, std::vector<Param>& out, const std::string& file) {
+  for (const auto& [k, v] : t) {
+    const std::string key = prefix.empty() ? std::string(k.str()) : prefix + "." + std::string(k.str());
+    if (const auto* sub = v.as_table()) {
+      flatten(*sub, key, out, file);
+      continue;
+    }
+    std::ostringstream s;
+    if (const auto* st = v.as_string()) s << toml::value<std::string>(st->get());  // quoted and escaped
+    else if (const auto* d = v.as_floating_point()) s << fmt::format("{}", d->get());
+    else if (const auto* i = v.as_integer()) s << i->get();
+    else if (const auto* b = v.as_boolean()) s << (b->get() ? "true" : "false");
+    else if (const auto* a = v.as_array()) s << *a;  // a vector key (walls.blade.center_mm)
+    else throw dem::InputError(fmt::format("{}:{}: parameter '{}': a date is not a scenario value", file, v.source().begin.line, key));
+    out.push_back({key, s.str(), static_cast<long>(v.source().begin.line)});
+  }
+}
+
+std::vector<Param> load_params(const std::string& path) {
+  toml::table t;
+  try {
+    t = toml::parse_file(path);
+  } catch (const toml::parse_error& e) {
+    throw dem::InputError(fmt::format("{}:{}: TOML syntax error: {}", path, e.source().begin.line, e.description()));
+  }
+  std::vector<Param> out;
+  flatten(t, "", out, path);
+  return out;
+}
+
+}  // namespace
+
 void register_simulate(CLI::App& app) {
   struct Opts {
-    std::string scenario, out;
+    std::string scenario, out, params;
     std::vector<std::string> sets;
     bool check_qs = false, vtk = false, quiet = false;
     int threads = -1;
@@ -23,14 +69,34 @@ void register_simulate(CLI::App& app) {
   auto o = std::make_shared<Opts>();
   CLI::App* sub = app.add_subcommand("simulate", "Run one DEM scenario (TOML) and write its force-displacement curve and summary");
   sub->add_option("scenario", o->scenario, "Scenario TOML file")->required()->check(CLI::ExistingFile);
-  sub->add_option("--set", o->sets, "Override a scenario value: dotted.key=value (repeatable)");
+  sub->add_option("--params", o->params, "A parameter set (RUN_DIR/parameters.toml of `calibrate run`) applied before --set")
+      ->check(CLI::ExistingFile);
+  sub->add_option("--set", o->sets, "Override a scenario value: dotted.key=value (repeatable; wins over --params)");
   sub->add_option("--out", o->out, "Output directory (curve.csv, summary.json, breaks.csv)")->required();
   sub->add_flag("--check-quasi-static", o->check_qs, "Rerun at a lower speed and compare the peak forces");
   sub->add_flag("--vtk", o->vtk, "Write VTK (.vtp) snapshots for ParaView to OUT/vtk: the first and the last state, and every [output] vtk_every_steps steps between");
   sub->add_option("--threads", o->threads, "OpenMP threads (overrides simulation.threads)");
   sub->add_flag("--quiet", o->quiet, "No progress line");
   sub->callback([o]() {
-    std::vector<std::string> sets = o->sets;
+    std::vector<std::string> sets;
+    if (!o->params.empty()) {
+      const std::vector<Param> ps = load_params(o->params);
+      for (const auto& p : ps) sets.push_back(p.key + "=" + p.value);
+      // the scenario reader names the scenario and "(--set)" for a bad override; a parameter set's
+      // key must be named by its own file and line, so find the one that fails (only when one does)
+      try {
+        (void)dem::load_scenario(o->scenario, sets);
+      } catch (const dem::InputError& all) {
+        (void)dem::load_scenario(o->scenario);  // the scenario's own error, if it has one
+        for (const auto& p : ps) try {
+            (void)dem::load_scenario(o->scenario, {p.key + "=" + p.value});
+          } catch (const dem::InputError& e) {
+            throw dem::InputError(fmt::format("{}:{}: parameter '{}' (--params): {}", o->params, p.line, p.key, e.what()));
+          }
+        throw dem::InputError(fmt::format("{} (--params): {}", o->params, all.what()));
+      }
+    }
+    sets.insert(sets.end(), o->sets.begin(), o->sets.end());  // --set wins: applied last
     if (o->threads >= 0) sets.push_back(fmt::format("simulation.threads={}", o->threads));
     const dem::Scenario s = dem::load_scenario(o->scenario, sets);
     dem::RunOptions ro;
@@ -47,10 +113,19 @@ void register_simulate(CLI::App& app) {
     if (tty) fmt::print(stderr, "\n");
     dem::write_result(r, o->out);
     const auto& m = r.summary;
+    // Without --check-quasi-static only the energy ratio is known: "passed/FAILED" there was read
+    // as the full check (the rerun at a lower speed), so print the ratio for what it is.
+    const std::string qs =
+        o->check_qs ? fmt::format("quasi-static {}", m.quasi_static.passed ? "passed" : "FAILED")
+                    : fmt::format("kinetic/elastic energy {:.3g} (quasi-static by energy{}; --check-quasi-static reruns slower)",
+                                  m.quasi_static.kinetic_to_elastic,
+                                  m.quasi_static.kinetic_to_elastic > m.quasi_static.threshold
+                                      ? fmt::format(": NOT, above {:.3g}", m.quasi_static.threshold)
+                                      : "");
     fmt::print("peak force {:.3f} N at {:.3f} mm; {} particles, {} bonds ({} broken); {} steps of {:.3g} s ({}); "
-               "quasi-static {}; {:.2f} s wall\n",
+               "{}; {:.2f} s wall\n",
                m.peak_force_N, m.displacement_at_peak_mm, m.particles, m.bonds, m.broken_bonds, m.steps, m.dt_s, m.dt_mode,
-               m.quasi_static.passed ? "passed" : "FAILED", m.wall_time_s);
+               qs, m.wall_time_s);
     // the check was asked for: its failure is the answer, and a script must see it in the exit
     // status (the results stay written, for a look at why)
     if (o->check_qs && !m.quasi_static.passed) {
