@@ -9,11 +9,13 @@
 #include "calibrate/config.hpp"
 #include "calibrate/store.hpp"
 
+#include <fmt/format.h>
 #include <nlohmann/json.hpp>
 #if __has_include(<dem/curve.hpp>)
 #include <dem/curve.hpp>
 #endif
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -279,4 +281,48 @@ pattern = "spring stiffness = ([-+0-9.eE]+) N/mm"
     const double A = a["parameters"]["A"]["value"], B = a["parameters"]["B"]["value"];
     CHECK(a["verification"]["mean"].get<double>() == doctest::Approx(A * B * B / 1000).epsilon(1e-12));
     CHECK(std::abs(a["verification"]["mean"].get<double>() - 60.0) / 60.0 < 0.02);
+}
+
+TEST_CASE("command: a simulator not installed is named in the run's error, and a rerun once it is retries the stored failures") {
+    // The simulator (an absolute path in the command) is not installed for the first run, so every
+    // evaluation fails; it is for the second, into the same run directory with the same config.
+    const fs::path dir = base() / "retry";
+    const fs::path simulator_bin = dir / "bin" / "demcal_sim";
+    const std::string responses = std::string(curve_section) + R"(
+[evaluator.responses.initial_slope_N_per_mm]
+pattern = "spring stiffness = ([-+0-9.eE]+) N/mm"
+)";
+    const auto path = write_case("retry", config_text(responses, "'" + simulator_bin.string() + "' spring.sh"));
+    const fs::path run = dir / "run";
+    Outcome o = cli("run '" + path.string() + "' --out '" + run.string() + "' --jobs 2 --quiet --no-report", dir / "s1");
+    CHECK(o.exit_code == 1);
+    const std::string last = o.err.substr(o.err.rfind("calibrate: error: ") == std::string::npos ? 0 : o.err.rfind("calibrate: error: "));
+    CHECK_MESSAGE(last.find("screening: only 0 of ") != std::string::npos, o.err);
+    CHECK_MESSAGE(last.find("; the first failure (screening point 1, replicate 1): command (work dir ") != std::string::npos, o.err);
+    CHECK_MESSAGE(last.find("demcal_sim: not found") != std::string::npos, o.err);
+    CHECK_MESSAGE(last.find(" failed for this reason)") != std::string::npos, o.err);
+    CHECK_MESSAGE(last.find("(all ") != std::string::npos, o.err);  // the same cause, whatever each one's work directory
+    CHECK(std::count(last.begin(), last.end(), '\n') == 1);
+    const json failed = json::parse(slurp(run / "summary.json"));
+    REQUIRE(failed["failures"].size() > 0);
+    CHECK(failed["failures"][0]["attempts"] == 2);  // within a run, faults.retries = 1 as documented
+    const int stored = static_cast<int>(failed["evaluations"]["total"].get<int>());
+
+    // "Installed" now: the same run directory resumes, running every stored failure again.
+    spit(simulator_bin, "#!/bin/sh\nexec sh \"$@\"\n");
+    fs::permissions(simulator_bin, fs::perms::owner_all, fs::perm_options::add);
+    o = cli("run '" + path.string() + "' --out '" + run.string() + "' --jobs 2 --no-report", dir / "s2");
+    REQUIRE_MESSAGE(o.exit_code == 0, o.err);
+    CHECK_MESSAGE(o.err.find(" already in the run store, ") != std::string::npos, o.err);
+    CHECK_MESSAGE(o.err.find(" stored failures of an earlier run retried") != std::string::npos, o.err);
+    const json ok = json::parse(slurp(run / "summary.json"));
+    CHECK(ok["status"] == "ok");
+    CHECK(ok["failures"].empty());
+    CHECK(ok["evaluations"]["reused"] == 0);
+    CHECK(ok["evaluations"]["computed"].get<int>() >= stored);
+    // A third run reuses everything: successes are not run again.
+    o = cli("run '" + path.string() + "' --out '" + run.string() + "' --jobs 2 --quiet --no-report", dir / "s3");
+    REQUIRE_MESSAGE(o.exit_code == 0, o.err);
+    const json again = json::parse(slurp(run / "summary.json"));
+    CHECK(again["evaluations"]["computed"] == 0);
 }

@@ -324,3 +324,58 @@ TEST_CASE("cli: a second calibrate run on the same directory at the same time is
     CHECK(o.err.find("is in use by another `calibrate run` (pid " + std::to_string(::getpid()) + ")") != std::string::npos);
     CHECK(stored_evaluations(dir / "run") == 0);
 }
+
+TEST_CASE("pipeline: a stage with too few successes names its first failure's reason in the error") {
+    const fs::path dir = scratch("all-fail");
+    // Every evaluation "blows up" (limit 1 N): screening cannot estimate anything.
+    try {
+        run_model(dir / "run", model_config({{"noise_cv = 0.003", "noise_cv = 0.003\nfail_above_N = 1"}}));
+        FAIL("a screening without successes must stop");
+    } catch (const doe::InputError& e) {
+        const std::string m = e.what();
+        CHECK_MESSAGE(m.find(" of 12 runs succeeded; too few to estimate 5 effects; the first failure "
+                             "(screening point 1, replicate 1): blow-up: force ") != std::string::npos, m);
+        CHECK_MESSAGE(m.find("failed for this reason)") != std::string::npos, m);
+        CHECK(m.find('\n') == std::string::npos);
+    }
+}
+
+TEST_CASE("pipeline: verification errors are signed and the console figures carry the target's unit") {
+    const fs::path dir = scratch("signed");
+    const auto s = run_model(dir / "run", model_config());
+    const auto& v = s.json["verification"];
+    REQUIRE(v["forces"].size() == v["errors_percent"].size());
+    bool below = false;
+    for (std::size_t i = 0; i < v["forces"].size(); ++i) {
+        const double f = v["forces"][i].get<double>();
+        CHECK(v["errors_percent"][i].get<double>() == doctest::Approx(100.0 * (f - 35.68) / 35.68).epsilon(1e-12));
+        below = below || f < 35.68;
+    }
+    CHECK(below);  // some replicate is below the target: its error is negative
+    const std::string r = s.report();
+    CHECK_MESSAGE(r.find("bracket the target (") != std::string::npos, r);
+    CHECK_MESSAGE(r.find(" N)\nresponse surface") != std::string::npos, r);
+    CHECK_MESSAGE(r.find(fmt::format("verification: 5 runs, mean {:.4g} N (error ", v["mean"].get<double>())) != std::string::npos, r);
+    CHECK_MESSAGE(r.find(fmt::format("95% CI [{:.4g}, {:.4g}] N: ", v["ci95"][0].get<double>(), v["ci95"][1].get<double>())) != std::string::npos, r);
+}
+
+TEST_CASE("pipeline: the noise warning does not advise common random numbers where they are already on") {
+    const fs::path dir = scratch("noisy");
+    // 20 % packing noise: the centre points' scatter is comparable to the kept effects.
+    const auto noisy = [&](const std::string& name, const std::string& crn) {
+        try {
+            (void)run_model(dir / name, model_config({{"noise_cv = 0.003", "noise_cv = 0.2"}, {"common_random_numbers = true", crn}}));
+        } catch (const doe::InputError&) {  // a noisy run may stop later; its warnings are in summary.json
+        }
+        std::string all;
+        const auto j = nlohmann::json::parse(slurp(dir / name / "summary.json"));
+        for (const auto& w : j["warnings"]) all += w.get<std::string>() + "\n";
+        return all;
+    };
+    const std::string on = noisy("on", "common_random_numbers = true");
+    CHECK_MESSAGE(on.find("comparable to the smallest kept effect") != std::string::npos, on);
+    CHECK_MESSAGE(on.find("common random numbers are already on (noise.common_random_numbers), so replicate the design") != std::string::npos, on);
+    CHECK(on.find("use common random numbers") == std::string::npos);
+    const std::string off = noisy("off", "common_random_numbers = false");
+    CHECK_MESSAGE(off.find("use common random numbers (noise.common_random_numbers = true) or replicate the design") != std::string::npos, off);
+}

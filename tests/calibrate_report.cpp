@@ -3,6 +3,8 @@
 #include "calibrate_support.hpp"
 
 #include <doctest/doctest.h>
+#include <fmt/format.h>
+#include <fmt/ranges.h>
 
 
 using namespace support;
@@ -37,4 +39,24 @@ TEST_CASE("report: self-contained page whose every figure loads in headless Chro
     CHECK(std::system(cmd.c_str()) == 0);
     const std::string dom = slurp(dir / "dom.html");
     CHECK(dom.find("data-loaded=\"8/8\"") != std::string::npos);
+}
+
+TEST_CASE("report: verification errors are signed to 2 decimals, and the bracket and mean carry the unit") {
+    const fs::path dir = scratch("report-units");
+    const fs::path cfg = write_config(dir, model_config());
+    auto o = cli("run " + cfg.string() + " --out " + (dir / "run").string() + " --quiet --no-report");
+    REQUIRE_MESSAGE(o.exit_code == 0, o.err);
+    o = cli("report " + (dir / "run").string());
+    REQUIRE_MESSAGE(o.exit_code == 0, o.err);
+    const std::string html = slurp(dir / "run" / "report" / "index.html");
+    const auto j = nlohmann::json::parse(slurp(dir / "run" / "summary.json"));
+    const auto& v = j["verification"];
+    std::vector<std::string> errors;
+    for (const auto& f : v["forces"]) errors.push_back(fmt::format("{:+.2f}", 100.0 * (f.get<double>() - 35.68) / 35.68));
+    const std::string expected = fmt::format("Target 35.68 N; errors {} %", fmt::join(errors, ", "));
+    CHECK_MESSAGE(html.find(expected) != std::string::npos, expected);
+    const auto at = html.find("bracket the target (");
+    REQUIRE(at != std::string::npos);
+    CHECK(html.substr(at, html.find("</p>", at) - at).find(" N).") != std::string::npos);
+    CHECK(html.find(" N (error ") != std::string::npos);  // the mean
 }

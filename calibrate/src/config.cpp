@@ -388,6 +388,11 @@ void read_stages(Reader& top, Config& c) {
 
 }  // namespace
 
+std::string unit_of_name(const std::string& name) {
+    const auto* spellings = suffix_unit(name);
+    return spellings ? spellings->front() : "";
+}
+
 const std::vector<std::string>& known_responses() {
     static const std::vector<std::string> names{"peak_force_N", "initial_slope_N_per_mm", "energy_to_peak_J",
                                                 "displacement_at_peak_mm"};

@@ -23,6 +23,8 @@
 #include <cstdio>
 #include <map>
 #include <numeric>
+#include <regex>
+#include <sstream>
 #include <set>
 #include <unistd.h>
 
@@ -31,19 +33,48 @@ namespace {
 
 using doe::InputError;
 using nlohmann::json;
+namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
 json number_or_null(double v) { return std::isfinite(v) ? json(v) : json(); }
 
+/// A message on one line (a multi-line reason's lines joined by " | "), at most 400 characters.
+std::string one_line(const std::string& text) {
+    std::string s;
+    std::istringstream in(text);
+    for (std::string line; std::getline(in, line);) {
+        while (!line.empty() && (line.back() == '\r' || line.back() == ' ')) line.pop_back();
+        if (!line.empty()) s += (s.empty() ? "" : " | ") + line;
+    }
+    if (s.size() > 400) s = s.substr(0, 397) + "...";
+    return s;
+}
+
+/// Whether two failures have the same cause: their reasons alike but for the work directory a
+/// command evaluation names (each its own).
+bool same_cause(const std::string& a, const std::string& b) {
+    static const std::regex work_dir(R"(\(work dir [^)]*\))");
+    return std::regex_replace(a, work_dir, "") == std::regex_replace(b, work_dir, "");
+}
+
+/// A progress line's start of a batch: how many are reused from the run store, and how many of its
+/// stored failures (from an earlier run into the same directory) are run again.
+std::string progress_start_line(const std::string& stage, std::size_t total, std::size_t reused, std::size_t retried) {
+    std::string s = fmt::format("{}: {} evaluations, {} already in the run store", stage, total, reused);
+    if (retried) s += fmt::format(", {} stored failure{} of an earlier run retried", retried, retried == 1 ? "" : "s");
+    return s;
+}
+
 /// Progress of one batch: a bar with counts and ETA on a terminal, one plain line per result otherwise.
 class Progress {
 public:
-    Progress(std::string stage, std::size_t total, std::size_t already, bool bar, bool quiet)
+    Progress(std::string stage, std::size_t total, std::size_t already, std::size_t retried, bool bar, bool quiet)
         : stage_(std::move(stage)), total_(total), done_(already), bar_(bar && ::isatty(2)), quiet_(quiet),
           start_(Clock::now()) {
-        if (!quiet_ && !bar_) std::fprintf(stderr, "%s: %zu evaluations, %zu already in the run store\n", stage_.c_str(), total_, done_);
+        if (!quiet_ && (!bar_ || retried))
+            std::fprintf(stderr, "%s\n", progress_start_line(stage_, total_, done_, retried).c_str());
         draw();
     }
     void tick(bool ok) {
@@ -94,6 +125,7 @@ public:
         : config_(c), options_(o), evaluator_(make_evaluator(c)), store_(o.out),
           executor_(make_executor(o.executor, o.out, c, o.jobs > 0 ? o.jobs : c.jobs, o.slurm, &interrupt_requested())) {
         primary_ = c.targets.front();
+        if (primary_.unit.empty()) primary_.unit = unit_of_name(primary_.response);  // for messages and the report
         for (const auto& f : c.factors) hold_[f.name] = f.hold ? *f.hold : doe::Factor{f.name, "", "", f.low, f.high, f.scale}.center();
     }
 
@@ -138,18 +170,34 @@ private:
         std::map<std::string, std::vector<std::size_t>> by_key;
         for (std::size_t i = 0; i < batch.size(); ++i) by_key[batch[i].key].push_back(i);
         std::vector<Evaluation> todo;
+        std::vector<std::string> retried;
         for (const auto& [key, indices] : by_key) {
-            if (auto stored = store_.find(key)) {
+            auto stored = store_.find(key);
+            // A failure stored by an earlier run into this directory (a simulator missing then,
+            // installed now) is run again; one this run already attempted (with its retries) stays.
+            if (stored && !stored->ok && !attempted_.count(key)) {
+                retried.push_back(key);
+                stored.reset();
+            }
+            if (stored) {
                 for (auto i : indices) results[i] = *stored;
                 ++reused_;
                 failed_ += stored->ok ? 0 : 1;
             } else {
                 todo.push_back(batch[indices.front()]);
+                attempted_.insert(key);
             }
         }
         total_ += by_key.size();
-        {
-            Progress progress(stage, by_key.size(), by_key.size() - todo.size(), options_.progress_bar, options_.quiet);
+        // The stored failures are set aside (a rename), so that every executor evaluates them;
+        // one not evaluated again (interrupted) gets its record back.
+        std::vector<fs::path> aside;
+        for (const auto& key : retried) aside.push_back(store_.set_aside(key));
+        const auto restore = [&] {
+            for (std::size_t i = 0; i < retried.size(); ++i) store_.restore(retried[i], aside[i]);
+        };
+        try {
+            Progress progress(stage, by_key.size(), by_key.size() - todo.size(), retried.size(), options_.progress_bar, options_.quiet);
             executor_->run(todo, [this](const Evaluation& e) { return attempt(e); },
                           [&](std::size_t i, EvaluationResult r) {
                               if (!r.ok && interrupt_requested()) return;  // aborted, not a result: not stored
@@ -159,7 +207,11 @@ private:
                               for (auto j : by_key[todo[i].key]) results[j] = r;
                               progress.tick(r.ok);
                           });
+        } catch (...) {
+            restore();
+            throw;
         }
+        restore();
         if (interrupt_requested())
             throw Interrupted(fmt::format("interrupted during {}: {} evaluations are stored in {}; run the same "
                                           "command again to resume", stage, computed_ + reused_, store_.dir().string()));
@@ -233,6 +285,25 @@ private:
     }
 
     // ---- outcomes ------------------------------------------------------------------------------
+    /// "; the first failure (screening point 1, replicate 1): <its reason, on one line> (all 12 failed
+    /// for this reason)": what a stage's "too few succeeded" error adds, so that the cause (a
+    /// simulator not installed) is on the console, not only in summary.json. Empty without failures.
+    std::string first_failure(const std::string& stage) const {
+        const json* first = nullptr;
+        std::size_t failed = 0, same = 0;
+        for (const auto& f : failures_) {
+            if (f["stage"] != stage) continue;
+            ++failed;
+            if (!first) first = &f;
+            same += same_cause(f["reason"].get<std::string>(), (*first)["reason"].get<std::string>()) ? 1 : 0;
+        }
+        if (!first) return "";
+        const std::string why = failed == 1 ? "" : same == failed ? fmt::format(" (all {} failed for this reason)", failed)
+                                                 : fmt::format(" ({} of {} failed for this reason)", same, failed);
+        return fmt::format("; the first failure ({} point {}, replicate {}): {}{}", stage, (*first)["point"].get<int>(),
+                           (*first)["replicate"].get<int>(), one_line((*first)["reason"].get<std::string>()), why);
+    }
+
     void warn(const std::string& text) { warnings_.push_back(text); }
     [[noreturn]] void fail(const std::string& reason) {
         summary_["status"] = "failed";
@@ -280,6 +351,7 @@ private:
     std::map<std::string, double> chosen_;      ///< the solution, natural, kept factors
     json summary_ = json::object(), timings_ = json::object(), warnings_ = json::array(), failures_ = json::array();
     std::size_t total_ = 0, computed_ = 0, reused_ = 0, failed_ = 0;
+    std::set<std::string> attempted_;  ///< keys this run evaluated (a stored failure of theirs is not retried again)
     bool accepted_ = false;
     Clock::time_point start_ = Clock::now();
 };
@@ -297,12 +369,16 @@ json Runner::noise_note(const std::string& stage, const std::vector<double>& cen
     // Comparable = within a factor of two: then single runs cannot resolve the band or the effect.
     if (2.0 * sd > band)
         warn(fmt::format("{}: the packing scatter (sd {:.3g} {} over {} replicated centre points) is comparable to the "
-                         "acceptance band (±{:.3g}): replicate design points (noise.design_replicates) and verification runs",
-                         stage, sd, primary_.unit, center.size(), band));
+                         "acceptance band (±{:.3g} {}): replicate design points (noise.design_replicates) and verification runs",
+                         stage, sd, primary_.unit, center.size(), band, primary_.unit));
     if (effect_scale > 0 && 2.0 * sd > effect_scale)
-        warn(fmt::format("{}: the packing scatter (sd {:.3g}) is comparable to the smallest kept effect ({:.3g}): use "
-                         "common random numbers (noise.common_random_numbers) or replicate the design",
-                         stage, sd, effect_scale));
+        warn(fmt::format("{}: the packing scatter (sd {:.3g} {}) is comparable to the smallest kept effect ({:.3g} {}): {}", stage, sd,
+                         primary_.unit, effect_scale, primary_.unit,
+                         config_.noise.common_random_numbers
+                             ? "common random numbers are already on (noise.common_random_numbers), so replicate the design "
+                               "(noise.design_replicates)"
+                             : "use common random numbers (noise.common_random_numbers = true) or replicate the design "
+                               "(noise.design_replicates)"));
     return j;
 }
 
@@ -346,8 +422,9 @@ void Runner::screening() {
     }
     stage["runs"] = runs;
     if (rows.size() <= names.size() + 1)
-        fail(fmt::format("screening: only {} of {} runs succeeded; too few to estimate {} effects", rows.size(),
-                         two_level.size() * static_cast<std::size_t>(config_.noise.design_replicates), names.size()));
+        fail(fmt::format("screening: only {} of {} runs succeeded; too few to estimate {} effects{}", rows.size(),
+                         two_level.size() * static_cast<std::size_t>(config_.noise.design_replicates), names.size(),
+                         first_failure("screening")));
     screening_ = surrogate::screen(coded_rows(rows, two_level), responses(rows, primary_.response), names, config_.screening.alpha);
     const auto& s = *screening_;
     json effects = json::array();
@@ -470,9 +547,9 @@ void Runner::steepest() {
         const auto [lo, hi] = std::minmax_element(means.begin(), means.end());
         fail(fmt::format("the target {} {} cannot be reached: along the steepest-{} path ({} steps) the {} goes from {:.4g} "
                          "to {:.4g}; no pair of steps brackets it (steepest.on_no_bracket = \"{}\"). Widen the factor ranges or "
-                         "check the target",
+                         "check the target{}",
                          primary_.value, primary_.unit, so.ascent ? "ascent" : "descent", points.size() - 1, primary_.response,
-                         *lo, *hi, config_.steepest.on_no_bracket));
+                         *lo, *hi, config_.steepest.on_no_bracket, first_failure("steepest")));
     }
     summary_["stages"]["steepest"]["bracket"] = {{"lower_step", bracket->lower_index}, {"upper_step", bracket->upper_index},
                                                  {"lower_response", bracket->lower_response}, {"upper_response", bracket->upper_response}};
@@ -557,7 +634,8 @@ void Runner::response_surface() {
     const Eigen::MatrixXd X = coded_rows(rows, points);
     const auto model = surrogate::Model::quadratic(kept_);
     if (X.rows() < static_cast<Eigen::Index>(model.n_terms()) + 1)
-        fail(fmt::format("response surface: only {} runs succeeded, a quadratic in {} factors needs more than {}", X.rows(), k, model.n_terms()));
+        fail(fmt::format("response surface: only {} runs succeeded, a quadratic in {} factors needs more than {}{}", X.rows(), k,
+                         model.n_terms(), first_failure("response_surface")));
     json fits = json::object();
     for (const auto& name : known_responses()) {
         surrogate::Fit f = surrogate::fit(X, responses(rows, name), model);
@@ -679,7 +757,7 @@ Runner::Verified Runner::verify_at(int iteration, const std::map<std::string, do
         const double f = results[r].responses.at(primary_.response);
         ok.push_back(f);
         forces.push_back(f);
-        errors.push_back(100.0 * std::abs(f - primary_.value) / std::abs(primary_.value));
+        errors.push_back(100.0 * (f - primary_.value) / primary_.value);  // signed: below the target is negative
     }
     Verified out;
     json& v = out.v;
@@ -949,6 +1027,13 @@ PipelineSummary run_pipeline(const Config& config, const RunOptions& options) {
 std::string PipelineSummary::report() const {
     const nlohmann::json& j = this->json;
     std::string s = fmt::format("calibration '{}': {}\n", j.value("name", ""), j.value("status", ""));
+    // The primary target's unit, as its config labels it or as its response's name ends (peak_force_N).
+    std::string unit;
+    if (j.contains("targets") && !j["targets"].empty()) {
+        unit = j["targets"][0].value("unit", "");
+        if (unit.empty()) unit = unit_of_name(j["targets"][0].value("response", ""));
+    }
+    const std::string u = unit.empty() ? "" : " " + unit;
     if (j.contains("stages")) {
         const auto& st = j["stages"];
         if (st.contains("screening")) {
@@ -959,9 +1044,9 @@ std::string PipelineSummary::report() const {
                 s += fmt::format("  dropped {} (held at {} {})\n", d["factor"].get<std::string>(), d["held_at"].get<double>(), d["unit"].get<std::string>());
         }
         if (st.contains("steepest") && st["steepest"].contains("bracket"))
-            s += fmt::format("steepest {}: steps {} and {} bracket the target ({:.4g} .. {:.4g})\n", st["steepest"]["direction"].get<std::string>(),
+            s += fmt::format("steepest {}: steps {} and {} bracket the target ({:.4g} .. {:.4g}{})\n", st["steepest"]["direction"].get<std::string>(),
                              st["steepest"]["bracket"]["lower_step"].get<int>(), st["steepest"]["bracket"]["upper_step"].get<int>(),
-                             st["steepest"]["bracket"]["lower_response"].get<double>(), st["steepest"]["bracket"]["upper_response"].get<double>());
+                             st["steepest"]["bracket"]["lower_response"].get<double>(), st["steepest"]["bracket"]["upper_response"].get<double>(), u);
         if (st.contains("response_surface")) {
             const auto& f = st["response_surface"]["fits"][j["targets"][0]["response"].get<std::string>()]["fit"];
             s += fmt::format("response surface ({}): R² {:.4f}, adj. R² {:.4f}, pred. R² {}\n", st["response_surface"]["design"].get<std::string>(),
@@ -975,16 +1060,16 @@ std::string PipelineSummary::report() const {
         for (const auto& [name, p] : j["parameters"].items())
             if (p["value"].is_number()) s += fmt::format("  {} = {:.6g} {} ({})\n", name, p["value"].get<double>(), p["unit"].get<std::string>(), p["role"].get<std::string>());
     if (j.contains("verification") && j["verification"].contains("mean"))
-        s += fmt::format("verification: {} runs, mean {:.4g} (error {:+.2f} %), CV {:.2f} %, 95% CI [{:.4g}, {:.4g}]: {}\n",
-                         j["verification"]["forces"].size(), j["verification"]["mean"].get<double>(),
+        s += fmt::format("verification: {} runs, mean {:.4g}{} (error {:+.2f} %), CV {:.2f} %, 95% CI [{:.4g}, {:.4g}]{}: {}\n",
+                         j["verification"]["forces"].size(), j["verification"]["mean"].get<double>(), u,
                          j["verification"]["mean_error_percent"].get<double>(), j["verification"]["cv_percent"].get<double>(),
-                         j["verification"]["ci95"][0].get<double>(), j["verification"]["ci95"][1].get<double>(),
+                         j["verification"]["ci95"][0].get<double>(), j["verification"]["ci95"][1].get<double>(), u,
                          j["verification"]["accepted"].get<bool>() ? "accepted" : "NOT accepted");
     if (j.contains("refinement")) {
         const auto& r = j["refinement"];
         for (const auto& it : r["iterations"])
             s += fmt::format("  refinement {}: step {:+.4f} (coded), mean {} (error {}){}\n", it["iteration"].get<int>(),
-                             it["step_coded"].get<double>(), it["mean"].is_number() ? fmt::format("{:.4g}", it["mean"].get<double>()) : "n/a",
+                             it["step_coded"].get<double>(), it["mean"].is_number() ? fmt::format("{:.4g}{}", it["mean"].get<double>(), u) : "n/a",
                              it["mean_error_percent"].is_number() ? fmt::format("{:+.2f} %", it["mean_error_percent"].get<double>()) : "n/a",
                              it["accepted"].get<bool>() ? ", accepted" : "");
         s += fmt::format("refinement: {} (best: iteration {})\n", r["outcome"].get<std::string>(), r["best_iteration"].get<int>());

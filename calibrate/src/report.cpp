@@ -2,6 +2,8 @@
 // directory, then embedded as data URIs so the page is one file that reads offline.
 #include "calibrate/report.hpp"
 
+#include "calibrate/config.hpp"
+
 #include "calibrate/store.hpp"
 #include "doe/csv.hpp"
 #include "surrogate/json.hpp"
@@ -142,7 +144,13 @@ std::string screening_section(const json& st, const std::string& response, Plott
     return s;
 }
 
-std::string steepest_section(const json& st, const std::string& response, double target, Plotter& plot) {
+/// " N" after a figure of the response: its unit as the target labels it, else as its name ends.
+std::string unit_suffix(const std::string& unit, const std::string& response) {
+    const std::string u = unit.empty() ? unit_of_name(response) : unit;
+    return u.empty() ? "" : " " + esc(u);
+}
+
+std::string steepest_section(const json& st, const std::string& response, const std::string& unit, double target, Plotter& plot) {
     std::string s = "<h2>2. Steepest " + esc(st["direction"].get<std::string>()) + "</h2>\n";
     const auto factors = st["factors"].get<std::vector<std::string>>();
     s += runs_table(st["runs"], factors, response);
@@ -155,8 +163,9 @@ std::string steepest_section(const json& st, const std::string& response, double
                                                   response, target)),
                 "Response along the steepest path, with the target");
     if (st.contains("bracket"))
-        s += fmt::format("<p>Steps {} and {} bracket the target ({} .. {}).</p>\n", st["bracket"]["lower_step"].get<int>(),
-                         st["bracket"]["upper_step"].get<int>(), num(st["bracket"]["lower_response"]), num(st["bracket"]["upper_response"]));
+        s += fmt::format("<p>Steps {} and {} bracket the target ({} .. {}{}).</p>\n", st["bracket"]["lower_step"].get<int>(),
+                         st["bracket"]["upper_step"].get<int>(), num(st["bracket"]["lower_response"]), num(st["bracket"]["upper_response"]),
+                         unit_suffix(unit, response));
     return s;
 }
 
@@ -288,12 +297,16 @@ std::string verification_section(const json& v, const fs::path& run_dir, Plotter
         plots += fmt::format("{}'curve{}.dat' with lines lw 2 title 'replicate {}'", plots.empty() ? "" : ", ", n, r["replicate"].get<int>());
     }
     s += table({"replicate", "packing seed", v["response"].get<std::string>()}, rows);
-    if (v.contains("mean"))
-        s += fmt::format("<p>Target {} {}; errors {} %; mean {} (error {:+.2f} %), CV {:.2f} %, 95 % CI of the mean [{}, {}]: <b>{}</b> ({}).</p>\n",
-                         num(v["target"]), esc(v["unit"].get<std::string>()),
-                         fmt::join(v["errors_percent"].get<std::vector<double>>(), ", "), num(v["mean"]),
-                         v["mean_error_percent"].get<double>(), v["cv_percent"].get<double>(), num(v["ci95"][0]), num(v["ci95"][1]),
+    if (v.contains("mean")) {
+        // Each replicate's error against the target, signed ((value - target) / target), to 2 decimals.
+        std::vector<std::string> errors;
+        for (const auto& e : v["errors_percent"]) errors.push_back(fmt::format("{:+.2f}", e.get<double>()));
+        const std::string u = unit_suffix(v.value("unit", ""), v["response"].get<std::string>());
+        s += fmt::format("<p>Target {}{}; errors {} %; mean {}{} (error {:+.2f} %), CV {:.2f} %, 95 % CI of the mean [{}, {}]{}: <b>{}</b> ({}).</p>\n",
+                         num(v["target"]), u, fmt::join(errors, ", "), num(v["mean"]), u,
+                         v["mean_error_percent"].get<double>(), v["cv_percent"].get<double>(), num(v["ci95"][0]), num(v["ci95"][1]), u,
                          v["accepted"].get<bool>() ? "accepted" : "not accepted", esc(v["acceptance"].get<std::string>()));
+    }
     if (!plots.empty())
         s += figure(plot.plot("verification", fmt::format("set title 'Verification runs'\nset xlabel 'displacement (mm)'\nset ylabel 'force (N)'\n"
                                                           "plot {}, {} dt 2 lw 2 lc rgb 'red' title 'measured peak'", plots, v["target"].get<double>())),
@@ -363,7 +376,7 @@ ReportSummary write_report(const fs::path& run_dir) {
     }
     const json& st = j.value("stages", json::object());
     if (st.contains("screening")) body += screening_section(st["screening"], response, plot);
-    if (st.contains("steepest")) body += steepest_section(st["steepest"], response, target, plot);
+    if (st.contains("steepest")) body += steepest_section(st["steepest"], response, j["targets"][0].value("unit", ""), target, plot);
     if (st.contains("response_surface")) body += surface_section(st["response_surface"], st.value("solve", json()), response, target, plot);
     if (st.contains("solve")) body += solve_section(st["solve"], j.value("identifiability", json::object()));
     if (j.contains("verification")) body += verification_section(j["verification"], run_dir, plot);

@@ -166,6 +166,25 @@ void RunStore::save(const Evaluation& e, const EvaluationResult& r) const {
     }
 }
 
+fs::path RunStore::set_aside(const std::string& key) const {
+    const fs::path final_dir = evaluation_dir(key);
+    if (!fs::exists(final_dir)) return {};
+    const fs::path aside = dir_ / "evaluations" / fmt::format(".tmp-retry-{}-{}", key, ::getpid());
+    std::error_code ec;
+    fs::remove_all(aside, ec);
+    fs::rename(final_dir, aside, ec);
+    if (ec) throw InputError(fmt::format("cannot move {} aside to run it again: {}", final_dir.string(), ec.message()));
+    return aside;
+}
+
+void RunStore::restore(const std::string& key, const fs::path& aside) const {
+    std::error_code ec;
+    if (aside.empty() || !fs::exists(aside, ec)) return;
+    const fs::path final_dir = evaluation_dir(key);
+    if (!fs::exists(final_dir, ec)) fs::rename(aside, final_dir, ec);
+    fs::remove_all(aside, ec);  // a new record took its place (or the rename failed: it is run again next time)
+}
+
 void RunStore::write(const std::string& relative_path, const std::string& content) const {
     const fs::path path = dir_ / relative_path;
     std::error_code ec;

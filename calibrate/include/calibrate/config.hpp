@@ -169,6 +169,10 @@ struct Config {
     std::size_t factor_index(const std::string& name) const;  ///< throws doe::InputError
 };
 
+/// The unit a name ends in by the project's convention (peak_force_N -> "N", initial_slope_N_per_mm
+/// -> "N/mm", bonds.radius_mm -> "mm"); "" where the name states none.
+std::string unit_of_name(const std::string& name);
+
 /// The curve responses a target may name.
 const std::vector<std::string>& known_responses();
 

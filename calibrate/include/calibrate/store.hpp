@@ -44,6 +44,11 @@ public:
     /// Writes the evaluation atomically (tmp dir, fsync, rename). Throws doe::InputError naming the
     /// path and the system's reason (e.g. "No space left on device").
     void save(const Evaluation& evaluation, const EvaluationResult& result) const;
+    /// Moves the record stored under `key` out of the way (one rename, to a `.tmp-` name a later
+    /// store drops), so that the evaluation is run again; returns where it went (empty if none).
+    std::filesystem::path set_aside(const std::string& key) const;
+    /// Puts a set-aside record back where no new one was stored under `key` since; else drops it.
+    void restore(const std::string& key, const std::filesystem::path& aside) const;
     /// Writes a file of the run directory atomically.
     void write(const std::string& relative_path, const std::string& content) const;
 
