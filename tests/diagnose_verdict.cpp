@@ -591,6 +591,19 @@ static Inputs stand_in(const BundleParams& truth, double speed, const std::strin
     return in;
 }
 
+// One compliance fitted by similarity on the stand-in, quickly: two starts, no re-centring, no
+// refit in full, the interval from the curvature.
+static Options compliance_by_similarity() {
+    Options o;
+    o.starts = 2;
+    o.max_evaluations = 600;
+    o.candidates = {"machine_compliance"};
+    o.recentre_rounds = 0;
+    o.refit_in_full = false;
+    o.profile_interval = false;
+    return o;
+}
+
 // The rule that a winner's full simulation must fit better than the simulation as given
 // (docs/DIAGNOSE.md, Verdict rules). Found on the benchmark's seed 32, case 5 (a compliance of
 // 0.0181 mm/N at 38 Hz): a fit by similarity slid to displacement scale 0.6, ΔBIC −95, and its full
@@ -603,13 +616,7 @@ static Inputs stand_in(const BundleParams& truth, double speed, const std::strin
 TEST_CASE("a winner whose full simulation fits worse than the simulation as given is not named") {
     BundleParams truth;
     truth.compliance_mm_per_N = 0.025;
-    Options o;
-    o.starts = 2;
-    o.max_evaluations = 600;
-    o.candidates = {"machine_compliance"};
-    o.recentre_rounds = 0;
-    o.refit_in_full = false;
-    o.profile_interval = false;  // its runs at the profiled scales would see the failure too
+    const Options o = compliance_by_similarity();  // no profile: its runs at the profiled scales would see the failure too
     Inputs honest = stand_in(truth, 240);
     const Diagnosis named = diagnose::diagnose(o, honest);
     REQUIRE(named.verdict == "machine_compliance");  // the control: the same fits, a simulator that holds its similarity
@@ -982,13 +989,7 @@ TEST_CASE("benchmark cases side by side: the same report with one case at a time
 TEST_CASE("a compliance beyond rice straw's range is recovered within the user's range") {
     BundleParams truth;
     truth.compliance_mm_per_N = 0.08;
-    Options o;
-    o.starts = 2;
-    o.max_evaluations = 600;
-    o.candidates = {"machine_compliance"};
-    o.recentre_rounds = 0;
-    o.refit_in_full = false;
-    o.profile_interval = false;
+    Options o = compliance_by_similarity();
     o.rerun = false;
     const Inputs in = stand_in(truth, 240);
     const Diagnosis capped = diagnose::diagnose(o, in);

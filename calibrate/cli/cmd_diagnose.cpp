@@ -2,6 +2,7 @@
 // calibrate bench diagnose [--per-candidate N] [--null N] [--out-of-library N] [--seed S]
 // Parses arguments and calls the diagnose library (diagnose/diagnose.hpp, diagnose/bundle.hpp).
 #include "commands.hpp"
+#include "parameter_set.hpp"
 
 #include "calibrate/config.hpp"
 #include "doe/csv.hpp"
@@ -13,7 +14,6 @@
 #include <dem/simulation.hpp>
 #include <dem/version.hpp>
 #include <fmt/format.h>
-#include <toml++/toml.h>
 
 #include <algorithm>
 #include <cmath>
@@ -23,7 +23,6 @@
 #include <memory>
 #include <optional>
 #include <regex>
-#include <sstream>
 #include <thread>
 
 namespace {
@@ -46,24 +45,6 @@ struct Args {
     bool no_tentative_correction = false;
 };
 
-void flatten(const toml::table& t, const std::string& prefix, std::map<std::string, std::string>& out, const std::string& file) {
-    for (const auto& [k, v] : t) {
-        const std::string key = prefix.empty() ? std::string(k.str()) : prefix + "." + std::string(k.str());
-        if (const auto* sub = v.as_table()) {
-            flatten(*sub, key, out, file);
-        } else {
-            std::ostringstream s;
-            if (const auto* st = v.as_string()) s << '"' << st->get() << '"';
-            else if (const auto* d = v.as_floating_point()) s << fmt::format("{}", d->get());
-            else if (const auto* i = v.as_integer()) s << i->get();
-            else if (const auto* bo = v.as_boolean()) s << (bo->get() ? "true" : "false");
-            else if (const auto* arr = v.as_array()) s << *arr;  // a fixed key's vector (walls.blade.center_mm), as the run wrote it
-            else throw diagnose::RecordingError(fmt::format("{}: parameter '{}': dates are not parameters", file, key));
-            out[key] = s.str();
-        }
-    }
-}
-
 /// The parameter set, checked against the config: every key a factor or fixed key, values in range.
 std::map<std::string, std::string> load_params(const std::string& path, const calibrate::Config& cfg) {
     std::ifstream f(path);
@@ -75,14 +56,8 @@ std::map<std::string, std::string> load_params(const std::string& path, const ca
     if (std::regex_match(first, m, hdr) && m[1] != cfg.name)
         throw diagnose::RecordingError(fmt::format("{}:1: a parameter set for '{}', the config is '{}' ({}): a parameter set from another material?",
                                                    path, std::string(m[1]), cfg.name, cfg.path.string()));
-    toml::table t;
-    try {
-        t = toml::parse_file(path);
-    } catch (const toml::parse_error& e) {
-        throw diagnose::RecordingError(fmt::format("{}:{}: {}", path, e.source().begin.line, e.description()));
-    }
     std::map<std::string, std::string> kv;
-    flatten(t, "", kv, path);
+    for (const auto& p : read_parameter_set(path)) kv[p.key] = p.value;
     for (const auto& [k, v] : kv) {
         const calibrate::FactorSpec* fs = nullptr;
         for (const auto& fc : cfg.factors)

@@ -2,62 +2,18 @@
 //                   [--check-quasi-static] [--vtk]
 // Runs one DEM scenario (dem_core) and writes DIR/curve.csv, DIR/summary.json, DIR/breaks.csv.
 #include "commands.hpp"
+#include "parameter_set.hpp"
 
 #include <dem/simulation.hpp>
 
 #include <fmt/format.h>
-#include <toml++/toml.h>
 #include <unistd.h>
 
 #include <cstdio>
 #include <memory>
-#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <vector>
-
-namespace {
-
-// One entry of a parameter set: the dotted scenario key, its value as an override's TOML text, and
-// its line in the file (for messages).
-struct Param {
-  std::string key, value;
-  long line = 0;
-};
-
-// `calibrate run` writes dotted keys (bonds.radius_mm = 0.55), which TOML reads as nested tables:
-// flatten them back to the dotted keys the scenario overrides take.
-void flatten(const toml::table& t, const std::string& prefix, std::vector<Param>& out, const std::string& file) {
-  for (const auto& [k, v] : t) {
-    const std::string key = prefix.empty() ? std::string(k.str()) : prefix + "." + std::string(k.str());
-    if (const auto* sub = v.as_table()) {
-      flatten(*sub, key, out, file);
-      continue;
-    }
-    std::ostringstream s;
-    if (const auto* st = v.as_string()) s << toml::value<std::string>(st->get());  // quoted and escaped
-    else if (const auto* d = v.as_floating_point()) s << fmt::format("{}", d->get());
-    else if (const auto* i = v.as_integer()) s << i->get();
-    else if (const auto* b = v.as_boolean()) s << (b->get() ? "true" : "false");
-    else if (const auto* a = v.as_array()) s << *a;  // a vector key (walls.blade.center_mm)
-    else throw dem::InputError(fmt::format("{}:{}: parameter '{}': a date is not a scenario value", file, v.source().begin.line, key));
-    out.push_back({key, s.str(), static_cast<long>(v.source().begin.line)});
-  }
-}
-
-std::vector<Param> load_params(const std::string& path) {
-  toml::table t;
-  try {
-    t = toml::parse_file(path);
-  } catch (const toml::parse_error& e) {
-    throw dem::InputError(fmt::format("{}:{}: TOML syntax error: {}", path, e.source().begin.line, e.description()));
-  }
-  std::vector<Param> out;
-  flatten(t, "", out, path);
-  return out;
-}
-
-}  // namespace
 
 void register_simulate(CLI::App& app) {
   struct Opts {
@@ -80,7 +36,7 @@ void register_simulate(CLI::App& app) {
   sub->callback([o]() {
     std::vector<std::string> sets;
     if (!o->params.empty()) {
-      const std::vector<Param> ps = load_params(o->params);
+      const std::vector<ParameterEntry> ps = read_parameter_set(o->params);
       for (const auto& p : ps) sets.push_back(p.key + "=" + p.value);
       // the scenario reader names the scenario and "(--set)" for a bad override; a parameter set's
       // key must be named by its own file and line, so find the one that fails (only when one does)
