@@ -68,6 +68,17 @@ TEST_CASE("config: bad input names the file, the line and the key") {
     CHECK(config_error("[calibration\n").find("cfg.toml:1:") == 0);  // a TOML syntax error keeps its line
 }
 
+TEST_CASE("config: a misspelt top-level table is named at its line, before a required table is called missing") {
+    // tests/data/calibrate_model.toml's [[target]] is on line 19.
+    const std::string e = config_error(model_config({{"[[target]]", "[[targett]]"}}));
+    CHECK(e.find("cfg.toml:19: unknown table [[targett]] (known: calibration, ") == 0);
+    CHECK(config_error(model_config({{"[screening]", "[screen]"}})).find("unknown table [screen]") != std::string::npos);
+    CHECK(config_error("verbose = true\n" + model_config()).find("cfg.toml:1: unknown key 'verbose'") == 0);
+    // A DEM scenario given where a config belongs is named as one.
+    CHECK(config_error("[simulation]\nspeed_scale = 1\n[stop]\ntravel_mm = 1\n")
+              .find("cfg.toml: this is a DEM scenario (it has [simulation]), not a calibration config") == 0);
+}
+
 TEST_CASE("config: a unit that contradicts the response or the key's unit suffix is refused, not converted") {
     // Line numbers refer to tests/data/calibrate_model.toml: the target's unit is line 22, bond_radius's 58.
     CHECK(config_error(model_config({{"unit = \"N\"", "unit = \"kN\""}})) ==
@@ -170,8 +181,12 @@ TEST_CASE("pipeline: a scenario key the DEM scenario lacks is refused before any
     CHECK(e.find(cfg + ":55: key 'factor[5].key': factor 'bond_radius': ") == 0);
     CHECK(e.find("unknown key 'bonds.radius_m'") != std::string::npos);
     e = refusal("\"particles.length_mm\" = 16", "\"particles.lenght_mm\" = 16");
-    CHECK(e.find(cfg + ": [fixed]: ") == 0);
+    // The [fixed] entry the scenario refuses is named at its line (quick.toml's line 61).
+    CHECK(e.find(cfg + ":61: key 'fixed.particles.lenght_mm': ") == 0);
     CHECK(e.find("unknown key 'particles.lenght_mm'") != std::string::npos);
+    e = refusal("\"output.vtk_every_steps\" = 0", "\"output.vtk_every_steps\" = \"none\"");
+    CHECK(e.find(cfg + ":64: key 'fixed.output.vtk_every_steps': ") == 0);
+    CHECK(e.find("expected an integer") != std::string::npos);
     e = refusal("seed_key = \"particles.seed\"", "seed_key = \"particles.sead\"");
     CHECK(e.find(cfg + ": key 'noise.seed_key': ") == 0);
     CHECK(e.find("unknown key 'particles.sead'") != std::string::npos);

@@ -126,11 +126,38 @@ std::string toml_text(const toml::node& n) {
 }
 
 /// [fixed] bonds.radius_mm = 0.5 is a nested table in TOML; the scenario wants "bonds.radius_mm=0.5".
-void flatten(const toml::table& t, const std::string& prefix, std::map<std::string, std::string>& out) {
+/// Each key's line is kept, so that a key the scenario refuses is named where it stands.
+void flatten(const toml::table& t, const std::string& prefix, const std::string& file, Config& c) {
     for (const auto& [k, v] : t) {
         const std::string key = prefix.empty() ? std::string(k.str()) : prefix + "." + std::string(k.str());
-        if (const toml::table* inner = v.as_table()) flatten(*inner, key, out);
-        else out[key] = toml_text(v);
+        if (const toml::table* inner = v.as_table()) {
+            flatten(*inner, key, file, c);
+        } else {
+            c.fixed[key] = toml_text(v);
+            c.fixed_where[key] = fmt::format("{}:{}", file, v.source().begin.line);
+        }
+    }
+}
+
+/// The top-level tables a config may have. A misspelt one ([[targett]]) is named first, before
+/// the checks for required tables would report the table it was meant to be as missing.
+void reject_unknown_tables(const toml::table& root, const std::string& file) {
+    static const std::vector<std::string> known{"calibration", "evaluator", "target",   "factor",     "fixed",
+                                                "screening",   "steepest",  "response_surface", "solve",
+                                                "verification", "refinement", "noise",  "faults",     "diagnose",
+                                                "execution"};
+    if (!root.contains("calibration") && (root.contains("simulation") || root.contains("particles")))
+        throw InputError(fmt::format("{}: this is a DEM scenario (it has [{}]), not a calibration config: a config names its "
+                                     "scenario in [calibration] scenario = \"{}\" (calibrate simulate runs a scenario)",
+                                     file, root.contains("simulation") ? "simulation" : "particles",
+                                     std::filesystem::path(file).filename().string()));
+    for (const auto& [k, v] : root) {
+        const std::string key(k.str());
+        if (std::find(known.begin(), known.end(), key) != known.end()) continue;
+        const std::string what = v.is_table()              ? fmt::format("table [{}]", key)
+                                 : v.is_array_of_tables() ? fmt::format("table [[{}]]", key)
+                                                          : fmt::format("key '{}'", key);
+        throw InputError(fmt::format("{}:{}: unknown {} (known: {})", file, v.source().begin.line, what, fmt::join(known, ", ")));
     }
 }
 
@@ -419,6 +446,7 @@ Config parse_config(const std::string& toml_text_in, const std::filesystem::path
     } catch (const toml::parse_error& e) {
         throw InputError(fmt::format("{}:{}: {}", file, e.source().begin.line, e.description()));
     }
+    reject_unknown_tables(root, file);
     Config c;
     c.path = source;
     Reader top(root, "", file);
@@ -458,7 +486,7 @@ Config parse_config(const std::string& toml_text_in, const std::filesystem::path
         if (std::none_of(c.factors.begin(), c.factors.end(), [&](const FactorSpec& f) { return f.name == name; }))
             throw InputError(fmt::format("{}: key 'evaluator.exponents.{}': not a factor", file, name));
     }
-    if (const toml::table* fixed = top.table("fixed")) flatten(*fixed, "", c.fixed);
+    if (const toml::table* fixed = top.table("fixed")) flatten(*fixed, "", file, c);
     read_stages(top, c);
     if (c.response_surface.design == "box_behnken" && c.screening.keep == 1)
         top.fail("screening", "keep = 1 leaves no response surface (Box–Behnken needs 3 to 7 factors)");

@@ -1000,7 +1000,19 @@ void check_scenario_keys(const Config& c) {
         return std::nullopt;
     };
     const std::string file = c.path.string();
-    if (const auto e = refusal("")) throw InputError(fmt::format("{}: [fixed]: {}", file, *e));
+    if (const auto e = refusal("")) {
+        // Name the [fixed] entry the scenario refuses, at its line: the first that is refused alone.
+        for (const auto& [key, value] : c.fixed) {
+            try {
+                (void)dem::load_scenario(c.scenario, {key + "=" + value});
+            } catch (const std::exception& alone) {
+                const auto at = c.fixed_where.find(key);
+                throw InputError(fmt::format("{}: key 'fixed.{}': {}", at != c.fixed_where.end() ? at->second : file, key,
+                                             alone.what()));
+            }
+        }
+        throw InputError(fmt::format("{}: [fixed]: {}", file, *e));
+    }
     for (std::size_t i = 0; i < c.factors.size(); ++i) {
         const FactorSpec& f = c.factors[i];
         if (const auto e = refusal(f.key + "=" + exact_text(f.low)))

@@ -152,6 +152,7 @@ struct Config {
     std::vector<Target> targets;
     std::vector<FactorSpec> factors;
     std::map<std::string, std::string> fixed;   ///< scenario key -> TOML value text, every evaluation
+    std::map<std::string, std::string> fixed_where;  ///< scenario key -> "FILE:LINE" of its [fixed] entry
     EvaluatorSpec evaluator;
     ScreeningSpec screening;
     SteepestSpec steepest;
