@@ -51,6 +51,13 @@ TEST_CASE("config: the stand-in config reads with its factors, target and stages
     CHECK(c.factors.at(2).scale == doe::Scale::log);
     CHECK(c.screening.keep == 3);
     CHECK(c.fixed.at("bonds.formation_time_s") == "0");  // [fixed] nested keys flattened to dotted overrides
+    CHECK(c.fixed_where.at("bonds.formation_time_s") == "cfg.toml:63");
+    // Floats keep the text the user wrote (toml++ itself writes 0.050000000000000003) and stay floats.
+    const auto f = parse_config(model_config({{"[fixed]\n", "[fixed]\n\"a.jitter\" = 0.05\n\"a.length_mm\" = 16.0\n\"a.v\" = [0.1, 2.0, 3]\n"}}),
+                                "cfg.toml");
+    CHECK(f.fixed.at("a.jitter") == "0.05");
+    CHECK(f.fixed.at("a.length_mm") == "16.0");
+    CHECK(f.fixed.at("a.v") == "[ 0.1, 2.0, 3 ]");
 }
 
 TEST_CASE("config: bad input names the file, the line and the key") {

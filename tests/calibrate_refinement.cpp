@@ -8,6 +8,7 @@
 #include "calibrate/pipeline.hpp"
 
 #include "calibrate_support.hpp"
+#include "calibrate/report.hpp"
 
 #include <doctest/doctest.h>
 
@@ -69,6 +70,11 @@ TEST_CASE("refinement: a biased response surface is corrected on the simulation 
     const double radius = its.back()["parameters"]["bond_radius"].get<double>();
     CHECK(j["parameters"]["bond_radius"]["value"].get<double>() == radius);
     CHECK(s.report().find("refinement: accepted after") != std::string::npos);
+    // The report's refinement table labels the mean and its interval with the target's unit.
+    (void)calibrate::write_report(dir / "run");
+    const std::string html = slurp(dir / "run" / "report" / "index.html");
+    CHECK(html.find("<th>mean of peak_force_N (N)</th>") != std::string::npos);
+    CHECK(html.find("<th>95 % CI (N)</th>") != std::string::npos);
     // Resumable like every stage: a rerun computes nothing and ends identically.
     const auto again = run_model(dir / "run", biased("[refinement]\nmax_iterations = 4"));
     CHECK(again.json["evaluations"]["computed"] == 0);

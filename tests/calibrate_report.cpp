@@ -60,3 +60,47 @@ TEST_CASE("report: verification errors are signed to 2 decimals, and the bracket
     CHECK(html.substr(at, html.find("</p>", at) - at).find(" N).") != std::string::npos);
     CHECK(html.find(" N (error ") != std::string::npos);  // the mean
 }
+
+TEST_CASE("report: the ANOVA tags p-values as Design-Expert does, and screening centre rows give their values") {
+    const fs::path dir = scratch("report-anova");
+    const fs::path cfg = write_config(dir, model_config());
+    auto o = cli("run " + cfg.string() + " --out " + (dir / "run").string() + " --quiet");
+    REQUIRE_MESSAGE(o.exit_code == 0, o.err);
+    const std::string html = slurp(dir / "run" / "report" / "index.html");
+    const auto j = nlohmann::json::parse(slurp(dir / "run" / "summary.json"));
+    const auto& fit = j["stages"]["response_surface"]["fits"]["peak_force_N"];
+    // The row's last cell is the tag; the expected tag is computed here from summary.json's p at
+    // Design-Expert's 0.05 level, independently of the report's code.
+    const auto anova = html.find("ANOVA for the quadratic model");
+    REQUIRE(anova != std::string::npos);
+    const auto row_tag = [&](const std::string& source) -> std::string {
+        const auto at = html.find("<tr><td>" + source + "</td>", anova);
+        REQUIRE_MESSAGE(at != std::string::npos, source);
+        const std::string row = html.substr(at, html.find("</tr>", at) - at);
+        const auto last = row.rfind("<td>");
+        return row.substr(last + 4, row.size() - last - 9);
+    };
+    const auto expected = [](const nlohmann::json& p) -> std::string { return p.get<double>() < 0.05 ? "significant" : "not significant"; };
+    CHECK(row_tag("Model") == expected(fit["anova"]["model"]["p"]));
+    REQUIRE(fit["anova"]["lack_of_fit"].is_object());
+    CHECK(row_tag("Lack of Fit") == expected(fit["anova"]["lack_of_fit"]["p"]));
+    CHECK(row_tag("Residual").empty());
+    CHECK(row_tag("Cor Total").empty());
+    int significant = 0, not_significant = 0;
+    for (const auto& t : fit["terms"])
+        if (t["term"] != "Intercept") {
+            CHECK(row_tag(t["term"].get<std::string>()) == expected(t["p"]));
+            (t["p"].get<double>() < 0.05 ? significant : not_significant)++;
+        }
+    CHECK(significant > 0);  // both tags occur, so a constant tag would fail
+    CHECK(not_significant > 0);
+    // The screening's centre runs give coded 0 and the natural centre: the arithmetic mean of a
+    // linear factor's levels, the geometric mean of a log one's (tests/data/calibrate_model.toml).
+    const auto& runs = j["stages"]["screening"]["runs"];
+    const auto& centre = runs.back();
+    REQUIRE(centre["center"] == true);
+    CHECK(centre["natural"]["bond_radius"].get<double>() == doctest::Approx(0.525).epsilon(1e-12));
+    CHECK(centre["natural"]["normal_critical_stress"].get<double>() == doctest::Approx(std::sqrt(1.5e11 * 1.5e13)).epsilon(1e-12));
+    CHECK(centre["coded"]["bond_radius"].get<double>() == 0.0);
+    CHECK(html.find(">centre<") == std::string::npos);
+}

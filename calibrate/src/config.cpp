@@ -119,7 +119,20 @@ Reader sub(Reader& parent, const toml::table& t, const std::string& key) {
     return Reader(t, parent.qualified(key), parent.file());
 }
 
+/// A value as TOML text. A float is written in its shortest form that reads back to the same
+/// double (0.05, where toml++ writes 0.050000000000000003), kept a float (16.0, not 16), so
+/// parameters.toml and the report show what the user wrote.
 std::string toml_text(const toml::node& n) {
+    if (const auto* f = n.as_floating_point()) {
+        std::string s = fmt::format("{}", f->get());
+        if (s.find_first_of(".eEn") == std::string::npos) s += ".0";  // n: nan and inf
+        return s;
+    }
+    if (const auto* a = n.as_array()) {
+        std::vector<std::string> items;
+        for (const auto& item : *a) items.push_back(toml_text(item));
+        return fmt::format("[ {} ]", fmt::join(items, ", "));
+    }
     std::ostringstream s;
     n.visit([&](auto&& v) { s << v; });
     return s.str();

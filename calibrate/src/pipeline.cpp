@@ -412,9 +412,12 @@ void Runner::screening() {
         for (int r = 0; r < config_.screening.center_replicates; ++r)
             batch.push_back(make_evaluation("screening", static_cast<int>(n_two_level), r, values));
         const auto results = evaluate("screening", batch);
+        // The centre's coded 0 and its natural values (the geometric mean of a log factor's levels).
+        std::map<std::string, double> zeros;
+        for (const auto& name : names) zeros[name] = 0.0;
         for (std::size_t r = 0; r < results.size(); ++r) {
             runs.push_back({{"point", n_two_level + 1}, {"replicate", r + 1}, {"seed", batch[r].seed}, {"key", batch[r].key},
-                            {"coded", json(std::map<std::string, double>())}, {"center", true}, {"ok", results[r].ok},
+                            {"coded", json(zeros)}, {"natural", json(values)}, {"center", true}, {"ok", results[r].ok},
                             {"error", results[r].ok ? json() : json(results[r].error)},
                             {"responses", results[r].ok ? json(results[r].responses) : json()}});
             if (results[r].ok) center.push_back(results[r].responses.at(primary_.response));

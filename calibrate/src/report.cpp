@@ -171,20 +171,25 @@ std::string steepest_section(const json& st, const std::string& response, const 
 
 std::string anova_table(const json& fj) {
     std::vector<std::vector<std::string>> rows;
-    auto line = [&](const std::string& name, const json& r) {
+    // Design-Expert's tag beside the Model's, each term's and the Lack of Fit's p-value.
+    const auto tag = [](const json& p) { return p.is_number() ? surrogate::significance_tag(p.get<double>()) : std::string(); };
+    auto line = [&](const std::string& name, const json& r, bool tagged) {
         if (r.is_null()) return;
-        rows.push_back({name, num(r["sum_of_squares"]), std::to_string(r["df"].get<int>()), num(r["mean_square"]), num(r["F"]), p_value(r["p"])});
+        rows.push_back({name, num(r["sum_of_squares"]), std::to_string(r["df"].get<int>()), num(r["mean_square"]), num(r["F"]), p_value(r["p"]),
+                        tagged ? tag(r["p"]) : ""});
     };
-    line("Model", fj["anova"]["model"]);
+    line("Model", fj["anova"]["model"], true);
     for (const auto& t : fj["terms"])
-        if (t["term"] != "Intercept")
-            rows.push_back({esc(t["term"].get<std::string>()), num(t["sum_of_squares"]), std::to_string(t["df"].get<int>()),
-                            num(t["sum_of_squares"]), num(t["F"]), p_value(t["p"])});
-    line("Residual", fj["anova"]["residual"]);
-    line("Lack of Fit", fj["anova"]["lack_of_fit"]);
-    line("Pure Error", fj["anova"]["pure_error"]);
-    line("Cor Total", fj["anova"]["total"]);
-    std::string s = table({"Source", "Sum of Squares", "df", "Mean Square", "F-value", "p-value"}, rows);
+        if (t["term"] != "Intercept") {
+            const int df = t["df"].get<int>();
+            rows.push_back({esc(t["term"].get<std::string>()), num(t["sum_of_squares"]), std::to_string(df),
+                            num(json(t["sum_of_squares"].get<double>() / df)), num(t["F"]), p_value(t["p"]), tag(t["p"])});
+        }
+    line("Residual", fj["anova"]["residual"], false);
+    line("Lack of Fit", fj["anova"]["lack_of_fit"], true);
+    line("Pure Error", fj["anova"]["pure_error"], false);
+    line("Cor Total", fj["anova"]["total"], false);
+    std::string s = table({"Source", "Sum of Squares", "df", "Mean Square", "F-value", "p-value", ""}, rows);
     const auto& f = fj["fit"];
     s += table({"Std. Dev.", "Mean", "C.V. %", "R²", "Adjusted R²", "Predicted R²", "Adeq Precision"},
                {{num(f["std_dev"]), num(f["mean"]), num(f["cv_percent"]), num(f["r2"]), num(f["adj_r2"]), num(f["pred_r2"]), num(f["adeq_precision"])}});
@@ -314,7 +319,7 @@ std::string verification_section(const json& v, const fs::path& run_dir, Plotter
     return s;
 }
 
-std::string refinement_section(const json& r) {
+std::string refinement_section(const json& r, const std::string& response, const std::string& unit) {
     std::string s = "<h2>5a. Refinement on the simulation</h2>\n<p>The first verification missed the acceptance band: "
                     "Newton/secant steps along the response surface's gradient, each verified with independent packings.</p>\n";
     std::vector<std::vector<std::string>> rows;
@@ -327,7 +332,11 @@ std::string refinement_section(const json& r) {
                         it["ci95"].is_array() ? "[" + num(it["ci95"][0]) + ", " + num(it["ci95"][1]) + "]" : "n/a",
                         it["accepted"].get<bool>() ? "yes" : "no"});
     }
-    s += table({"iteration", "step (coded)", "slope", "parameters", "mean", "error %", "95 % CI", "accepted"}, rows);
+    // The mean and its interval in the response's unit, labelled in the header ("mean (N)").
+    const std::string u = unit_suffix(unit, response);
+    const std::string in_unit = u.empty() ? "" : " (" + u.substr(1) + ")";
+    s += table({"iteration", "step (coded)", "slope", "parameters", "mean of " + esc(response) + in_unit, "error %", "95 % CI" + in_unit, "accepted"},
+               rows);
     s += "<p><b>" + esc(r["outcome"].get<std::string>()) + "</b>; reported parameters: iteration " + std::to_string(r["best_iteration"].get<int>()) + ".</p>\n";
     return s;
 }
@@ -380,7 +389,7 @@ ReportSummary write_report(const fs::path& run_dir) {
     if (st.contains("response_surface")) body += surface_section(st["response_surface"], st.value("solve", json()), response, target, plot);
     if (st.contains("solve")) body += solve_section(st["solve"], j.value("identifiability", json::object()));
     if (j.contains("verification")) body += verification_section(j["verification"], run_dir, plot);
-    if (j.contains("refinement")) body += refinement_section(j["refinement"]);
+    if (j.contains("refinement")) body += refinement_section(j["refinement"], response, j["targets"][0].value("unit", ""));
     if (j.contains("parameters")) {
         std::vector<std::vector<std::string>> rows;
         for (const auto& [name, p] : j["parameters"].items())

@@ -53,11 +53,6 @@ std::string equation(const std::string& response, const Eigen::VectorXd& coeffic
     return out;
 }
 
-std::string significance_tag(double p) {
-    if (std::isnan(p)) return "";
-    return p < significance_level ? "significant" : "not significant";
-}
-
 std::string anova_line(const AnovaRow& row, bool tagged) {
     return fmt::format("{:<16}{:>14}{:>5}{:>14}{:>11}{:>11}  {}\n", row.source, detail::format_number(row.sum_of_squares),
                        row.df, detail::format_number(row.mean_square), detail::format_number(row.F, 4),
@@ -101,6 +96,11 @@ std::string coefficient_table(const Fit& f) {
 }
 
 }  // namespace
+
+std::string significance_tag(double p) {
+    if (std::isnan(p)) return "";
+    return p < significance_level ? "significant" : "not significant";
+}
 
 // With x_i = a_i s_i + d_i, a_i = 1 / h_i and d_i = -c_i / h_i (s = natural value or its log10,
 // c and h the centre and half range of s), a term b prod x_i^p_i expands binomially into

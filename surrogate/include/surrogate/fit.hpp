@@ -65,6 +65,10 @@ struct AnovaRow {
     double p = std::numeric_limits<double>::quiet_NaN();
 };
 
+/// Design-Expert's tag beside an ANOVA p-value: "significant" below 0.05, "not significant" at or
+/// above it, and "" where there is no p (NaN). For example significance_tag(0.0004) == "significant".
+std::string significance_tag(double p);
+
 struct TermEstimate {
     std::string name;
     double coefficient = 0.0;        ///< coded units
