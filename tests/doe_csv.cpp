@@ -103,6 +103,13 @@ TEST_CASE("read_levels_csv reads Tables 6 and 10 (centres checked)") {
     REQUIRE(log.size() == 2u);
     CHECK(log.factors[0].scale == doe::Scale::log);
     CHECK(std::abs(log.factors[0].to_coded(1.5e12)) <= 1e-12);  // geometric mean is coded 0
+    // The centre is the geometric mean to the bit where sqrt(low * high) is exact (1e6..4e6: 2e6),
+    // and coded 0 gives that same centre; 10^((lg low + lg high)/2) gave 2000000.0000000002.
+    const doe::Factor held{"X", "k", "Pa", 1e6, 4e6, doe::Scale::log};
+    CHECK(held.center() == 2e6);
+    CHECK(held.to_natural(0.0) == 2e6);
+    CHECK(held.to_natural(1.0) == doctest::Approx(4e6).epsilon(1e-14));
+    CHECK(doe::Factor{"Y", "k", "mm", 0.35, 0.7, doe::Scale::linear}.center() == doctest::Approx(0.525).epsilon(1e-15));
     CHECK(log.factors[1].scale == doe::Scale::linear);          // explicit "linear", empty centre
 }
 

@@ -21,13 +21,20 @@ void Factor::validate() const {
 static double scaled(const Factor& f, double v) { return f.scale == Scale::log ? std::log10(v) : v; }
 
 double Factor::center() const {
-    const double c = 0.5 * (scaled(*this, low) + scaled(*this, high));
-    return scale == Scale::log ? std::pow(10.0, c) : c;
+    // A log factor's centre is the geometric mean, taken as sqrt(low * high): 10^((lg low + lg high)/2)
+    // is the same number but rounds, so a held 1e6..4e6 factor would read 2000000.0000000002.
+    if (scale == Scale::log) {
+        const double product = low * high;
+        if (std::isfinite(product) && product > 0) return std::sqrt(product);
+        return std::pow(10.0, 0.5 * (scaled(*this, low) + scaled(*this, high)));
+    }
+    return 0.5 * (low + high);
 }
 
 double Factor::half_range() const { return 0.5 * (scaled(*this, high) - scaled(*this, low)); }
 
 double Factor::to_natural(double coded) const {
+    if (coded == 0.0) return center();  // the same centre as a held factor's, to the bit
     const double c = 0.5 * (scaled(*this, low) + scaled(*this, high));
     const double s = c + coded * half_range();
     return scale == Scale::log ? std::pow(10.0, s) : s;
