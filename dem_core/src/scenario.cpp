@@ -1,16 +1,19 @@
 // TOML scenario reader: every key is read through a Reader that remembers what it used, so an
-// unknown key is an error that names it and its line.
+// unknown key is an error that names it and its line. Every key read must be in the reference
+// (dem/scenario_keys.hpp) with the kind it is read as: a key read but not documented is a
+// programming error (std::logic_error), so the reference cannot drift from the reader.
 #include <dem/scenario.hpp>
+#include <dem/scenario_keys.hpp>
 
 #include <fmt/format.h>
 #include <toml++/toml.h>
 
 #include <algorithm>
 #include <fstream>
-#include <iterator>
 #include <optional>
 #include <set>
 #include <sstream>
+#include <stdexcept>
 
 namespace dem {
 namespace {
@@ -28,13 +31,17 @@ class Reader {
     throw InputError(fmt::format("{}: key '{}': {}", where(src_, t_.get(key) ? t_.get(key) : &t_), full(key), msg));
   }
   std::string full(const std::string& key) const { return path_.empty() ? key : path_ + "." + key; }
-  const toml::node* get(const std::string& key) {
+  const toml::node* get(const std::string& key, KeyKind kind) {
+    documented(key, &kind);
     used_.insert(key);
     return t_.get(key);
   }
-  bool has(const std::string& key) const { return t_.contains(key); }
+  bool has(const std::string& key) const {
+    documented(key, nullptr);
+    return t_.contains(key);
+  }
   double num(const std::string& key, double def) {
-    const toml::node* n = get(key);
+    const toml::node* n = get(key, KeyKind::number);
     if (!n) return def;
     if (auto v = n->value<double>()) return *v;
     fail(key, "expected a number");
@@ -46,25 +53,25 @@ class Reader {
     return v;
   }
   long integer(const std::string& key, long def) {
-    const toml::node* n = get(key);
+    const toml::node* n = get(key, KeyKind::integer);
     if (!n) return def;
     if (auto v = n->value<int64_t>()) return static_cast<long>(*v);
     fail(key, "expected an integer");
   }
   bool boolean(const std::string& key, bool def) {
-    const toml::node* n = get(key);
+    const toml::node* n = get(key, KeyKind::boolean);
     if (!n) return def;
     if (auto v = n->value<bool>()) return *v;
     fail(key, "expected true or false");
   }
   std::string str(const std::string& key, const std::string& def) {
-    const toml::node* n = get(key);
+    const toml::node* n = get(key, KeyKind::string);
     if (!n) return def;
     if (auto v = n->value<std::string>()) return *v;
     fail(key, "expected a string");
   }
   Vec3 vec3(const std::string& key, Vec3 def, double scale = 1.0) {
-    const toml::node* n = get(key);
+    const toml::node* n = get(key, KeyKind::vec3);
     if (!n) return def;
     const toml::array* a = n->as_array();
     if (!a || a->size() != 3) fail(key, "expected an array of 3 numbers");
@@ -77,13 +84,13 @@ class Reader {
     return {v[0], v[1], v[2]};
   }
   const toml::table* table(const std::string& key) {
-    const toml::node* n = get(key);
+    const toml::node* n = get(key, KeyKind::table);
     if (!n) return nullptr;
     if (!n->as_table()) fail(key, "expected a table");
     return n->as_table();
   }
   const toml::array* array_of_tables(const std::string& key) {
-    const toml::node* n = get(key);
+    const toml::node* n = get(key, KeyKind::table_array);
     if (!n) return nullptr;
     const toml::array* a = n->as_array();
     if (!a) fail(key, fmt::format("expected an array of tables ([[{}]])", key));
@@ -101,6 +108,20 @@ class Reader {
   const std::string& src() const { return src_; }
 
  private:
+  // the reference's entry for key in this reader's table ("walls[3]" -> "walls[]"), of that kind
+  void documented(const std::string& key, const KeyKind* kind) const {
+    const std::string table = scenario_table_of(path_);
+    const std::string shown = table.empty() ? key : table + "." + key;
+    const ScenarioKey* k = find_scenario_key(table, key);
+    if (!k)
+      throw std::logic_error(fmt::format("scenario key '{}' is read but not in the reference dem::scenario_keys() "
+                                         "(dem_core/src/scenario_keys.cpp)",
+                                         shown));
+    if (kind && k->kind != *kind)
+      throw std::logic_error(fmt::format("scenario key '{}' is read as {} but documented as {} in dem::scenario_keys()", shown,
+                                         key_kind_name(*kind), key_kind_name(k->kind)));
+  }
+
   const toml::table& t_;
   std::string path_;
   const std::string& src_;
@@ -181,13 +202,12 @@ Scenario parse_scenario(const std::string& text, const std::string& src, const s
   // Unknown top-level names first: a misspelt table ([stopping], [[xmaterials]]) would otherwise be
   // reported by its consequence (a required table missing) instead of by its name and line.
   {
-    static const char* const kTop[] = {"simulation", "materials", "pairs",  "particles", "bonds",
-                                       "clamps",     "walls",     "stop",   "output",    "quasi_static"};
-    std::string list;
-    for (const char* k : kTop) list += (list.empty() ? "" : ", ") + std::string(k);
+    std::string list;  // the top-level tables of the reference, in its order
+    for (const ScenarioKey& k : scenario_keys())
+      if (k.table.empty()) list += (list.empty() ? "" : ", ") + k.key;
     for (auto&& [k, v] : root) {
       const std::string key(k.str());
-      if (std::find(std::begin(kTop), std::end(kTop), key) == std::end(kTop))
+      if (!find_scenario_key("", key))
         throw InputError(fmt::format("{}: unknown {} '{}' (known: {})", where(src, &v), v.is_table() || v.is_array() ? "table" : "key",
                                      key, list));
     }
@@ -236,7 +256,7 @@ Scenario parse_scenario(const std::string& text, const std::string& src, const s
     for (std::size_t k = 0; k < a->size(); ++k) {
       Reader r(*a->get(k)->as_table(), fmt::format("pairs[{}]", k), src);
       PairSpec p;
-      const toml::node* mn = r.get("materials");
+      const toml::node* mn = r.get("materials", KeyKind::string_pair);
       const toml::array* ma = mn ? mn->as_array() : nullptr;
       if (!ma || ma->size() != 2 || !(*ma)[0].value<std::string>() || !(*ma)[1].value<std::string>())
         r.fail("materials", "expected two material names");
