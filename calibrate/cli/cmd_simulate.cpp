@@ -1,9 +1,12 @@
 // calibrate simulate SCENARIO.toml [--params RUN_DIR/parameters.toml] [--set key=value ...] --out DIR
 //                   [--check-quasi-static] [--vtk]
-// Runs one DEM scenario (dem_core) and writes DIR/curve.csv, DIR/summary.json, DIR/breaks.csv.
+// calibrate simulate --list-keys
+// Runs one DEM scenario (dem_core) and writes DIR/curve.csv, DIR/summary.json, DIR/breaks.csv;
+// --list-keys prints the scenario reference (dem::scenario_keys_markdown(), docs/SCENARIO.md).
 #include "commands.hpp"
 #include "parameter_set.hpp"
 
+#include <dem/scenario_keys.hpp>
 #include <dem/simulation.hpp>
 
 #include <fmt/format.h>
@@ -19,21 +22,35 @@ void register_simulate(CLI::App& app) {
   struct Opts {
     std::string scenario, out, params;
     std::vector<std::string> sets;
-    bool check_qs = false, vtk = false, quiet = false;
+    bool check_qs = false, vtk = false, quiet = false, list_keys = false;
     int threads = -1;
   };
   auto o = std::make_shared<Opts>();
   CLI::App* sub = app.add_subcommand("simulate", "Run one DEM scenario (TOML) and write its force-displacement curve and summary");
-  sub->add_option("scenario", o->scenario, "Scenario TOML file")->required()->check(CLI::ExistingFile);
+  CLI::Option* scenario = sub->add_option("scenario", o->scenario, "Scenario TOML file")->required()->check(CLI::ExistingFile);
   sub->add_option("--params", o->params, "A parameter set (RUN_DIR/parameters.toml of `calibrate run`) applied before --set")
       ->check(CLI::ExistingFile);
   sub->add_option("--set", o->sets, "Override a scenario value: dotted.key=value (repeatable; wins over --params)");
-  sub->add_option("--out", o->out, "Output directory (curve.csv, summary.json, breaks.csv)")->required();
+  CLI::Option* out = sub->add_option("--out", o->out, "Output directory (curve.csv, summary.json, breaks.csv)")->required();
   sub->add_flag("--check-quasi-static", o->check_qs, "Rerun at a lower speed and compare the peak forces");
   sub->add_flag("--vtk", o->vtk, "Write VTK (.vtp) snapshots for ParaView to OUT/vtk: the first and the last state, and every [output] vtk_every_steps steps between");
   sub->add_option("--threads", o->threads, "OpenMP threads (overrides simulation.threads)");
   sub->add_flag("--quiet", o->quiet, "No progress line");
+  // Option callbacks run before CLI11 checks the required options: with --list-keys neither the
+  // scenario nor --out is needed (without it the messages for a missing one are CLI11's own).
+  sub->add_flag_callback(
+      "--list-keys",
+      [o, scenario, out]() {
+        o->list_keys = true;
+        scenario->required(false);
+        out->required(false);
+      },
+      "Print the scenario keys (table, kind, unit, default, meaning) as Markdown, as in docs/SCENARIO.md, and exit");
   sub->callback([o]() {
+    if (o->list_keys) {
+      fmt::print("{}", dem::scenario_keys_markdown());
+      return;
+    }
     std::vector<std::string> sets;
     if (!o->params.empty()) {
       const std::vector<ParameterEntry> ps = read_parameter_set(o->params);
