@@ -45,6 +45,11 @@ demcal_add_tests(surrogate surrogate doe fmt::fmt GSL::gsl)
 demcal_add_tests(calibrate calibrate_lib surrogate doe fmt::fmt)
 if(TARGET dem_core)
   demcal_add_tests(dem dem_core fmt::fmt)
+  # the scenario reference's test reads the repository's calibration configs and runs `calibrate simulate --list-keys`
+  target_link_libraries(test_dem_scenario_keys PRIVATE tomlplusplus::tomlplusplus)
+  if(TARGET calibrate)
+    add_dependencies(test_dem_scenario_keys calibrate)
+  endif()
   # The bond kernel runs in AVX2 packs where the processor has them; run the bond tests once more
   # on the SSE2 packs (DEM_CORE_SIMD=sse2), so that both paths are tested on any machine.
   add_test(NAME "dem_bond (SSE2 packs)" COMMAND test_dem_bond WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
