@@ -192,6 +192,8 @@ TEST_CASE("particles.jitter_fraction: a seeded perturbation of the lattice, 0 = 
   CHECK(ra.summary.peak_force_N != rb.summary.peak_force_N);
   CHECK(std::abs(ra.summary.peak_force_N - rl.summary.peak_force_N) < 0.3 * rl.summary.peak_force_N);
   CHECK(contains(error_of(kBase, {"particles.jitter_fraction=0.6"}), "jitter_fraction"));
+  // A negative packing seed is refused, not wrapped to 2^64 - 3.
+  CHECK(contains(error_of(kBase, {"particles.seed=-3"}), "key 'particles.seed': must be >= 0 (got -3)"));
   CHECK(contains(error_of(kBase, {"particles.packing=\"random\"", "particles.jitter_fraction=0.1"}), "not a random packing"));
 }
 

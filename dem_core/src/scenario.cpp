@@ -295,7 +295,9 @@ Scenario parse_scenario(const std::string& text, const std::string& src, const s
     if (r.has("stl")) p.stl = path_of(r.str("stl", ""));
     if (p.generator == "stl" && p.stl.empty()) r.fail("stl", "generator = \"stl\" needs stl = \"file.stl\"");
     p.count = static_cast<std::size_t>(std::max(0L, r.integer("count", 0)));
-    p.seed = static_cast<std::uint64_t>(r.integer("seed", 1));
+    const long packing_seed = r.integer("seed", 1);
+    if (packing_seed < 0) r.fail("seed", fmt::format("must be >= 0 (got {})", packing_seed));  // not wrapped to 2^64 - 1
+    p.seed = static_cast<std::uint64_t>(packing_seed);
     p.jitter_fraction = r.positive("jitter_fraction", 0.0, true);
     if (p.jitter_fraction >= 0.5) r.fail("jitter_fraction", fmt::format("must be below 0.5 (got {})", p.jitter_fraction));
     if (p.jitter_fraction > 0 && p.packing == "random") r.fail("jitter_fraction", "perturbs a lattice (hcp or sc), not a random packing");
