@@ -1662,7 +1662,10 @@ std::size_t Simulation::particle_count() const { return p_->x.size(); }
 Vec3 Simulation::position(int i) const { return p_->x.at(i); }
 Vec3 Simulation::velocity(int i) const { return p_->v.at(i); }
 Vec3 Simulation::angular_velocity(int i) const { return p_->w.at(i); }
-Vec3 Simulation::force(int i) const { return p_->f.at(i); }
+Vec3 Simulation::force(int i) const {
+  p_->check_particle(i);
+  return p_->prepared ? p_->f[i] : Vec3{};  // none before the first step (or time_step())
+}
 double Simulation::radius(int i) const { return p_->rad.at(i); }
 double Simulation::mass(int i) const {
   const Impl& s = *p_;
@@ -1677,6 +1680,19 @@ bool Simulation::bond_broken(int b) const { return p_->broken.at(b) != kIntact; 
 double Simulation::bond_normal_force(int b) const {
   const double fn = p_->bs.fn.at(b);
   return p_->bext ? p_->bond_transmitted_fraction(b) * fn : fn;
+}
+Vec3 Simulation::bond_shear_force(int b) const {
+  p_->bs.fn.at(b);  // range check
+  const Vec3 ft = p_->bs[b].ft;
+  return p_->bext ? p_->bond_transmitted_fraction(b) * ft : ft;
+}
+double Simulation::bond_utilisation(int b) const {
+  const Impl& s = *p_;
+  s.bs.fn.at(b);
+  const double strength =
+      bond_strength_factor(b) * laws::rate_strength_gain(bond_deformation_rate(b), s.bp.reference_rate, s.bp.rate_sensitivity);
+  const laws::BondCoeffs c = laws::bond_coeffs(s.bp);
+  return laws::bond_stress_ratio(c, s.bs[b], c.sigma_c * strength, c.tau_c * strength).r;
 }
 double Simulation::bond_damage(int b) const {
   p_->bs.fn.at(b);

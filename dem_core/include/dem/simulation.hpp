@@ -87,7 +87,7 @@ class Simulation {
   Vec3 position(int i) const;
   Vec3 velocity(int i) const;
   Vec3 angular_velocity(int i) const;
-  Vec3 force(int i) const;   // total force of the last step (after damping)
+  Vec3 force(int i) const;   // total force of the last step (after damping); zero before time_step()
   double radius(int i) const;
   double mass(int i) const;  // inertial (scaled) mass
   std::size_t bond_count() const;
@@ -96,6 +96,11 @@ class Simulation {
   std::pair<int, int> bond_ends(int b) const;
   bool bond_broken(int b) const;
   double bond_normal_force(int b) const;  // N, positive in compression; transmitted ((1 - D) x elastic)
+  Vec3 bond_shear_force(int b) const;     // N, tangential force on j (in the bond plane); transmitted
+  // max(sigma / sigma_c, tau / tau_c): the breakage rule's stresses (elastic state) over this bond's
+  // current strengths (Weibull factor x rate gain); a brittle bond breaks above 1, a softening one
+  // at a history maximum of 1 + softening_ratio.
+  double bond_utilisation(int b) const;
   // Bond extensions (BondParameters): the softening damage D in [0, 1] (0 unless softening is on),
   // the Weibull strength factor (1 unless strength_weibull_modulus > 0) and the filtered physical
   // deformation rate in 1/s that the rate-dependent strength sees (0 unless rate_sensitivity > 0).
