@@ -7,12 +7,15 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include <initializer_list>
 #include <chrono>
 #include <limits>
 #include <omp.h>
 #include <cmath>
 #include <fstream>
 #include <numbers>
+#include <optional>
+#include <string_view>
 
 namespace dem {
 namespace {
@@ -79,7 +82,7 @@ std::vector<Vec3> generate(const Scenario& s) {
   return c;
 }
 
-void write_atomic(const std::filesystem::path& file, const std::string& text) {
+void write_atomic(const std::filesystem::path& file, std::string_view text) {
   const std::filesystem::path tmp = file.string() + ".tmp";
   {
     std::ofstream f(tmp, std::ios::binary);
@@ -224,15 +227,17 @@ Result run_once(const Scenario& s, const RunOptions& ro) {
   std::string reason = "max_steps";
   // snapshots: the first and the last state always (a test shorter than the stride still shows
   // both), and every vtk_every_steps between
-  int vtk_index = 0;
+  // (particles_NNNNNN.vtp, walls_NNNNNN.vtp and the collections particles.pvd, walls.pvd, at the
+  // nominal test time as in curve.csv and breaks.csv)
   long vtk_last_step = -1;
   const bool vtk = !ro.vtk_dir.empty();
+  std::optional<VtkSeries> series;
   auto snapshot = [&](long n) {
-    write_vtp(sim, ro.vtk_dir / fmt::format("particles_{:06d}.vtp", vtk_index++));
+    series->write(sim);
     vtk_last_step = n;
   };
   if (vtk) {
-    std::filesystem::create_directories(ro.vtk_dir);
+    series.emplace(ro.vtk_dir, s.sim.speed_scale, meas);
     snapshot(0);
   }
   auto sample = [&]() {
@@ -398,39 +403,245 @@ void write_result(const Result& r, const std::filesystem::path& dir) {
   write_atomic(dir / "summary.json", r.summary.to_json());  // last: its presence means a finished run
 }
 
+// --- VTK output (dem_core/README.md, "VTK output") ----------------------------------------------
+namespace {
+// The text of a file being written, in fmt's own buffer (fmt::format_to into a std::string goes
+// through a small intermediate buffer and copies; the straw's particle file is 1.4 MB).
+struct Text {
+  fmt::memory_buffer b;
+  Text& operator+=(std::string_view t) {
+    b.append(t.data(), t.data() + t.size());
+    return *this;
+  }
+  Text& operator+=(char c) {
+    b.push_back(c);
+    return *this;
+  }
+  template <class... A>
+  void put(fmt::format_string<A...> f, A&&... a) {
+    fmt::format_to(fmt::appender(b), f, std::forward<A>(a)...);
+  }
+  std::string_view view() const { return {b.data(), b.size()}; }
+};
+// One <DataArray> of `count` tuples, put(k) appending tuple k to s (ASCII; doubles to 10
+// significant digits, 5e-11 relative: the shortest exact form is up to 17 and doubles the files).
+// An empty name for the Points array.
+template <class Put>
+void data_array(Text& s, const char* type, std::string_view name, int components, std::size_t count, Put put) {
+  s.put("<DataArray type=\"{}\"", type);
+  if (!name.empty()) s.put(" Name=\"{}\"", name);
+  if (components > 1) s.put(" NumberOfComponents=\"{}\"", components);
+  s += " format=\"ascii\">\n";
+  for (std::size_t k = 0; k < count; ++k) {
+    put(k);
+    s += '\n';
+  }
+  s += "</DataArray>\n";
+}
+void put_vec(Text& s, const Vec3& v) { s.put("{:.10g} {:.10g} {:.10g}", v.x, v.y, v.z); }
+void put_num(Text& s, double v) { s.put("{:.10g}", v); }
+void points(Text& s, const std::vector<Vec3>& p) {
+  s += "<Points>\n";
+  data_array(s, "Float64", "", 3, p.size(), [&](std::size_t k) { put_vec(s, p[k]); });
+  s += "</Points>\n";
+}
+// Cells of one kind (Verts, Lines, Polys): cell c has the points conn[ends[c - 1]] .. conn[ends[c] - 1].
+void cells(Text& s, const char* kind, const std::vector<std::size_t>& conn, const std::vector<std::size_t>& ends) {
+  s.put("<{}>\n", kind);
+  data_array(s, "Int64", "connectivity", 1, ends.size(), [&](std::size_t c) {
+    const std::size_t first = c ? ends[c - 1] : 0;
+    for (std::size_t q = first; q < ends[c]; ++q) {
+      if (q > first) s += ' ';
+      s.put("{}", conn[q]);
+    }
+  });
+  data_array(s, "Int64", "offsets", 1, ends.size(), [&](std::size_t c) { s.put("{}", ends[c]); });
+  s.put("</{}>\n", kind);
+}
+void piece_head(Text& s, std::size_t points, std::size_t verts, std::size_t lines, std::size_t polys) {
+  s += "<VTKFile type=\"PolyData\" version=\"0.1\" byte_order=\"LittleEndian\">\n<PolyData>\n";
+  s.put("<Piece NumberOfPoints=\"{}\" NumberOfVerts=\"{}\" NumberOfLines=\"{}\" NumberOfStrips=\"0\" NumberOfPolys=\"{}\">\n", points,
+        verts, lines, polys);
+}
+const char* const kPieceTail = "</Piece>\n</PolyData>\n</VTKFile>\n";
+
+// Text for an XML comment: no "--" inside and no '-' at the end.
+std::string comment_safe(const std::string& t) {
+  std::string r;
+  for (char c : t) {
+    if (c == '-' && !r.empty() && r.back() == '-') r += ' ';
+    r += c;
+  }
+  if (!r.empty() && r.back() == '-') r += ' ';
+  return r;
+}
+const char* wall_kind_name(WallKind k) { return k == WallKind::plane ? "plane" : (k == WallKind::box ? "box" : "stl"); }
+
+// A plane wall is infinite; it is drawn as a square patch centred on the projection of the
+// centre of the particles' bounding box (radii included), of half side 0.75 x that box's diagonal,
+// so that it spans the shadow of every particle on it. Without particles: a 1 m patch.
+std::vector<Vec3> plane_patch(const Simulation& sim, const Vec3& point, const Vec3& normal) {
+  const std::size_t n = sim.particle_count();
+  Vec3 lo, hi;
+  double half = 0.5;
+  if (n > 0) {
+    const double inf = std::numeric_limits<double>::infinity();
+    lo = {inf, inf, inf};
+    hi = -lo;
+    for (std::size_t i = 0; i < n; ++i) {
+      const Vec3 x = sim.position(static_cast<int>(i));
+      const double r = sim.radius(static_cast<int>(i));
+      lo = {std::min(lo.x, x.x - r), std::min(lo.y, x.y - r), std::min(lo.z, x.z - r)};
+      hi = {std::max(hi.x, x.x + r), std::max(hi.y, x.y + r), std::max(hi.z, x.z + r)};
+    }
+    half = 0.75 * norm(hi - lo);
+  }
+  const Vec3 mid = 0.5 * (lo + hi);
+  const Vec3 c = mid - dot(mid - point, normal) * normal;
+  // u, v: an orthonormal pair in the plane with u x v = normal (the patch faces the particles)
+  const Vec3 axis = std::abs(normal.x) < 0.6 ? Vec3{1, 0, 0} : Vec3{0, 1, 0};
+  Vec3 u = cross(normal, axis);
+  u = u * (1.0 / norm(u));
+  const Vec3 v = cross(normal, u);
+  return {c - half * u - half * v, c + half * u - half * v, c + half * u + half * v, c - half * u + half * v};
+}
+}  // namespace
+
 void write_vtp(const Simulation& sim, const std::filesystem::path& file) {
   const std::size_t n = sim.particle_count();
-  std::vector<std::pair<int, int>> lines;
+  std::vector<int> lines;  // the intact bonds
+  std::vector<int> bonds_of(n, 0);
   for (std::size_t b = 0; b < sim.bond_count(); ++b)
-    if (!sim.bond_broken(static_cast<int>(b))) lines.push_back(sim.bond_ends(static_cast<int>(b)));
-  std::string s;
-  s += "<?xml version=\"1.0\"?>\n<VTKFile type=\"PolyData\" version=\"0.1\" byte_order=\"LittleEndian\">\n<PolyData>\n";
-  s += fmt::format("<Piece NumberOfPoints=\"{}\" NumberOfVerts=\"{}\" NumberOfLines=\"{}\" NumberOfStrips=\"0\" NumberOfPolys=\"0\">\n", n, n,
-                   lines.size());
-  s += "<PointData Scalars=\"radius\">\n<DataArray type=\"Float64\" Name=\"radius\" format=\"ascii\">\n";
-  for (std::size_t i = 0; i < n; ++i) s += fmt::format("{:.9g}\n", sim.radius(static_cast<int>(i)));
-  s += "</DataArray>\n<DataArray type=\"Float64\" Name=\"velocity\" NumberOfComponents=\"3\" format=\"ascii\">\n";
+    if (!sim.bond_broken(static_cast<int>(b))) {
+      lines.push_back(static_cast<int>(b));
+      const auto [i, j] = sim.bond_ends(static_cast<int>(b));
+      ++bonds_of[i];
+      ++bonds_of[j];
+    }
+  const auto at = [](std::size_t k) { return static_cast<int>(k); };
+  Text s;
+  s.b.reserve(200 * n + 80 * lines.size() + 1024);  // about the file's size: no copies while it grows
+  s += "<?xml version=\"1.0\"?>\n";
+  piece_head(s, n, n, lines.size(), 0);
+  s += "<PointData Scalars=\"radius_m\" Vectors=\"velocity_m_per_s\">\n";
+  data_array(s, "Float64", "radius_m", 1, n, [&](std::size_t i) { put_num(s, sim.radius(at(i))); });
+  data_array(s, "Float64", "velocity_m_per_s", 3, n, [&](std::size_t i) { put_vec(s, sim.velocity(at(i))); });
+  data_array(s, "Float64", "angular_velocity_rad_per_s", 3, n, [&](std::size_t i) { put_vec(s, sim.angular_velocity(at(i))); });
+  data_array(s, "Float64", "force_N", 3, n, [&](std::size_t i) { put_vec(s, sim.force(at(i))); });
+  data_array(s, "Int32", "fixed", 1, n, [&](std::size_t i) { s += sim.is_fixed(at(i)) ? '1' : '0'; });
+  data_array(s, "Int32", "intact_bonds", 1, n, [&](std::size_t i) { s.put("{}", bonds_of[i]); });
+  // the cells are one vertex per particle, then one line per intact bond: the bond arrays hold 0
+  // (bond_id -1) on the vertex cells
+  const std::size_t cells_n = n + lines.size();
+  auto bond_value = [&](std::size_t k, auto of) {
+    if (k < n) s += '0';
+    else put_num(s, of(lines[k - n]));
+  };
+  s += "</PointData>\n<CellData Scalars=\"bond_normal_force_N\">\n";
+  data_array(s, "Int32", "bond_id", 1, cells_n,
+             [&](std::size_t k) { s.put("{}", k < n ? -1 : lines[k - n]); });
+  // the engine's normal force is positive in compression; here tension is positive
+  data_array(s, "Float64", "bond_normal_force_N", 1, cells_n,
+             [&](std::size_t k) { bond_value(k, [&](int b) { return -sim.bond_normal_force(b); }); });
+  data_array(s, "Float64", "bond_shear_force_N", 1, cells_n,
+             [&](std::size_t k) { bond_value(k, [&](int b) { return norm(sim.bond_shear_force(b)); }); });
+  data_array(s, "Float64", "bond_utilisation", 1, cells_n,
+             [&](std::size_t k) { bond_value(k, [&](int b) { return sim.bond_utilisation(b); }); });
+  s += "</CellData>\n";
+  std::vector<Vec3> x(n);
+  for (std::size_t i = 0; i < n; ++i) x[i] = sim.position(at(i));
+  points(s, x);
+  std::vector<std::size_t> conn(n), ends(n);  // a vertex per particle
   for (std::size_t i = 0; i < n; ++i) {
-    const Vec3 v = sim.velocity(static_cast<int>(i));
-    s += fmt::format("{:.9g} {:.9g} {:.9g}\n", v.x, v.y, v.z);
+    conn[i] = i;
+    ends[i] = i + 1;
   }
-  s += "</DataArray>\n<DataArray type=\"Int32\" Name=\"fixed\" format=\"ascii\">\n";
-  for (std::size_t i = 0; i < n; ++i) s += sim.is_fixed(static_cast<int>(i)) ? "1\n" : "0\n";
-  s += "</DataArray>\n</PointData>\n<Points>\n<DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"ascii\">\n";
-  for (std::size_t i = 0; i < n; ++i) {
-    const Vec3 x = sim.position(static_cast<int>(i));
-    s += fmt::format("{:.9g} {:.9g} {:.9g}\n", x.x, x.y, x.z);
+  cells(s, "Verts", conn, ends);
+  conn.clear();
+  ends.clear();
+  for (const int b : lines) {  // a line per intact bond
+    const auto [i, j] = sim.bond_ends(b);
+    conn.insert(conn.end(), {static_cast<std::size_t>(i), static_cast<std::size_t>(j)});
+    ends.push_back(conn.size());
   }
-  s += "</DataArray>\n</Points>\n<Verts>\n<DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">\n";
-  for (std::size_t i = 0; i < n; ++i) s += fmt::format("{}\n", i);
-  s += "</DataArray>\n<DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">\n";
-  for (std::size_t i = 0; i < n; ++i) s += fmt::format("{}\n", i + 1);
-  s += "</DataArray>\n</Verts>\n<Lines>\n<DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">\n";
-  for (const auto& [a, b] : lines) s += fmt::format("{} {}\n", a, b);
-  s += "</DataArray>\n<DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">\n";
-  for (std::size_t k = 0; k < lines.size(); ++k) s += fmt::format("{}\n", 2 * (k + 1));
-  s += "</DataArray>\n</Lines>\n</Piece>\n</PolyData>\n</VTKFile>\n";
-  write_atomic(file, s);
+  cells(s, "Lines", conn, ends);
+  s += kPieceTail;
+  write_atomic(file, s.view());
+}
+
+void write_walls_vtp(const Simulation& sim, const std::filesystem::path& file, int measured) {
+  std::vector<Vec3> pts;
+  std::vector<std::size_t> conn, ends;  // the polygons' points, and where each polygon's end
+  std::vector<int> poly_wall;
+  auto polygon = [&](std::initializer_list<std::size_t> p, int w) {
+    conn.insert(conn.end(), p);
+    ends.push_back(conn.size());
+    poly_wall.push_back(w);
+  };
+  std::string names = "<!-- walls (wall_id name kind):";
+  for (std::size_t k = 0; k < sim.wall_count(); ++k) {
+    const int w = static_cast<int>(k);
+    const WallSpec& spec = sim.wall_spec(w);
+    const Vec3 off = sim.wall_state(w).displacement;  // the walls move: spec + their translation so far
+    names += fmt::format(" {} {} {};", w, comment_safe(spec.name), wall_kind_name(spec.kind));
+    const std::size_t p0 = pts.size();
+    if (spec.kind == WallKind::plane) {
+      for (const Vec3& q : plane_patch(sim, spec.point + off, spec.normal)) pts.push_back(q);
+      polygon({p0, p0 + 1, p0 + 2, p0 + 3}, w);
+    } else if (spec.kind == WallKind::box) {
+      const Vec3 c = spec.center + off, h = spec.half_extents;
+      for (int corner = 0; corner < 8; ++corner)  // bit 0: +x, bit 1: +y, bit 2: +z
+        pts.push_back(c + Vec3{corner & 1 ? h.x : -h.x, corner & 2 ? h.y : -h.y, corner & 4 ? h.z : -h.z});
+      // the six faces (-x, +x, -y, +y, -z, +z), each counter-clockwise seen from outside
+      static constexpr std::size_t faces[6][4] = {{0, 4, 6, 2}, {1, 3, 7, 5}, {0, 1, 5, 4}, {2, 6, 7, 3}, {0, 2, 3, 1}, {4, 5, 7, 6}};
+      for (const auto& f : faces) polygon({p0 + f[0], p0 + f[1], p0 + f[2], p0 + f[3]}, w);
+    } else {
+      for (const Triangle& t : spec.triangles) {
+        for (const Vec3& q : {t.a, t.b, t.c}) pts.push_back(q + off);
+        polygon({pts.size() - 3, pts.size() - 2, pts.size() - 1}, w);
+      }
+    }
+  }
+  const std::size_t nc = ends.size();
+  Text s;
+  s += "<?xml version=\"1.0\"?>\n";
+  s += names;
+  s += " -->\n";
+  piece_head(s, pts.size(), 0, 0, nc);
+  s += "<CellData Scalars=\"wall_id\" Vectors=\"force_on_wall_N\">\n";
+  data_array(s, "Int32", "wall_id", 1, nc, [&](std::size_t c) { s.put("{}", poly_wall[c]); });
+  data_array(s, "Float64", "force_on_wall_N", 3, nc, [&](std::size_t c) { put_vec(s, sim.wall_state(poly_wall[c]).force); });
+  data_array(s, "Int32", "measured", 1, nc, [&](std::size_t c) { s += poly_wall[c] == measured ? '1' : '0'; });
+  s += "</CellData>\n";
+  points(s, pts);
+  cells(s, "Polys", conn, ends);
+  s += kPieceTail;
+  write_atomic(file, s.view());
+}
+
+VtkSeries::VtkSeries(std::filesystem::path dir, double time_scale, int measured_wall)
+    : dir_(std::move(dir)), time_scale_(time_scale), measured_(measured_wall) {
+  std::filesystem::create_directories(dir_);
+}
+
+void VtkSeries::write(const Simulation& sim) {
+  const std::size_t k = times_.size();
+  write_vtp(sim, dir_ / fmt::format("particles_{:06d}.vtp", k));
+  const bool walls = sim.wall_count() > 0;
+  if (walls) write_walls_vtp(sim, dir_ / fmt::format("walls_{:06d}.vtp", k), measured_);
+  times_.push_back(sim.time() * time_scale_);
+  // the collections after the snapshot's files, each renamed into place: an interrupted run
+  // leaves collections that list only complete snapshots (times exact: the shortest form)
+  auto collection = [&](const char* stem) {
+    Text s;
+    s += "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">\n<Collection>\n";
+    for (std::size_t q = 0; q < times_.size(); ++q)
+      s.put("<DataSet timestep=\"{}\" group=\"\" part=\"0\" file=\"{}_{:06d}.vtp\"/>\n", times_[q], stem, q);
+    s += "</Collection>\n</VTKFile>\n";
+    write_atomic(dir_ / fmt::format("{}.pvd", stem), s.view());
+  };
+  collection("particles");
+  if (walls) collection("walls");
 }
 
 }  // namespace dem

@@ -182,7 +182,29 @@ Simulation build_simulation(const Scenario& s, int* measured = nullptr);
 Result run(const Scenario& s, const RunOptions& options = {});
 // curve.csv, summary.json and breaks.csv, each written to a temporary file and renamed.
 void write_result(const Result& r, const std::filesystem::path& dir);
-// VTK PolyData (.vtp, ASCII) of the particles (radius, velocity) and intact bonds (lines).
+// VTK output for ParaView (dem_core/README.md, "VTK output" names each array and its unit).
+// PolyData (.vtp, ASCII) of the particles (points, m; point data: radius, velocity, angular
+// velocity, resultant force, fixed, intact bonds) and the intact bonds (lines; cell data: bond
+// index, normal force tension-positive, shear force, utilisation).
 void write_vtp(const Simulation& sim, const std::filesystem::path& file);
+// PolyData of the walls at their current positions: a plane as a finite square patch around the
+// particles, a box as its 6 faces, an STL wall as its triangles (cell data: wall index, the force
+// on the wall, whether it is the `measured` one).
+void write_walls_vtp(const Simulation& sim, const std::filesystem::path& file, int measured = -1);
+// A snapshot series in one folder: particles_NNNNNN.vtp and (with walls) walls_NNNNNN.vtp, and
+// the collections particles.pvd and walls.pvd that list every snapshot with its time
+// (sim.time() x time_scale, s), rewritten atomically after each snapshot.
+class VtkSeries {
+ public:
+  explicit VtkSeries(std::filesystem::path dir, double time_scale = 1, int measured_wall = -1);
+  void write(const Simulation& sim);  // the next snapshot
+  std::size_t size() const { return times_.size(); }
+
+ private:
+  std::filesystem::path dir_;
+  double time_scale_ = 1;
+  int measured_ = -1;
+  std::vector<double> times_;
+};
 
 }  // namespace dem
