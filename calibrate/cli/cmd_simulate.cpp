@@ -33,7 +33,7 @@ void register_simulate(CLI::App& app) {
   sub->add_option("--set", o->sets, "Override a scenario value: dotted.key=value (repeatable; wins over --params)");
   CLI::Option* out = sub->add_option("--out", o->out, "Output directory (curve.csv, summary.json, breaks.csv)")->required();
   sub->add_flag("--check-quasi-static", o->check_qs, "Rerun at a lower speed and compare the peak forces");
-  sub->add_flag("--vtk", o->vtk, "Write VTK (.vtp) snapshots for ParaView to OUT/vtk: the first and the last state, and every [output] vtk_every_steps steps between");
+  sub->add_flag("--vtk", o->vtk, "Write VTK snapshots for ParaView to OUT/vtk (open particles.pvd and walls.pvd): the first and the last state, and every [output] vtk_every_steps steps between");
   sub->add_option("--threads", o->threads, "OpenMP threads (overrides simulation.threads)");
   sub->add_flag("--quiet", o->quiet, "No progress line");
   // Option callbacks run before CLI11 checks the required options: with --list-keys neither the
