@@ -86,6 +86,32 @@ TEST_CASE("diagnose with the DEM: a concealed machine compliance is named, its s
 // move the similarity makes and the DEM does not: simulated there, the friction fits worse than the
 // unaugmented model, and the full-simulation check takes the name away (docs/DIAGNOSE.md, Verdict
 // rules and independent recordings; issue: unexplained rather than a wrong name).
+// A null recording of another specimen whose noise is a load cell's filtered noise (lag-1 0.72)
+// and whose 0.4 mm before contact (8 samples) are too few to measure that: the noise model takes it
+// as white, with an SD from the second differences (0.36 N against the 0.57 N added), and the fits
+// counted a seating at ΔBIC −26.3, confirmed by the full simulation: a wrong name (a blind test,
+// docs/DIAGNOSE.md, Verdict rules). The seating's residual is correlated (lag-1 0.58), and with every
+// ΔBIC re-weighted by the efficiency that implies the seating is not decisive.
+TEST_CASE("diagnose with the DEM: a null recording with filtered noise is not given a name") {
+    const fs::path dir = scratch("diagnose_dem_correlated");
+    const std::string rec = std::string(DEMCAL_TEST_DATA) + "/diagnose_dem_correlated_null_240.csv";
+    auto o = cli("diagnose --config " + quick + " --params " + params + " --recording " + rec + " --out " + (dir / "diag").string());
+    REQUIRE_MESSAGE(o.exit_code == 0, o.err);
+    const auto j = nlohmann::json::parse(slurp(dir / "diag" / "diagnosis.json"));
+    const std::string verdict = j["verdict"]["missing_physics"].get<std::string>();
+    CHECK_MESSAGE((verdict == "none" || verdict == "unexplained"), verdict);
+    const std::string evidence = j["verdict"]["evidence"].get<std::string>();
+    const auto at = evidence.find("every ΔBIC re-weighted by the efficiency that implies");
+    REQUIRE_MESSAGE(at != std::string::npos, evidence);
+    // As counted, before the re-weighting, the best candidate was decisive: the rule is what decides.
+    const auto counted_at = evidence.find(" as counted", at);
+    REQUIRE(counted_at != std::string::npos);
+    const auto from = evidence.rfind(' ', counted_at - 1);
+    const double counted = std::stod(evidence.substr(from + 1, counted_at - from - 1));
+    CHECK(counted < -10);
+    CHECK(j["verdict"]["parameters"].empty());
+}
+
 TEST_CASE("diagnose with the DEM: a load-cell drift is not named blade friction once the full simulation is checked") {
     const fs::path dir = scratch("diagnose_dem_drift");
     const std::string rec = std::string(DEMCAL_TEST_DATA) + "/diagnose_dem_drift_240.csv";

@@ -615,3 +615,41 @@ TEST_CASE("tail_trend: the least-squares slope over the tail, its standard error
     const std::vector<double> xs(x.begin(), x.begin() + 1505), fs(f.begin(), f.begin() + 1505), rs(drift.begin(), drift.begin() + 1505);
     CHECK(tail_trend(xs, rs, noise, phases_of(xs, fs)).samples == 0);
 }
+
+TEST_CASE("alignment: a test that starts at its declared preload has no baseline to take of its first samples") {
+    // A Zwick-style export (decimal commas) at 240 mm/min, 100 Hz (0.04 mm a row), zeroed at a 0.5 N
+    // preload: the first row already reads 0.6 N, the force then rises by 10 N/mm to 30.6 N at 3 mm
+    // and drops. Without the preload line its first samples below 2 % of the range are taken for a
+    // baseline (their median, well above 0): the check that the case can fail. With `flat_rows`
+    // rows of 0 N first, the test starts before contact.
+    const auto csv = [](const std::string& preload_line, int flat_rows) {
+        // (the preload line first: after a line of two names, "Preload (N);0,5" would read as a results table's row)
+        std::string s = preload_line + "Prüfprogramm;Scherversuch\nPrüfgeschwindigkeit;240;mm/min\n\nPrüfzeit;Standardkraft;Traversenweg\ns;N;mm\n";
+        for (int i = 0; i <= 750 + flat_rows; ++i) {
+            const double t = i * 0.01, x = 0.04 * i, xs = 0.04 * (i - flat_rows);
+            const double f = i < flat_rows ? 0.0 : std::max(0.0, 0.6 + 10.0 * std::min(xs, 3.0) - (xs > 3.0 ? 25.0 * (xs - 3.0) : 0.0));
+            s += fmt::format("{:.4f};{:.3f};{:.4f}\n", t, f + 0.02 * ((i * 7919) % 13 - 6) / 6.0, x);
+        }
+        for (auto& c : s)
+            if (c == '.') c = ',';
+        return s;
+    };
+    const AlignedRecording with = align_recording(parse_recording(csv("Vorkraft;0,5;N\n", 0), "preload.csv"));
+    CHECK(with.baseline_N == 0.0);
+    CHECK(with.baseline_samples == 0);
+    CHECK(with.onset_mm == 0.0);
+    REQUIRE_FALSE(with.notes.empty());
+    CHECK(with.notes.back().find("the test starts at its declared preload (0.5 N") == 0);
+    CHECK(align_recording(parse_recording(csv("", 0), "no_preload.csv")).baseline_N > 0.4);  // the preload read as a baseline
+    // Other spellings: a unit in the key, kN. A preload's speed is no preload; without a unit, not taken.
+    CHECK(align_recording(parse_recording(csv("Preload (N);0,5\n", 0), "p.csv")).baseline_N == 0.0);
+    CHECK(align_recording(parse_recording(csv("Preload;0,0005;kN\n", 0), "p.csv")).baseline_N == 0.0);
+    CHECK(align_recording(parse_recording(csv("Geschwindigkeit Vorkraft;10;mm/min\n", 0), "p.csv")).baseline_N > 0.4);
+    CHECK(align_recording(parse_recording(csv("Vorkraft;0,5\n", 0), "p.csv")).baseline_N > 0.4);
+    // A preload declared, but the recording starting 1.2 mm before contact: the baseline is its own
+    // (the 0 N stretch, within the noise added), and the onset where the force rises.
+    const AlignedRecording early = align_recording(parse_recording(csv("Vorkraft;0,5;N\n", 30), "early.csv"));
+    CHECK(std::abs(early.baseline_N) < 0.03);
+    CHECK(early.baseline_samples > 0);
+    CHECK(early.onset_mm == doctest::Approx(1.2).epsilon(0.05));
+}

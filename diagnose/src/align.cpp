@@ -6,8 +6,11 @@
 #include <gsl/gsl_fit.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <numeric>
+#include <optional>
+#include <string>
 
 namespace diagnose {
 namespace {
@@ -34,6 +37,49 @@ double second_difference_sigma(const std::vector<double>& f) {
     for (auto& x : d) x = std::abs(x - med);
     return 1.4826 * median(d) / std::sqrt(6.0);
 }
+
+namespace {
+
+/// A preload the preamble declares ("Vorkraft;0,5;N", "Preload: 0.5 N", "Preload (N),0.5"), in N;
+/// not a preload's speed or time. Without a force unit it is not taken (N or kN: it cannot be guessed).
+std::optional<double> declared_preload_N(const Recording& r) {
+    for (const auto& [key, value] : r.metadata) {
+        const bool preload = key.find("vorkraft") != std::string::npos || key.find("vorlast") != std::string::npos ||
+                             key.find("preload") != std::string::npos || key.find("pre-load") != std::string::npos;
+        if (!preload) continue;
+        bool other = false;
+        for (const char* w : {"speed", "geschwindigkeit", "rate", "zeit", "time", "weg", "travel", "position"}) other |= key.find(w) != std::string::npos;
+        if (other) continue;
+        std::string text = value + " " + key;
+        std::replace(text.begin(), text.end(), ',', '.');  // a decimal comma (a preload has no thousands)
+        for (char& c : text) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));  // the keys are kept lower-case
+        const std::size_t at = text.find_first_of("0123456789");
+        if (at == std::string::npos) continue;
+        std::size_t used = 0;
+        double v = 0;
+        try {
+            v = std::stod(text.substr(at), &used);
+        } catch (const std::exception&) {
+            continue;
+        }
+        std::string rest(" ");  // appended: GCC 12 warns (-Wrestrict, falsely) on " " + string + " "
+        rest.append(text, at + used, std::string::npos).push_back(' ');
+        const auto has_unit = [&](const char* u) {
+            for (const char* before : {" ", "(", "["})
+                for (const char* after : {" ", ")", "]"}) {
+                    std::string form(before);
+                    form.append(u).append(after);
+                    if (rest.find(form) != std::string::npos) return true;
+                }
+            return false;
+        };
+        if (has_unit("kn")) return v * 1000;
+        if (has_unit("n")) return v;
+    }
+    return std::nullopt;
+}
+
+}  // namespace
 
 void AlignOptions::validate() const {
     auto bad = [](const char* k, double v, const char* why) {
@@ -84,6 +130,21 @@ AlignedRecording align_recording(const Recording& r, const AlignOptions& o) {
     while (ib > 0 && f[ib - 1] > f0 + 0.02 * (fmax - f0)) --ib;
     Noise noise;
     double baseline = f0;
+    // A test that starts at its declared preload (a machine zeroes time and travel there, the force
+    // tared before it) has no samples before contact: its first samples are the specimen already
+    // loaded, and a baseline taken of them would be the preload's force (a blind null recording,
+    // 0.5 N preload: baseline 1.14 N, and a compliance named; docs/DIAGNOSE.md, Reading the recordings).
+    const std::optional<double> preload = declared_preload_N(r);
+    // (its first sample at the preload, within half of it and 3 noise SDs: a tare offset far from
+    // it, with a flat stretch before the rise, is a baseline like any other)
+    const bool starts_loaded = preload && *preload > 0 && std::abs(f.front() - *preload) <= 0.5 * *preload + 3 * second_difference_sigma(f);
+    if (starts_loaded) {
+        ib = 0;
+        baseline = 0;
+        a.notes.push_back(fmt::format("the test starts at its declared preload ({:.4g} N; its first samples read {:.4g} N): no samples before "
+                                      "contact; the force taken as tared before the preload (baseline 0 N), the contact at the first sample",
+                                      *preload, f0));
+    }
     if (ib >= static_cast<std::size_t>(o.min_baseline_samples)) {
         // Leave out the last fifth (it may already feel the contact); detrend linearly.
         const std::size_t nb = std::max<std::size_t>(o.min_baseline_samples, ib * 4 / 5);
@@ -114,15 +175,16 @@ AlignedRecording align_recording(const Recording& r, const AlignOptions& o) {
         noise.rho1 = 0;
         noise.samples = n;
         noise.source = "second differences of the whole recording (pre-contact baseline too short)";
-        a.baseline_samples = std::min<std::size_t>(5, n);
+        a.baseline_samples = starts_loaded ? 0 : std::min<std::size_t>(5, n);
         if (ib >= 3) {
             // too few for a noise estimate, but the baseline is still best taken over them all
             const std::size_t nb = std::max<std::size_t>(3, ib * 4 / 5);
             baseline = median(std::vector<double>(f.begin(), f.begin() + nb));
             a.baseline_samples = nb;
         }
-        a.notes.push_back(fmt::format("only {} samples before contact: baseline taken as the median of the first {} samples ({:.4g} N), "
-                                      "noise from the high-frequency residual", ib, a.baseline_samples, baseline));
+        if (!starts_loaded)
+            a.notes.push_back(fmt::format("only {} samples before contact: baseline taken as the median of the first {} samples ({:.4g} N), "
+                                          "noise from the high-frequency residual", ib, a.baseline_samples, baseline));
     }
     if (!(noise.sigma_N > 0)) {
         // A noiseless (synthetic) recording: a floor of 1e-6 of the peak keeps the statistics finite.

@@ -352,6 +352,8 @@ private:
     bool fold_two_speeds = false;  // every leave-one-recording-out fold still holds two speeds
     double last_area = 0;                                 // the located mismatch of the last windows_after()
     TailTrend last_trend;                                 // and its steepest tail trend (largest |z| over the recordings)
+    double last_lag1 = 0;                                 // and its standardised residual's lag-1 autocorrelation, pooled
+    double base_lag1 = 0;                                 // the unaugmented refit's
     // the unaugmented refit (stage 2)
     Model base;
     Fit bf;
@@ -570,10 +572,21 @@ int Diagnoser::windows_after(const Model& m, const std::vector<double>& th, std:
     int count = 0;
     last_area = 0;
     last_trend = {};
+    double lag_num = 0, lag_den = 0;
     for (std::size_t r = 0; r < R; ++r) {
         const auto p = m.predict(ds[r], r, th);
         std::vector<double> res(p.size());
         for (std::size_t i = 0; i < p.size(); ++i) res[i] = ds[r].y[i] - p[i];
+        {
+            // standardised by the noise and the specimen scatter (the variance each sample has in χ²)
+            const double s2 = ds[r].a->noise.sigma_N * ds[r].a->noise.sigma_N;
+            std::vector<double> z(res.size());
+            for (std::size_t i = 0; i < res.size(); ++i) z[i] = res[i] / std::sqrt(s2 + (ds[r].vm.empty() ? 0.0 : ds[r].vm[i]));
+            for (std::size_t i = 0; i < z.size(); ++i) {
+                lag_den += z[i] * z[i];
+                if (i > 0) lag_num += z[i] * z[i - 1];
+            }
+        }
         const Phases phases = phases_of(ds[r].grid, ds[r].y);
         const auto w = residual_windows(ds[r].grid, res, ds[r].a->noise, phases, o.align, ds[r].vm.empty() ? nullptr : &ds[r].vm);
         count += static_cast<int>(w.size());
@@ -588,6 +601,7 @@ int Diagnoser::windows_after(const Model& m, const std::vector<double>& th, std:
             (*store)[r].windows_refit = w;
         }
     }
+    last_lag1 = lag_den > 0 ? lag_num / lag_den : 0;
     return count;
 }
 
@@ -742,6 +756,7 @@ void Diagnoser::refit_unaugmented() {
     D.base_parameters = absolute_scales(intervals(base, ds, all, bf.th), a0, b0);
     base_windows = windows_after(base, bf.th, &D.recordings);
     base_area = last_area;
+    base_lag1 = last_lag1;
     base_trend = last_trend;
     base_pred.assign(R, {});
     for (std::size_t r = 0; r < R; ++r) {
@@ -1024,6 +1039,8 @@ void Diagnoser::fit_candidate(std::size_t ci) {
     cr.remaining_windows = windows_after(m, f.th, nullptr);
     cr.tail_trend_z = last_trend.z;
     cr.tail_trend_N_per_mm = last_trend.slope_N_per_mm;
+    cr.residual_lag1 = last_lag1;
+    cr.free_parameters = m.specs().size();
     cr.remaining_area = base_area > 0 ? last_area / base_area : (last_area > 0 ? 1.0 : 0.0);
     cr.explained_fraction = explained(f.chi2);
     cr.parameters = absolute_scales(intervals(m, ds, all, f.th), ac, bc);
@@ -1491,9 +1508,35 @@ std::string Diagnoser::decide() {
     std::string winner;
     if (!order.empty()) {
         const CandidateResult& b = D.candidates[order[0]];
-        const double runner = order.size() > 1 ? D.candidates[order[1]].delta_bic : 0.0;
-        const double margin = std::min(runner, 0.0) - b.delta_bic;
-        const bool strong = b.delta_bic < -o.decisive_delta_bic;
+        // Every χ² takes the noise as correlated as the noise model says: white, unless a long enough
+        // pre-contact baseline measured its lag-1 autocorrelation. A load cell's filter that no
+        // baseline showed leaves the best candidate's residual correlated too (a blind null recording
+        // with a 5 Hz filter at 100 Hz: lag-1 0.58, and a seating named at ΔBIC −26), and so does
+        // structure the candidate leaves. Either way its samples carry less evidence than χ² counts:
+        // where the residual's lag-1 autocorrelation lies beyond the model's by more than 3 of its
+        // SEs, sqrt((1 − ρ²)/n), every ΔBIC is re-weighted by the efficiency the residual's implies
+        // relative to the model's ((1 − ρ)/(1 + ρ), align.hpp): χ² × that, n_eff × that.
+        double rho_model = 0, samples = 0;
+        // (a baseline's lag-1 estimate below 0 is its own scatter: the efficiency takes it as 0, and so does this)
+        for (const auto& d : ds)
+            rho_model += std::clamp(d.a->noise.rho1, 0.0, 0.99) * static_cast<double>(d.grid.size()), samples += static_cast<double>(d.grid.size());
+        rho_model = samples > 0 ? rho_model / samples : 0;
+        const double lag1_z = (b.residual_lag1 - rho_model) / std::sqrt(std::max(1e-12, 1 - rho_model * rho_model) / std::max(1.0, samples));
+        const auto efficiency_at = [](double rho) {
+            Noise n;
+            n.rho1 = rho;
+            return n.efficiency();
+        };
+        const double reweight = o.reweight_correlated_residual && lag1_z > 3 ? std::min(1.0, efficiency_at(b.residual_lag1) / efficiency_at(rho_model)) : 1.0;
+        const auto evidence = [&](const CandidateResult& c) {
+            if (reweight == 1.0 || c.free_parameters == 0) return c.delta_bic;  // 0: not fitted (rate at one speed)
+            const double dk = static_cast<double>(c.free_parameters) - static_cast<double>(base.specs().size());
+            return (c.chi2 - D.base_chi2) * reweight + dk * std::log(n_eff * reweight);
+        };
+        const double best = evidence(b);
+        const double runner = order.size() > 1 ? evidence(D.candidates[order[1]]) : 0.0;
+        const double margin = std::min(runner, 0.0) - best;
+        const bool strong = best < -o.decisive_delta_bic;
         const bool distinct = margin > o.decisive_delta_bic;
         // it explains the mismatch when its refit removes at least four fifths of the located mismatch
         // (|mean residual| x width summed over the significant windows); a partial absorption of an
@@ -1515,9 +1558,14 @@ std::string Diagnoser::decide() {
         // there (align.hpp, tail_trend), so one it leaves is a mismatch from outside the library (a
         // drifting load cell; benchmark seeds 31 and 51, case 37, which friction took up)
         const bool flat_tail = !trend_significant(b.tail_trend_z);
-        why = fmt::format("best {}: ΔBIC {:.1f} ({} −{}), runner-up {} at {:.1f} (margin {:.1f}, {} {}), {} residual window(s) left after its "
+        why = fmt::format("best {}: ΔBIC {:.1f}{} ({} −{}), runner-up {} at {:.1f} (margin {:.1f}, {} {}), {} residual window(s) left after its "
                           "refit ({:.0f} % of the located mismatch){}{}",
-                          b.name, b.delta_bic, strong ? "beyond" : "not beyond", o.decisive_delta_bic,
+                          b.name, best,
+                          reweight < 1.0 ? fmt::format(" (its residual's lag-1 autocorrelation {:.2f} against the noise model's {:.2f}, z {:.1f}: "
+                                                       "every ΔBIC re-weighted by the efficiency that implies, {:.2f}; {:.1f} as counted)",
+                                                       b.residual_lag1, rho_model, lag1_z, reweight, b.delta_bic)
+                                         : "",
+                          strong ? "beyond" : "not beyond", o.decisive_delta_bic,
                           order.size() > 1 ? D.candidates[order[1]].name : "-", runner, margin, distinct ? "beyond" : "not beyond",
                           o.decisive_delta_bic, b.remaining_windows, 100 * b.remaining_area,
                           cross_validated ? fmt::format(", leave-one-out χ² {:.1f} vs {:.1f} unaugmented", b.cv_error, b.cv_error_base)
@@ -1540,8 +1588,8 @@ std::string Diagnoser::decide() {
             // each passing every other rule on its own
             for (std::size_t k : order) {
                 const CandidateResult& c = D.candidates[k];
-                if (!(c.delta_bic < b.delta_bic + o.decisive_delta_bic)) break;
-                if (c.delta_bic < -o.decisive_delta_bic && c.remaining_area <= o.explained_area && cv_ok_of(c) && c.eligible &&
+                if (!(evidence(c) < best + o.decisive_delta_bic)) break;
+                if (evidence(c) < -o.decisive_delta_bic && c.remaining_area <= o.explained_area && cv_ok_of(c) && c.eligible &&
                     !trend_significant(c.tail_trend_z))
                     D.indistinguishable.push_back(c.name);
             }

@@ -116,6 +116,11 @@ struct Options {
     /// refit's residual where that is lower than the recording's own, which read the curve's bends
     /// as noise at a coarse sampling (docs/DIAGNOSE.md, Noise). false: the recording's own.
     bool refit_noise = true;
+    /// Where the best candidate's residual is more correlated from sample to sample than the noise
+    /// model (lag-1 autocorrelation beyond 3 SEs of the model's), every ΔBIC is re-weighted in the
+    /// verdict by the efficiency that correlation implies (docs/DIAGNOSE.md, Verdict rules). false:
+    /// not re-weighted (to measure what it changes).
+    bool reweight_correlated_residual = true;
     /// Without fine structure, with the after-run: the winner and the unaugmented refit simulated
     /// again at all of their calibrated parameters (scales and the further factors' relative
     /// changes, which the fits move along linear sensitivities) and refitted there; the winner must
@@ -224,6 +229,11 @@ struct CandidateResult {
     /// The steepest slope left in the tail of its residual (align.hpp, tail_trend; the recording with
     /// the largest |z|) and its z: 0 without a tail long enough, or with the specimen scatter.
     double tail_trend_N_per_mm = 0, tail_trend_z = 0;
+    /// Lag-1 autocorrelation of its standardised residual, pooled over the recordings, and how
+    /// many free parameters its fit had: where the residual is more correlated than the noise
+    /// model says, its ΔBIC is re-weighted in the verdict (docs/DIAGNOSE.md, Verdict rules).
+    double residual_lag1 = 0;
+    std::size_t free_parameters = 0;
     std::vector<FittedParameter> parameters;   ///< its own, then scale_force, scale_displacement
     /// With fine structure (the DEM): its ΔBIC against the unaugmented model refitted on the
     /// candidate's own centre simulation, the gain of its physics alone (docs/DIAGNOSE.md, Verdict
