@@ -649,6 +649,10 @@ TEST_CASE("a clean recording of the model itself: verdict none, NRMSE at the noi
     o.max_evaluations = 600;
     const Diagnosis d = diagnose::diagnose(o, stand_in(BundleParams{}, 240));
     CHECK(d.verdict == "none");
+    // rate_dependence, not fitted at one speed (ΔBIC 0), is neither the best nor the runner-up
+    CHECK(d.evidence.find("best rate_dependence") == std::string::npos);
+    CHECK(d.evidence.find("runner-up rate_dependence") == std::string::npos);
+    CHECK(d.evidence.find("best ") != std::string::npos);
     // noise 1 % of the peak: the NRMSE after the refit is that noise (within 30 %: alignment at 100 Hz)
     CHECK(d.recordings[0].nrmse_after < 0.013);
     const auto j = d.to_json();

@@ -1499,6 +1499,9 @@ std::string Diagnoser::decide() {
             centre_only.push_back(fmt::format("{} ({:.1f}; {:.1f} at its own centre)", c.name, c.delta_bic, *c.delta_bic_own_centre));
             continue;
         }
+        // one not fitted (rate_dependence at one speed: ΔBIC 0) is no best nor runner-up; sorted
+        // among them at 0 it never changed a margin, min(runner-up, 0), only the message
+        if (c.free_parameters == 0) continue;
         order.push_back(k);
     }
     std::sort(order.begin(), order.end(), [&](auto i, auto j) { return D.candidates[i].delta_bic < D.candidates[j].delta_bic; });

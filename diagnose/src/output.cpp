@@ -17,6 +17,18 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 
 namespace {
+
+// Text inside a gnuplot single-quoted string: a quote is written twice. (The terminal is set
+// noenhanced, so underscores in a file or candidate name are not subscripts.)
+std::string gnuplot_quoted(const std::string& text) {
+    std::string out;
+    for (char c : text) {
+        out += c;
+        if (c == '\'') out += '\'';
+    }
+    return out;
+}
+
 json params_json(const std::vector<FittedParameter>& ps) {
     json a = json::array();
     for (const auto& p : ps) a.push_back({{"name", p.name}, {"unit", p.unit}, {"value", p.value}, {"ci95", {p.ci_low, p.ci_high}},
@@ -160,12 +172,12 @@ void Diagnosis::write(const fs::path& dir) const {
         for (const auto& w : rr.windows)
             shade += fmt::format("set object {} rect from {},graph 0 to {},graph 1 fc rgb '#ffcc66' fs solid 0.4 noborder behind\n", k++, w.from_mm, w.to_mm);
         const std::string gp = fmt::format(
-            "set terminal pngcairo size 900,700\nset output 'r{0}.png'\nset multiplot layout 2,1\nset grid\nset xlabel 'displacement from contact (mm)'\n"
+            "set terminal pngcairo size 900,700\nset termoption noenhanced\nset output 'r{0}.png'\nset multiplot layout 2,1\nset grid\nset xlabel 'displacement from contact (mm)'\n"
             "set ylabel 'force (N)'\nset title '{1}: curves'\nplot 'r{0}.dat' u 1:2 w l lc rgb '#888888' t 'recording', '' u 1:3 w l lw 2 lc rgb "
             "'#cc3333' t 'simulation (before)', '' u 1:4 w l lw 2 lc rgb '#3366cc' t 'after ({2})'\n{3}set ylabel 'residual (N)'\nset title 'residual "
             "(recording - simulation), located windows shaded'\nplot 'r{0}.dat' u 1:5 w l lc rgb '#cc3333' t 'before', '' u 1:6 w l lc rgb '#3366cc' "
             "t 'after', 0 w l lc rgb 'black' notitle\nunset multiplot\n",
-            r, rr.aligned.source, tentative_correction.empty() ? verdict : tentative_correction + ", tentative", shade);
+            r, gnuplot_quoted(rr.aligned.source), tentative_correction.empty() ? verdict : tentative_correction + ", tentative", shade);
         std::ofstream(tmp / fmt::format("r{}.gp", r)) << gp;
         const std::string cmd = fmt::format("cd '{}' && gnuplot r{}.gp >/dev/null 2>&1", tmp.string(), r);
         if (std::system(cmd.c_str()) == 0 && fs::exists(tmp / fmt::format("r{}.png", r)))
