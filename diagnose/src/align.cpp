@@ -6,7 +6,6 @@
 #include <gsl/gsl_fit.h>
 
 #include <algorithm>
-#include <cctype>
 #include <cmath>
 #include <numeric>
 #include <optional>
@@ -37,49 +36,6 @@ double second_difference_sigma(const std::vector<double>& f) {
     for (auto& x : d) x = std::abs(x - med);
     return 1.4826 * median(d) / std::sqrt(6.0);
 }
-
-namespace {
-
-/// A preload the preamble declares ("Vorkraft;0,5;N", "Preload: 0.5 N", "Preload (N),0.5"), in N;
-/// not a preload's speed or time. Without a force unit it is not taken (N or kN: it cannot be guessed).
-std::optional<double> declared_preload_N(const Recording& r) {
-    for (const auto& [key, value] : r.metadata) {
-        const bool preload = key.find("vorkraft") != std::string::npos || key.find("vorlast") != std::string::npos ||
-                             key.find("preload") != std::string::npos || key.find("pre-load") != std::string::npos;
-        if (!preload) continue;
-        bool other = false;
-        for (const char* w : {"speed", "geschwindigkeit", "rate", "zeit", "time", "weg", "travel", "position"}) other |= key.find(w) != std::string::npos;
-        if (other) continue;
-        std::string text = value + " " + key;
-        std::replace(text.begin(), text.end(), ',', '.');  // a decimal comma (a preload has no thousands)
-        for (char& c : text) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));  // the keys are kept lower-case
-        const std::size_t at = text.find_first_of("0123456789");
-        if (at == std::string::npos) continue;
-        std::size_t used = 0;
-        double v = 0;
-        try {
-            v = std::stod(text.substr(at), &used);
-        } catch (const std::exception&) {
-            continue;
-        }
-        std::string rest(" ");  // appended: GCC 12 warns (-Wrestrict, falsely) on " " + string + " "
-        rest.append(text, at + used, std::string::npos).push_back(' ');
-        const auto has_unit = [&](const char* u) {
-            for (const char* before : {" ", "(", "["})
-                for (const char* after : {" ", ")", "]"}) {
-                    std::string form(before);
-                    form.append(u).append(after);
-                    if (rest.find(form) != std::string::npos) return true;
-                }
-            return false;
-        };
-        if (has_unit("kn")) return v * 1000;
-        if (has_unit("n")) return v;
-    }
-    return std::nullopt;
-}
-
-}  // namespace
 
 void AlignOptions::validate() const {
     auto bad = [](const char* k, double v, const char* why) {
@@ -134,7 +90,7 @@ AlignedRecording align_recording(const Recording& r, const AlignOptions& o) {
     // tared before it) has no samples before contact: its first samples are the specimen already
     // loaded, and a baseline taken of them would be the preload's force (a blind null recording,
     // 0.5 N preload: baseline 1.14 N, and a compliance named; docs/DIAGNOSE.md, Reading the recordings).
-    const std::optional<double> preload = declared_preload_N(r);
+    const std::optional<double>& preload = r.preload_N;
     // (its first sample at the preload, within half of it and 3 noise SDs: a tare offset far from
     // it, with a flat stretch before the rise, is a baseline like any other)
     const bool starts_loaded = preload && *preload > 0 && std::abs(f.front() - *preload) <= 0.5 * *preload + 3 * second_difference_sigma(f);

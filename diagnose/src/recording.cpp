@@ -922,6 +922,22 @@ Recording parse_recording(const std::string& text_in, const std::string& source,
         if (!taken.empty()) rec.speed_mm_min = taken.front().mm_min;
         if (options.speed_mm_min) rec.speed_mm_min = options.speed_mm_min;
     }
+    // A declared preload, its number read with the decimal mark, its unit in the value or the key.
+    for (const auto& [key, value] : rec.metadata) {
+        bool preload = false, other = false;
+        for (const char* w : {"vorkraft", "vorlast", "preload", "pre-load"}) preload |= key.find(w) != std::string::npos;
+        for (const char* w : {"speed", "geschwindigkeit", "rate", "zeit", "time", "weg", "travel", "position"}) other |= key.find(w) != std::string::npos;
+        if (!preload || other) continue;
+        static const std::regex re(R"(^\s*([-+]?[0-9]+(?:[.,][0-9]+)?)\s*\(?\s*([kK]?N)?\s*\)?\s*$)");
+        std::smatch m;
+        if (!std::regex_match(value, m, re)) continue;
+        const std::string unit = m[2].matched ? lower(m[2].str()) : name_and_unit(key).second;
+        auto v = parse_number(m[1], decimal);
+        if (!v) v = parse_number(m[1], decimal == ',' ? '.' : ',');
+        if (!v || (unit != "n" && unit != "kn")) continue;
+        rec.preload_N = unit == "kn" ? *v * 1000 : *v;
+        break;
+    }
 
     // 4. Data rows.
     std::vector<double> t, d, f;

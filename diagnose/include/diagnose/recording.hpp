@@ -58,6 +58,9 @@ struct Recording {
     std::vector<double> displacement_mm;  ///< from the file, or speed x time
     std::vector<double> force_N;
     std::optional<double> speed_mm_min;   ///< declared (preamble or option)
+    /// A preload the preamble declares with a force unit ("Vorkraft;0,5;N", "Preload (N),0.5",
+    /// kN), in N; not a preload's speed or time. Without a unit it is not taken.
+    std::optional<double> preload_N;
     double speed_from_data_mm_min = 0;    ///< slope of displacement on time (0: no time column)
     double sampling_hz = 0;               ///< median rate (0: no time column)
     std::map<std::string, std::string> metadata;  ///< preamble "key: value" lines
