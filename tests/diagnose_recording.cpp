@@ -222,6 +222,122 @@ TEST_CASE("preamble speeds: the test's taken, other phases' and other quantities
     CHECK_THROWS_WITH_AS(speed_of("Test speed: 240\n"), doctest::Contains("cannot read a speed with its unit from '240'"), RecordingError);
 }
 
+TEST_CASE("preamble: a preload or a speed after a line of two names is an entry of its own, not a results table's row") {
+    // A Zwick-style curve (';', decimal commas; 4 mm/s, so 240 mm/min, at 20 Hz) under each preamble.
+    const std::string curve = "Prüfzeit;Standardkraft;Traversenweg\ns;N;mm\n" + [] {
+        std::string s;
+        for (int i = 0; i < 30; ++i) s += fmt::format("{:.2f};{:.3f};{:.3f}\n", 0.05 * i, i < 10 ? 0.6 : 0.6 + 2.0 * (i - 10), 0.2 * i);
+        std::replace(s.begin(), s.end(), '.', ',');
+        return s;
+    }();
+    auto read = [&](const std::string& preamble) { return parse_recording(preamble + curve, "preamble.csv"); };
+    auto meta = [](const Recording& r, const std::string& key) { return r.metadata.count(key) ? r.metadata.at(key) : "(none)"; };
+    // A line of two names, then the preload with its unit in the key: "Preload (N);0,5" has the
+    // shape of a two-column table's row, but it is the preload (0,5 N as the file writes it).
+    struct TwoNames {
+        std::string line, key, value;
+    };
+    const std::vector<TwoNames> two_names = {{"Specimen;Operator\n", "specimen", "Operator"},
+                                             {"Material;Straw\n", "material", "Straw"},
+                                             {"Prüfprogramm;Scherversuch\n", "pruefprogramm", "Scherversuch"}};
+    for (const auto& [line, key, value] : two_names) {
+        CAPTURE(line);
+        for (const std::string preload : {"Preload (N);0,5\n", "Vorkraft [N];0,5\n", "Preload (kN);0,0005\n"}) {
+            CAPTURE(preload);
+            const Recording r = read(line + preload);
+            CHECK(r.preload_N.has_value());
+            if (r.preload_N) CHECK(*r.preload_N == doctest::Approx(0.5).epsilon(1e-12));  // 0,5 N, or 0,0005 kN x 1000
+            CHECK(meta(r, key) == value);  // the two names are a key and its value, not a table's header
+        }
+        // the same for a speed with its unit in the key: 240 mm/min as written
+        const Recording s = read(line + "Speed (mm/min);240\n");
+        CHECK(s.speed_mm_min.has_value());
+        if (s.speed_mm_min) CHECK(*s.speed_mm_min == doctest::Approx(240.0).epsilon(1e-12));
+    }
+    // a key written "key:" is an entry too, and so is the line under it (before: a table's header)
+    const Recording keyed = read("Sample ID:;S1\nWidth (mm);10\n");
+    CHECK(meta(keyed, "sample id") == "S1");
+    CHECK(meta(keyed, "width (mm)") == "10");
+    // A results table of two columns is still read as one: its header may name a speed (the value
+    // under it is the speed, 240 mm/min as written), and its row may start with a specimen's name.
+    const Recording table = read("Speed (mm/min);Maximum Load (N)\n240;70,3\n");
+    REQUIRE(table.speed_mm_min.has_value());
+    CHECK(*table.speed_mm_min == doctest::Approx(240.0).epsilon(1e-12));
+    CHECK(meta(table, "maximum load (n)") == "70,3");
+    const Recording named = read("Specimen;Maximum Load (N)\nS1;70,3\n");
+    CHECK(meta(named, "specimen") == "S1");
+    CHECK(meta(named, "maximum load (n)") == "70,3");
+}
+
+TEST_CASE("sampling: irregular steps give the mean rate and a note, jittered or coarsely printed regular steps none") {
+    // Rows at the given times: travel at 4 mm/s, a force flat at 0.3 N to 1 s, then rising by 10 N/s,
+    // by 50 N/s from 1.55 s to 1.8 s.
+    auto file = [](const std::vector<double>& times, int decimals) {
+        std::string s = "Time (s),Extension (mm),Load (N)\n";
+        for (double t : times)
+            s += fmt::format("{:.{}f},{:.{}f},{:.4f}\n", t, decimals, 4.0 * t, decimals + 1,
+                             0.3 + 10.0 * std::max(0.0, t - 1.0) + 40.0 * std::clamp(t - 1.55, 0.0, 0.25));
+        return s;
+    };
+    auto irregular_note = [](const Recording& r) {
+        for (const auto& n : r.notes)
+            if (n.find("irregular") != std::string::npos) return n;
+        return std::string();
+    };
+    SUBCASE("an event-logged recording: a sample on each 0.1 N change, or every 50 ms where the force is flat") {
+        // 20 steps of 50 ms (flat, 1 s), 55 of 10 ms (10 N/s), 125 of 2 ms (50 N/s), 20 of 10 ms (10 N/s)
+        std::vector<double> times = {0.0};
+        int ms = 0;
+        for (const auto& [count, step] : std::vector<std::pair<int, int>>{{20, 50}, {55, 10}, {125, 2}, {20, 10}})
+            for (int k = 0; k < count; ++k) times.push_back((ms += step) / 1000.0);
+        const Recording r = parse_recording(file(times, 3), "event_logged.csv");
+        CHECK(r.size() == 221);  // 220 steps and the first row
+        // 220 steps in 2.000 s (20 x 50 + 75 x 10 + 125 x 2 ms): 110 Hz, not the 500 Hz of the median 2 ms step
+        CHECK(r.sampling_hz == doctest::Approx(110.0).epsilon(1e-9));
+        const std::string note = irregular_note(r);
+        CHECK_MESSAGE(note.find("the samples are irregular (event-logged or triggered): time steps 2 to 50 ms, median 2 ms (500 Hz)") == 0, note);
+        CHECK_MESSAGE(note.find("the sampling rate given is the mean, 110 Hz (220 steps in 2 s)") != std::string::npos, note);
+        CHECK(note.find('\n') == std::string::npos);  // one line
+        CHECK(r.report().find("sampling 110 Hz") != std::string::npos);
+    }
+    SUBCASE("a logger on a 2 ms base period writing after one or two periods: steps of 2 and 4 ms, printed to 0.1 ms") {
+        // the pattern 2, 4, 4 ms repeated 100 times: 300 steps in 1.000 s
+        std::vector<double> times = {0.0};
+        int ms = 0;
+        for (int k = 0; k < 300; ++k) times.push_back((ms += k % 3 == 0 ? 2 : 4) / 1000.0);
+        const Recording r = parse_recording(file(times, 4), "two_periods.csv");
+        // 300 steps in 1.000 s: 300 Hz, not the 250 Hz of the median 4 ms step
+        CHECK(r.sampling_hz == doctest::Approx(300.0).epsilon(1e-9));
+        CHECK_MESSAGE(irregular_note(r).find("time steps 2 to 4 ms, median 4 ms (250 Hz)") != std::string::npos, irregular_note(r));
+    }
+    SUBCASE("regular sampling with jittered steps or time stamps: the median rate, no note") {
+        std::mt19937 rng(7);
+        std::uniform_real_distribution<double> u(-1.0, 1.0);
+        std::vector<double> steps = {0.0}, stamps;
+        for (int k = 1; k <= 1000; ++k) steps.push_back(steps.back() + 0.002 * (1.0 + 0.05 * u(rng)));  // each step 2 ms ±5 %
+        for (int k = 0; k <= 1000; ++k) stamps.push_back(0.002 * (k + 0.05 * u(rng)));                // each stamp ±5 % of a step
+        for (const auto& [times, name] : {std::pair{steps, "step_jitter.csv"}, std::pair{stamps, "stamp_jitter.csv"}}) {
+            CAPTURE(name);
+            const Recording r = parse_recording(file(times, 6), name);
+            CHECK(irregular_note(r).empty());
+            // 500 Hz: the median of steps within 2 ms ±5 % (±10 % with the stamps jittered) lies within them
+            CHECK(r.sampling_hz == doctest::Approx(500.0).epsilon(0.1));
+        }
+    }
+    SUBCASE("a regular clock printed to the ms (as Zwick exports write it): steps of 3 and 4 ms, or of 1 and 2, are no irregularity") {
+        for (const double hz : {300.0, 700.0}) {
+            CAPTURE(hz);
+            std::vector<double> times;
+            for (int k = 0; k <= static_cast<int>(2 * hz); ++k) times.push_back(k / hz);
+            const Recording r = parse_recording(file(times, 3), "printed_to_ms.csv");
+            CHECK(irregular_note(r).empty());
+            // the median step printed to the ms: 3 ms at 300 Hz (3.33 ms rounded), 1 ms at 700 Hz
+            // (1.43 ms: 4 steps of 1 ms to 3 of 2 ms), so 333 Hz and 1000 Hz, as before this check
+            CHECK(r.sampling_hz == doctest::Approx(hz == 300.0 ? 1000.0 / 3 : 1000.0).epsilon(1e-6));
+        }
+    }
+}
+
 TEST_CASE("columns: exact names before names that only contain a role's word, and a unit in two places refused") {
     const std::string rows = standard_rows(30);
     auto with_header = [&](const std::string& h) {
@@ -623,7 +739,7 @@ TEST_CASE("alignment: a test that starts at its declared preload has no baseline
     // baseline (their median, well above 0): the check that the case can fail. With `flat_rows`
     // rows of 0 N first, the test starts before contact.
     const auto csv = [](const std::string& preload_line, int flat_rows) {
-        // (the preload line first: after a line of two names, "Preload (N);0,5" would read as a results table's row)
+        // (the preload line first; after the line of two names below, see the check further on)
         std::string s = preload_line + "Prüfprogramm;Scherversuch\nPrüfgeschwindigkeit;240;mm/min\n\nPrüfzeit;Standardkraft;Traversenweg\ns;N;mm\n";
         for (int i = 0; i <= 750 + flat_rows; ++i) {
             const double t = i * 0.01, x = 0.04 * i, xs = 0.04 * (i - flat_rows);
@@ -644,6 +760,11 @@ TEST_CASE("alignment: a test that starts at its declared preload has no baseline
     // Other spellings: a unit in the key, kN. A preload's speed is no preload; without a unit, not taken.
     CHECK(align_recording(parse_recording(csv("Preload (N);0,5\n", 0), "p.csv")).baseline_N == 0.0);
     CHECK(align_recording(parse_recording(csv("Preload;0,0005;kN\n", 0), "p.csv")).baseline_N == 0.0);
+    // the preload after "Prüfprogramm;Scherversuch", a line of two names: still the preload, not a
+    // results table's row (baseline exactly 0: taken as tared, as above)
+    std::string after = csv("", 0);
+    after.insert(after.find("Prüfgeschwindigkeit"), "Preload (N);0,5\n");
+    CHECK(align_recording(parse_recording(after, "p.csv")).baseline_N == 0.0);
     CHECK(align_recording(parse_recording(csv("Geschwindigkeit Vorkraft;10;mm/min\n", 0), "p.csv")).baseline_N > 0.4);
     CHECK(align_recording(parse_recording(csv("Vorkraft;0,5\n", 0), "p.csv")).baseline_N > 0.4);
     // A preload declared, but the recording starting 1.2 mm before contact: the baseline is its own

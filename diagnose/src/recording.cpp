@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <cstdlib>
 #include <fstream>
 #include <functional>
 #include <regex>
@@ -307,6 +308,24 @@ std::string utf8_text(const std::string& raw, const std::string& source, std::st
     }
     note = fmt::format("{} byte(s) that are not UTF-8 read as Latin-1", latin1);
     return out;
+}
+
+/// The resolution a time cell is printed to, in its own unit: "0.052" 0.001, "5.2e-02" 0.001,
+/// "12" 1, "14:31:05.25" 0.01 (a clock's seconds, with either mark).
+double printed_resolution(const std::string& cell, char decimal) {
+    std::string s = trim(cell);
+    int exponent = 0;
+    if (const auto e = s.find_first_of("eE"); e != std::string::npos) {
+        exponent = std::atoi(s.c_str() + e + 1);
+        s.resize(e);
+    }
+    const auto colon = s.rfind(':');
+    if (colon != std::string::npos) s = s.substr(colon + 1);
+    const auto mark = colon != std::string::npos ? s.find_first_of(".,") : s.rfind(decimal);
+    int decimals = 0;
+    if (mark != std::string::npos)
+        for (std::size_t k = mark + 1; k < s.size(); ++k) decimals += std::isdigit(static_cast<unsigned char>(s[k])) != 0;
+    return std::pow(10.0, exponent - decimals);
 }
 
 bool looks_numeric(const std::string& f) {
@@ -639,12 +658,28 @@ Recording parse_recording(const std::string& text_in, const std::string& source,
                                          "column (Time, Extension, Traversenweg, ...){}; name them with --map force=NAME:UNIT",
                                          source, found.empty() ? " — the file has no data" : fmt::format(" — first row: '{}'", found)));
     }
+    // A line whose first cell is a key written "key:" is a preamble entry, neither a results
+    // table's header nor its row; so is a line whose first cell names a speed or a preload (the
+    // keys the reader takes a value from) where it would be the row: a two-cell table's row looks
+    // just like "Preload (N);0,5", and a line of two names above it ("Specimen;Operator",
+    // "Material;Straw") would otherwise take it as its row, and the preload would be lost. (A
+    // table's header may start with such a name: "Speed (mm/min),Maximum Load (N)" over "240,70.3".)
+    auto key_cell = [&](std::size_t i, char d, bool value_keys) {
+        const auto cells = split(lines[i], d);
+        if (cells.empty() || looks_numeric(cells[0])) return false;
+        const std::string key = lower(cells[0]);
+        if (!key.empty() && (key.back() == ':' || key.back() == '=')) return true;
+        if (value_keys)
+            for (const char* w : {"speed", "geschwindigkeit", "vorkraft", "vorlast", "preload", "pre-load"})
+                if (key.find(w) != std::string::npos) return true;
+        return false;
+    };
     for (std::size_t i = 0; i < header; ++i) {
         // a results table above the curve ("Speed (mm/min),Maximum Load (N)" over "240,70.3"):
         // each column's name with the value under it
         const char d = pick_delim(lines[i]);
         const auto names = split(lines[i], d);
-        if (names.size() >= 2 && i + 1 < header && numeric_cells(i, d) == 0 && !blank(i)) {
+        if (names.size() >= 2 && i + 1 < header && numeric_cells(i, d) == 0 && !blank(i) && !key_cell(i, d, false) && !key_cell(i + 1, d, true)) {
             const auto values = split(lines[i + 1], d);
             if (values.size() == names.size() && numeric_cells(i + 1, d) * 2 >= values.size()) {
                 for (std::size_t k = 0; k < names.size(); ++k) meta_entry(i, names[k], values[k]);
@@ -942,6 +977,7 @@ Recording parse_recording(const std::string& text_in, const std::string& source,
     // 4. Data rows.
     std::vector<double> t, d, f;
     bool clock_note = false;
+    double time_resolution = HUGE_VAL;  // the finest the time column is printed to, s
     if (curve_end < lines.size())
         rec.notes.push_back(fmt::format("the curve ends at line {}: the {} line(s) after it, from '{}', are not read", curve_end, lines.size() - curve_end,
                                         lines[curve_end]));
@@ -969,6 +1005,7 @@ Recording parse_recording(const std::string& text_in, const std::string& source,
                 if (const auto clock = clock_seconds(trim(v))) {
                     if (!clock_note) rec.notes.push_back(fmt::format("{} read as clock times (hh:mm:ss), in seconds", c.name));
                     clock_note = true;
+                    time_resolution = std::min(time_resolution, printed_resolution(v, decimal));
                     return *clock;
                 }
             }
@@ -978,6 +1015,7 @@ Recording parse_recording(const std::string& text_in, const std::string& source,
                     throw RecordingError(fmt::format("{}: column '{}' is '{}' (not a finite number) — gaps are not filled in", where(i), c.name, trim(v)));
                 throw RecordingError(fmt::format("{}: column '{}': '{}' is not a number (decimal mark '{}')", where(i), c.name, trim(v), decimal));
             }
+            if (&c == &tc) time_resolution = std::min(time_resolution, printed_resolution(v, decimal) * std::abs(c.factor));
             return *x * c.factor;
         };
         if (tc.index >= 0) t.push_back(cell(tc));
@@ -1022,15 +1060,41 @@ Recording parse_recording(const std::string& text_in, const std::string& source,
         std::vector<double> dt;
         for (std::size_t i = 1; i < t.size(); ++i) dt.push_back(t[i] - t[i - 1]);
         std::vector<double> steps = dt;
-        std::nth_element(dt.begin(), dt.begin() + dt.size() / 2, dt.end());
-        rec.sampling_hz = 1.0 / dt[dt.size() / 2];
+        std::sort(dt.begin(), dt.end());
+        const double median_step = dt[dt.size() / 2];
+        rec.sampling_hz = 1.0 / median_step;
         // a step of a hundred samples or more in one: a summary row appended, or the logging
         // stopped; either way not samples of one curve
         for (std::size_t k = 0; k < steps.size(); ++k)
-            if (steps[k] > 100 * dt[dt.size() / 2])
+            if (steps[k] > 100 * median_step)
                 throw RecordingError(fmt::format("{}: the time jumps from {} s to {} s between two rows ({:.0f} sampling steps in one): a summary row "
                                                  "at the end, or a gap in the recording? Give the curve's samples only",
-                                                 source, t[k], t[k + 1], steps[k] * rec.sampling_hz));
+                                                 source, t[k], t[k + 1], steps[k] / median_step));
+        // Irregular steps: a logger that writes a sample only when the force changes (event-logged)
+        // or on a trigger, silent where the force is flat. Its median rate is that of the stretches
+        // where the force moves, and says nothing of how many samples the test has: the rate given
+        // (the report, diagnosis.json) is the mean, so that rate x duration is the count of
+        // samples, and the note says so. The spread is from the 10th to the 90th percentile step
+        // (or to the mean step, where a minority of long silent steps holds most of the time).
+        // Regular sampling stays regular under jitter (steps or time stamps ±5 %: a spread of about
+        // a tenth of the step) and under the printing of the time: a clock of step T printed to a
+        // resolution r gives steps of r·floor(T/r) and r·ceil(T/r), a spread of r at most (3 and
+        // 4 ms at 300 Hz printed to the ms). Irregular is a spread over 0.3 of the median step
+        // (three times that jitter's; a logger's steps of one and two base periods give 0.5 to 1)
+        // and over 1.5 times that resolution (no more than the shortest step: the steps are its
+        // multiples).
+        const double p10 = dt[dt.size() / 10], p90 = dt[(dt.size() * 9) / 10];
+        const double duration = t.back() - t.front();
+        const double mean_step = duration / static_cast<double>(dt.size());
+        const double spread = std::max(p90, mean_step) - p10;
+        const double resolution = std::min(time_resolution, dt.front());
+        if (spread > 0.3 * median_step && spread > 1.5 * resolution) {
+            rec.sampling_hz = static_cast<double>(dt.size()) / duration;
+            rec.notes.push_back(fmt::format("the samples are irregular (event-logged or triggered): time steps {:.4g} to {:.4g} ms, median {:.4g} ms "
+                                            "({:.4g} Hz); the sampling rate given is the mean, {:.4g} Hz ({} steps in {:.4g} s)",
+                                            dt.front() * 1e3, dt.back() * 1e3, median_step * 1e3, 1.0 / median_step, rec.sampling_hz, dt.size(),
+                                            duration));
+        }
     }
     // A last row at the travel of the row before it (or behind it) that repeats the curve's peak
     // force after the force had fallen: the maxima appended as a summary, not a sample. (With a
