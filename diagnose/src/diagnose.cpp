@@ -1562,7 +1562,7 @@ std::string Diagnoser::decide() {
         // drifting load cell; benchmark seeds 31 and 51, case 37, which friction took up)
         const bool flat_tail = !trend_significant(b.tail_trend_z);
         why = fmt::format("best {}: ΔBIC {:.1f}{} ({} −{}), runner-up {} at {:.1f} (margin {:.1f}, {} {}), {} residual window(s) left after its "
-                          "refit ({:.0f} % of the located mismatch){}{}",
+                          "refit ({:.0f} % of the located mismatch{}){}{}",
                           b.name, best,
                           reweight < 1.0 ? fmt::format(" (its residual's lag-1 autocorrelation {:.2f} against the noise model's {:.2f}, z {:.1f}: "
                                                        "every ΔBIC re-weighted by the efficiency that implies, {:.2f}; {:.1f} as counted)",
@@ -1571,6 +1571,9 @@ std::string Diagnoser::decide() {
                           strong ? "beyond" : "not beyond", o.decisive_delta_bic,
                           order.size() > 1 ? D.candidates[order[1]].name : "-", runner, margin, distinct ? "beyond" : "not beyond",
                           o.decisive_delta_bic, b.remaining_windows, 100 * b.remaining_area,
+                          // above 100 %: its windows hold more than the unaugmented refit's (a blind
+                          // null read "143 % of the located mismatch" as if a share were left)
+                          b.remaining_area > 1 ? ": more than the unaugmented refit left" : "",
                           cross_validated ? fmt::format(", leave-one-out χ² {:.1f} vs {:.1f} unaugmented", b.cv_error, b.cv_error_base)
                           : R < 2         ? ", one recording: no cross-validation"
                           : b.eligible    ? ", " + b.note
