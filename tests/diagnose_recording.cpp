@@ -324,17 +324,132 @@ TEST_CASE("sampling: irregular steps give the mean rate and a note, jittered or 
             CHECK(r.sampling_hz == doctest::Approx(500.0).epsilon(0.1));
         }
     }
-    SUBCASE("a regular clock printed to the ms (as Zwick exports write it): steps of 3 and 4 ms, or of 1 and 2, are no irregularity") {
+    SUBCASE("a regular clock printed to the ms (as Zwick exports write it): steps of 3 and 4 ms, or of 1 and 2, are no irregularity, and the rate is the clock's") {
         for (const double hz : {300.0, 700.0}) {
             CAPTURE(hz);
             std::vector<double> times;
             for (int k = 0; k <= static_cast<int>(2 * hz); ++k) times.push_back(k / hz);
             const Recording r = parse_recording(file(times, 3), "printed_to_ms.csv");
             CHECK(irregular_note(r).empty());
-            // the median step printed to the ms: 3 ms at 300 Hz (3.33 ms rounded), 1 ms at 700 Hz
-            // (1.43 ms: 4 steps of 1 ms to 3 of 2 ms), so 333 Hz and 1000 Hz, as before this check
-            CHECK(r.sampling_hz == doctest::Approx(hz == 300.0 ? 1000.0 / 3 : 1000.0).epsilon(1e-6));
+            // The times k/hz over 2 s printed to the ms: 3 and 4 ms steps at 300 Hz (3.33 ms), 1 and
+            // 2 ms at 700 Hz (1.43 ms). Their median, 3 or 1 ms, would read 333 or 1000 Hz; their
+            // mean spans 2.000 s in 2 x hz steps: the clock's 300 and 700 Hz (1 %: the brief's bound;
+            // the printed end time is exact, so it is exact to rounding).
+            CHECK(r.sampling_hz == doctest::Approx(hz).epsilon(0.01));
         }
+        // a short gap (k = 350 to 363 left out: one step of 21 ms, under the hundred steps refused)
+        // stays regular and out of the mean: 1385 steps in 2.000 - 0.021 s, 699.8 Hz (the 1386
+        // steps over 2 s, 693 Hz, would be 1 % low)
+        std::vector<double> gap;
+        for (int k = 0; k <= 1400; ++k)
+            if (k < 350 || k > 363) gap.push_back(k / 700.0);
+        const Recording g = parse_recording(file(gap, 3), "gap_700.csv");
+        CHECK(irregular_note(g).empty());
+        CHECK(g.sampling_hz == doctest::Approx(1385 / 1.979).epsilon(1e-6));
+    }
+}
+
+TEST_CASE("time jumps: a logger silent where the force is flat is read with a note; a summary row, or a jump across which the force or the travel moves otherwise, refused") {
+    // An event logger: a sample on each 0.1 N change of the force, checked every 2 ms; at 50 N/s
+    // that is a sample each 2 ms. The crosshead at 240 mm/min (4 mm/s: 0.008 mm per 2 ms step).
+    struct Row {
+        double t, d, f;
+    };
+    auto csv = [](const std::vector<Row>& rows, bool travel = true) {
+        std::string s = travel ? "Time (s),Extension (mm),Load (N)\n" : "# speed: 240 mm/min\nTime (s),Load (N)\n";
+        for (const auto& r : rows)
+            s += travel ? fmt::format("{:.3f},{:.4f},{:.4f}\n", r.t, r.d, r.f) : fmt::format("{:.3f},{:.4f}\n", r.t, r.f);
+        return s;
+    };
+    // n more samples 2 ms apart, the force changing by df at each, the travel at 4 mm/s
+    auto go = [](std::vector<Row> rows, int n, double df) {
+        for (int k = 0; k < n; ++k) rows.push_back({rows.back().t + 0.002, rows.back().d + 0.008, rows.back().f + df});
+        return rows;
+    };
+    // one sample s seconds after the last, the force changed by df, the travel by travel
+    auto after = [](std::vector<Row> rows, double s, double df, double travel) {
+        rows.push_back({rows.back().t + s, rows.back().d + travel, rows.back().f + df});
+        return rows;
+    };
+    auto irregular_note = [](const Recording& r) {
+        for (const auto& n : r.notes)
+            if (n.find("irregular") != std::string::npos) return n;
+        return std::string();
+    };
+    // Flat at 0.3 N before contact: the first sample at 0 s, the next at contact, 0.502 s on (251
+    // steps of 2 ms: refused before as a summary row or a gap), 0.1 N up; then up to 20.3 N at
+    // 0.9 s and down to 10.3 N at 1.1 s (travel 4.4 mm).
+    const std::vector<Row> pre_contact = go(go(after({{0.0, 0.0, 0.3}}, 0.502, 0.1, 4 * 0.502), 199, 0.1), 100, -0.1);
+    SUBCASE("a silent flat stretch before contact: read, and the note says so") {
+        const Recording r = parse_recording(csv(pre_contact), "silent_pre_contact.csv");
+        CHECK(r.size() == 301);  // the first row, the one after the silence, 199 up, 100 down
+        // the mean rate: 300 steps in 1.100 s (0.502 s silent + 299 x 2 ms), 272.7 Hz
+        CHECK(r.sampling_hz == doctest::Approx(300 / 1.1).epsilon(1e-9));
+        // 4 mm/s throughout (240 mm/min), travel printed to 0.1 µm
+        CHECK(r.speed_from_data_mm_min == doctest::Approx(240.0).epsilon(1e-4));
+        const std::string note = irregular_note(r);
+        CHECK_MESSAGE(note.find("the samples are irregular (event-logged or triggered): time steps 2 to 502 ms, median 2 ms (500 Hz); "
+                                "the sampling rate given is the mean, 272.7 Hz (300 steps in 1.1 s); silent for up to 0.502 s where the force "
+                                "is flat (1 stretch over 100 median steps, the travel advancing at the curve's speed)") == 0,
+                      note);
+        CHECK(note.find('\n') == std::string::npos);  // one line
+        // a last sample 0.5 s after the force went flat, the travel at the speed (a logger's sample
+        // at the end of the test): read too; the longest silence is still the 0.502 s one
+        const Recording end = parse_recording(csv(after(pre_contact, 0.5, 0.0, 4 * 0.5)), "silent_end.csv");
+        CHECK(end.size() == 302);
+        CHECK_MESSAGE(irregular_note(end).find("silent for up to 0.502 s where the force is flat (2 stretches over 100 median steps") !=
+                          std::string::npos,
+                      irregular_note(end));
+    }
+    // Up to 10.3 N at 0.2 s, flat for 0.402 s (201 steps), then 0.1 N on at 0.602 s, up to 20.3 N
+    // at 0.8 s and down to 10.3 N at 1.0 s: the crosshead moving on (a plateau), or stopped (a hold:
+    // the travel 0.008 mm on, the 2 ms since it started again).
+    auto middle = [&](double df, double travel) { return go(go(after(go({{0.0, 0.0, 0.3}}, 100, 0.1), 0.402, df, travel), 99, 0.1), 100, -0.1); };
+    SUBCASE("a silent flat stretch in the middle, the crosshead moving on or holding: read, with the note") {
+        const Recording plateau = parse_recording(csv(middle(0.1, 4 * 0.402)), "plateau.csv");
+        CHECK(plateau.size() == 301);
+        CHECK(plateau.sampling_hz == doctest::Approx(300 / 1.0).epsilon(1e-9));  // 300 steps in 1.000 s
+        CHECK_MESSAGE(irregular_note(plateau).find("; silent for up to 0.402 s where the force is flat (1 stretch over 100 median steps, the travel "
+                                                   "advancing at the curve's speed)") != std::string::npos,
+                      irregular_note(plateau));
+        const Recording hold = parse_recording(csv(middle(0.1, 0.008)), "hold.csv");
+        CHECK(hold.size() == 301);
+        CHECK_MESSAGE(irregular_note(hold).find("; silent for up to 0.402 s where the force is flat (1 stretch over 100 median steps, the travel "
+                                                "still: a hold)") != std::string::npos,
+                      irregular_note(hold));
+    }
+    SUBCASE("a jump across which the force changes, or the travel does not move at the speed: refused as before") {
+        // the force 20 N on across the 0.402 s (a gap in the recording, the curve's rise lost)
+        CHECK_THROWS_WITH_AS(parse_recording(csv(middle(20.0, 4 * 0.402)), "force_jump.csv"),
+                             doctest::Contains("the time jumps from 0.2 s to 0.602 s between two rows (201 sampling steps in one): a summary row at "
+                                               "the end, or a gap in the recording?"),
+                             RecordingError);
+        // the force flat, but the travel twice the speed's (8 mm/s across)
+        CHECK_THROWS_WITH_AS(parse_recording(csv(middle(0.1, 8 * 0.402)), "travel_jump.csv"), doctest::Contains("the time jumps from 0.2 s to 0.602 s"),
+                             RecordingError);
+        // summary rows at 5 s after the curve (ended at 1.1 s, 4.4 mm, 10.3 N): the peak repeated,
+        // or the last force and travel repeated (a hold's closing sample would look the same: the
+        // last step does not count as a hold)
+        for (const double f : {20.3, 10.3}) {
+            CAPTURE(f);
+            std::vector<Row> rows = pre_contact;
+            rows.push_back({5.0, rows.back().d, f});
+            CHECK_THROWS_WITH_AS(parse_recording(csv(rows), "summary_after_silence.csv"), doctest::Contains("the time jumps from 1.1 s to 5 s between two rows"),
+                                 RecordingError);
+        }
+    }
+    SUBCASE("without a travel column: a flat silence with samples after it is read, one at the last row refused") {
+        const Recording r = parse_recording(csv(pre_contact, false), "silent_no_travel.csv");
+        CHECK(r.size() == 301);
+        CHECK(r.displacement_mm[1] == doctest::Approx(4 * 0.502).epsilon(1e-9));  // 240 mm/min x 0.502 s
+        CHECK_MESSAGE(irregular_note(r).find("silent for up to 0.502 s where the force is flat (1 stretch over 100 median steps, no travel column to check)") !=
+                          std::string::npos,
+                      irregular_note(r));
+        // a last row 0.5 s on with the last force: a summary row repeating it cannot be told from a
+        // silence without the travel, so it is refused
+        CHECK_THROWS_WITH_AS(parse_recording(csv(after(pre_contact, 0.5, 0.0, 2.0), false), "summary_no_travel.csv"),
+                             doctest::Contains("the time jumps from 1.1 s to 1.6 s between two rows (250 sampling steps in one): a summary row"),
+                             RecordingError);
     }
 }
 

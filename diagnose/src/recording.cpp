@@ -1062,14 +1062,61 @@ Recording parse_recording(const std::string& text_in, const std::string& source,
         std::vector<double> steps = dt;
         std::sort(dt.begin(), dt.end());
         const double median_step = dt[dt.size() / 2];
-        rec.sampling_hz = 1.0 / median_step;
-        // a step of a hundred samples or more in one: a summary row appended, or the logging
-        // stopped; either way not samples of one curve
-        for (std::size_t k = 0; k < steps.size(); ++k)
-            if (steps[k] > 100 * median_step)
-                throw RecordingError(fmt::format("{}: the time jumps from {} s to {} s between two rows ({:.0f} sampling steps in one): a summary row "
-                                                 "at the end, or a gap in the recording? Give the curve's samples only",
-                                                 source, t[k], t[k + 1], steps[k] / median_step));
+        // A step of a hundred samples or more in one: a summary row appended, the logging stopped,
+        // or a logger that writes only on a change of the force, silent where it is flat (the whole
+        // pre-contact stretch, a plateau, a hold). The silence is told by what happens across the
+        // step. (1) The force is flat: within 3 of the curve's typical sample-to-sample changes (the
+        // median over the other steps; an event logger's is its threshold, and the first sample after
+        // a silence is one threshold on, two where the force moves fast at contact), or 1 % of the
+        // force range where that median is smaller (a force printed coarsely repeats its values). A
+        // summary row repeats the peak or a result, tens of % of the range away. (2) Where there is a
+        // displacement column, the travel across the step is the curve's speed (its travel per second
+        // over the other steps) times the step, within 25 % (the crosshead's start from rest takes a
+        // few % of a 0.5 s silence; the travel's printing, under 1 %): the crosshead moved on while the
+        // force stood. Or, the step having samples after it, the travel stands still (within 25 % of
+        // that travel): a hold, the crosshead stopped. A summary row's travel stands still at the last
+        // row or goes back to the peak's, and the last step is refused where it stands still: a row
+        // repeating the last force and travel there cannot be told from a hold's closing sample, and
+        // nothing of the curve is lost by giving the file without it. (3) Without a displacement
+        // column the flat force is the only evidence, and it is taken only for a step with samples on
+        // both sides: at the last step a summary row that repeats the last force (a final or a break
+        // force) looks just like a silence, and would add a flat stretch as long as the jump to the
+        // travel made from the speed. Every step refused keeps the message.
+        std::size_t silent_stretches = 0, holds = 0;
+        double longest_silence = 0;
+        {
+            std::vector<double> df;
+            double travel = 0, moving_time = 0;
+            for (std::size_t k = 0; k < steps.size(); ++k) {
+                if (steps[k] > 100 * median_step) continue;
+                df.push_back(std::abs(f[k + 1] - f[k]));
+                if (dc.index >= 0) travel += d[k + 1] - d[k];
+                moving_time += steps[k];
+            }
+            std::nth_element(df.begin(), df.begin() + df.size() / 2, df.end());
+            const auto [fmin, fmax] = std::minmax_element(f.begin(), f.end());
+            const double flat_within = std::max(3 * df[df.size() / 2], 0.01 * (*fmax - *fmin));
+            const double speed = moving_time > 0 ? travel / moving_time : 0;  // mm/s over the steps that are not jumps
+            for (std::size_t k = 0; k < steps.size(); ++k) {
+                if (steps[k] <= 100 * median_step) continue;
+                const bool last = k + 1 == steps.size();
+                bool silent = std::abs(f[k + 1] - f[k]) <= flat_within, hold = false;
+                if (silent && dc.index >= 0) {
+                    const double expected = speed * steps[k], moved = d[k + 1] - d[k];
+                    hold = !last && std::abs(moved) <= 0.25 * std::abs(expected);
+                    silent = std::abs(moved - expected) <= 0.25 * std::abs(expected) || hold;
+                } else if (silent) {
+                    silent = !last;
+                }
+                if (!silent)
+                    throw RecordingError(fmt::format("{}: the time jumps from {} s to {} s between two rows ({:.0f} sampling steps in one): a summary row "
+                                                     "at the end, or a gap in the recording? Give the curve's samples only",
+                                                     source, t[k], t[k + 1], steps[k] / median_step));
+                ++silent_stretches;
+                holds += hold;
+                longest_silence = std::max(longest_silence, steps[k]);
+            }
+        }
         // Irregular steps: a logger that writes a sample only when the force changes (event-logged)
         // or on a trigger, silent where the force is flat. Its median rate is that of the stretches
         // where the force moves, and says nothing of how many samples the test has: the rate given
@@ -1082,18 +1129,44 @@ Recording parse_recording(const std::string& text_in, const std::string& source,
         // 4 ms at 300 Hz printed to the ms). Irregular is a spread over 0.3 of the median step
         // (three times that jitter's; a logger's steps of one and two base periods give 0.5 to 1)
         // and over 1.5 times that resolution (no more than the shortest step: the steps are its
-        // multiples).
+        // multiples), or a silent stretch taken above.
         const double p10 = dt[dt.size() / 10], p90 = dt[(dt.size() * 9) / 10];
         const double duration = t.back() - t.front();
         const double mean_step = duration / static_cast<double>(dt.size());
         const double spread = std::max(p90, mean_step) - p10;
         const double resolution = std::min(time_resolution, dt.front());
-        if (spread > 0.3 * median_step && spread > 1.5 * resolution) {
+        if (silent_stretches > 0 || (spread > 0.3 * median_step && spread > 1.5 * resolution)) {
             rec.sampling_hz = static_cast<double>(dt.size()) / duration;
+            std::string silence;
+            if (silent_stretches > 0) {
+                const std::size_t moving = silent_stretches - holds;
+                const std::string travel = dc.index < 0 ? "no travel column to check"
+                                           : holds == 0 ? "the travel advancing at the curve's speed"
+                                           : moving == 0
+                                               ? "the travel still: a hold"
+                                               : fmt::format("the travel advancing at the curve's speed across {} and still across {}: a hold", moving, holds);
+                silence = fmt::format("; silent for up to {:.3g} s where the force is flat ({} stretch{} over 100 median steps, {})", longest_silence,
+                                      silent_stretches, silent_stretches == 1 ? "" : "es", travel);
+            }
             rec.notes.push_back(fmt::format("the samples are irregular (event-logged or triggered): time steps {:.4g} to {:.4g} ms, median {:.4g} ms "
-                                            "({:.4g} Hz); the sampling rate given is the mean, {:.4g} Hz ({} steps in {:.4g} s)",
+                                            "({:.4g} Hz); the sampling rate given is the mean, {:.4g} Hz ({} steps in {:.4g} s){}",
                                             dt.front() * 1e3, dt.back() * 1e3, median_step * 1e3, 1.0 / median_step, rec.sampling_hz, dt.size(),
-                                            duration));
+                                            duration, silence));
+        } else {
+            // Regular: the mean of the steps within the band regularity allows around the median
+            // (0.3 of it, or 1.5 times the time's printed resolution), not the median itself. A
+            // clock printed to the ms has steps of two printed lengths, and the median is one of
+            // them: 700 Hz (1.43 ms) reads as 1 and 2 ms steps, a median of 1 ms (1000 Hz); 300 Hz
+            // (3.33 ms) as 3 and 4 ms, a median of 3 ms (333 Hz). Their mean telescopes to the
+            // time they span over their count: 700 and 300 Hz. A step outside the band (a short
+            // gap, under the hundred steps refused above) is left out of it. Where every step is
+            // the same the mean is the median, so exactly sampled files keep their rate.
+            const double band = std::max(0.3 * median_step, 1.5 * resolution);
+            double sum = 0;
+            std::size_t count = 0;
+            for (const double s : steps)
+                if (std::abs(s - median_step) <= band) sum += s, ++count;
+            rec.sampling_hz = static_cast<double>(count) / sum;
         }
     }
     // A last row at the travel of the row before it (or behind it) that repeats the curve's peak

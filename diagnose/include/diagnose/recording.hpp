@@ -62,9 +62,11 @@ struct Recording {
     /// kN), in N; not a preload's speed or time. Without a unit it is not taken.
     std::optional<double> preload_N;
     double speed_from_data_mm_min = 0;    ///< slope of displacement on time (0: no time column)
-    /// The rate of the time column (0: none): the median step's; where the steps are irregular
-    /// (a logger that writes only on a change of the force, or on a trigger) the mean rate,
-    /// steps / duration, with a note giving the median rate and the steps' range.
+    /// The rate of the time column (0: none): the mean of the steps within the band regularity
+    /// allows around the median (a clock printed to the ms, 1 and 2 ms steps, reads its 700 Hz, not
+    /// the median's 1000); where the steps are irregular (a logger that writes only on a change of
+    /// the force, or on a trigger, silent where it is flat) the mean rate, steps / duration, with a
+    /// note giving the median rate, the steps' range and the longest silence taken.
     double sampling_hz = 0;
     std::map<std::string, std::string> metadata;  ///< preamble "key: value" lines
     std::map<std::string, std::string> columns;   ///< role -> "header [unit]" as found
