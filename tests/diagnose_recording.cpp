@@ -269,6 +269,57 @@ TEST_CASE("preamble: a preload or a speed after a line of two names is an entry 
     CHECK(meta(named, "maximum load (n)") == "70,3");
 }
 
+TEST_CASE("preamble: a results table whose row starts with a specimen's label naming a speed or a preload is read as the table") {
+    // 35882f0 took a lower line whose first cell contains "speed", "geschwindigkeit", ... for an
+    // entry of its own, so these tables were split and then refused by the bare-speed rule ("cannot
+    // read a speed with its unit from '35.1'"). A key has no digit; these labels number a specimen.
+    // The curve: 4 mm/s at 20 Hz, 30 rows, in the file's delimiter and decimal mark.
+    auto curve = [](char delim, char mark) {
+        std::string s = fmt::format("Time (s){0}Extension (mm){0}Load (N)\n", delim);
+        for (int i = 0; i < 30; ++i) s += fmt::format("{:.2f}{}{:.3f}{}{:.3f}\n", 0.05 * i, delim, 0.2 * i, delim, i < 10 ? 0.6 : 0.6 + 2.0 * (i - 10));
+        if (mark == ',') {
+            std::string out;
+            for (const char c : s) out += c == '.' ? ',' : c;
+            return out;
+        }
+        return s;
+    };
+    auto meta = [](const Recording& r, const std::string& key) { return r.metadata.count(key) ? r.metadata.at(key) : "(none)"; };
+    // each table checked on its own: a refusal is a failed check, and the next table is still read
+    auto read = [](const std::string& text, const std::string& name) {
+        try {
+            return parse_recording(text, name);
+        } catch (const RecordingError& e) {
+            FAIL_CHECK(std::string(e.what()));
+            return Recording{};
+        }
+    };
+    // (as /tmp/review/f1_speedname.csv) no speed declared anywhere
+    const Recording a = read("Specimen,Maximum Load (N)\nSpeed240-1,35.1\n" + curve(',', '.'), "speed_label.csv");
+    CHECK(meta(a, "specimen") == "Speed240-1");
+    CHECK(meta(a, "maximum load (n)") == "35.1");
+    CHECK_FALSE(a.speed_mm_min.has_value());
+    CHECK(a.size() == 30);
+    // last row: 0.6 + 2 x 19 N, printed to 3 decimals (exact to rounding)
+    if (!a.force_N.empty()) CHECK(a.force_N.back() == doctest::Approx(38.6).epsilon(1e-12));
+    // (as f1b_highspeed.csv) the speed from the "# speed:" line after the table, 240 mm/min as written
+    const Recording b = read("Specimen label,Maximum Load (N)\nHigh-speed shear 3,35.1\n# speed: 240 mm/min\n" + curve(',', '.'), "high_speed.csv");
+    CHECK(meta(b, "specimen label") == "High-speed shear 3");
+    CHECK(meta(b, "maximum load (n)") == "35.1");
+    CHECK(b.speed_mm_min.has_value());
+    if (b.speed_mm_min) CHECK(*b.speed_mm_min == doctest::Approx(240.0).epsilon(1e-12));
+    CHECK(b.size() == 30);
+    // (as f1c_zwick.csv) ';' and decimal commas; the speed from the Prüfgeschwindigkeit line, 240 mm/min as written
+    const Recording c = read("Probe;Fmax (N)\nGeschwindigkeitsreihe 240;35,1\nPrüfgeschwindigkeit;240;mm/min\n" + curve(';', ','), "zwick_label.csv");
+    CHECK(meta(c, "probe") == "Geschwindigkeitsreihe 240");
+    CHECK(meta(c, "fmax (n)") == "35,1");
+    CHECK(c.speed_mm_min.has_value());
+    if (c.speed_mm_min) CHECK(*c.speed_mm_min == doctest::Approx(240.0).epsilon(1e-12));
+    CHECK(c.size() == 30);
+    // a speed computed from the data: 0.2 mm per 0.05 s, 240 mm/min (the travel printed to the µm, exact to rounding)
+    CHECK(c.speed_from_data_mm_min == doctest::Approx(240.0).epsilon(1e-9));
+}
+
 TEST_CASE("sampling: irregular steps give the mean rate and a note, jittered or coarsely printed regular steps none") {
     // Rows at the given times: travel at 4 mm/s, a force flat at 0.3 N to 1 s, then rising by 10 N/s,
     // by 50 N/s from 1.55 s to 1.8 s.
@@ -349,9 +400,11 @@ TEST_CASE("sampling: irregular steps give the mean rate and a note, jittered or 
     }
 }
 
-TEST_CASE("time jumps: a logger silent where the force is flat is read with a note; a summary row, or a jump across which the force or the travel moves otherwise, refused") {
-    // An event logger: a sample on each 0.1 N change of the force, checked every 2 ms; at 50 N/s
-    // that is a sample each 2 ms. The crosshead at 240 mm/min (4 mm/s: 0.008 mm per 2 ms step).
+TEST_CASE("time jumps: a silence is read only from an event-driven logger with the force flat on both sides, a summary row or a dropout refused") {
+    // An event logger: a sample on each 0.1 N change of the force, checked every 2 ms; rising at
+    // 50 N/s that is a sample each 2 ms, falling at 25 N/s each 4 ms, and a flat force hovering on
+    // the threshold gives a sample each 10 ms, 0.1 N up or down. The crosshead at 240 mm/min
+    // (4 mm/s: 0.008 mm per 2 ms).
     struct Row {
         double t, d, f;
     };
@@ -361,9 +414,14 @@ TEST_CASE("time jumps: a logger silent where the force is flat is read with a no
             s += travel ? fmt::format("{:.3f},{:.4f},{:.4f}\n", r.t, r.d, r.f) : fmt::format("{:.3f},{:.4f}\n", r.t, r.f);
         return s;
     };
-    // n more samples 2 ms apart, the force changing by df at each, the travel at 4 mm/s
-    auto go = [](std::vector<Row> rows, int n, double df) {
-        for (int k = 0; k < n; ++k) rows.push_back({rows.back().t + 0.002, rows.back().d + 0.008, rows.back().f + df});
+    // n more samples step s apart, the force changing by df at each, the travel at 4 mm/s
+    auto go = [](std::vector<Row> rows, int n, double df, double step = 0.002) {
+        for (int k = 0; k < n; ++k) rows.push_back({rows.back().t + step, rows.back().d + 4 * step, rows.back().f + df});
+        return rows;
+    };
+    // n more samples 10 ms apart, the force hovering: 0.1 N down, up, down, ...
+    auto hover = [](std::vector<Row> rows, int n) {
+        for (int k = 0; k < n; ++k) rows.push_back({rows.back().t + 0.010, rows.back().d + 0.040, rows.back().f + (k % 2 == 0 ? -0.1 : 0.1)});
         return rows;
     };
     // one sample s seconds after the last, the force changed by df, the travel by travel
@@ -376,44 +434,52 @@ TEST_CASE("time jumps: a logger silent where the force is flat is read with a no
             if (n.find("irregular") != std::string::npos) return n;
         return std::string();
     };
-    // Flat at 0.3 N before contact: the first sample at 0 s, the next at contact, 0.502 s on (251
-    // steps of 2 ms: refused before as a summary row or a gap), 0.1 N up; then up to 20.3 N at
-    // 0.9 s and down to 10.3 N at 1.1 s (travel 4.4 mm).
-    const std::vector<Row> pre_contact = go(go(after({{0.0, 0.0, 0.3}}, 0.502, 0.1, 4 * 0.502), 199, 0.1), 100, -0.1);
+    // Flat at 0.3 N before contact: the first sample at 0 s, the next 0.502 s on (251 steps of
+    // 2 ms: refused before bec2a8f as a summary row or a gap), 0.1 N up; hovering for 6 samples
+    // (60 ms), then up 199 x 0.1 N to 20.3 N at 2 ms and down 100 x 0.1 N to 10.3 N at 4 ms.
+    const std::vector<Row> pre_contact = go(go(hover(after({{0.0, 0.0, 0.3}}, 0.502, 0.1, 4 * 0.502), 6), 199, 0.1), 100, -0.1, 0.004);
     SUBCASE("a silent flat stretch before contact: read, and the note says so") {
         const Recording r = parse_recording(csv(pre_contact), "silent_pre_contact.csv");
-        CHECK(r.size() == 301);  // the first row, the one after the silence, 199 up, 100 down
-        // the mean rate: 300 steps in 1.100 s (0.502 s silent + 299 x 2 ms), 272.7 Hz
-        CHECK(r.sampling_hz == doctest::Approx(300 / 1.1).epsilon(1e-9));
+        CHECK(r.size() == 307);  // the first row, the one after the silence, 6 hovering, 199 up, 100 down
+        // the mean rate: 306 steps in 0.502 + 0.060 + 0.398 + 0.400 = 1.360 s, 225.0 Hz (exact to rounding: printed to the ms)
+        CHECK(r.sampling_hz == doctest::Approx(306 / 1.36).epsilon(1e-9));
         // 4 mm/s throughout (240 mm/min), travel printed to 0.1 µm
         CHECK(r.speed_from_data_mm_min == doctest::Approx(240.0).epsilon(1e-4));
         const std::string note = irregular_note(r);
         CHECK_MESSAGE(note.find("the samples are irregular (event-logged or triggered): time steps 2 to 502 ms, median 2 ms (500 Hz); "
-                                "the sampling rate given is the mean, 272.7 Hz (300 steps in 1.1 s); silent for up to 0.502 s where the force "
+                                "the sampling rate given is the mean, 225 Hz (306 steps in 1.36 s); silent for up to 0.502 s where the force "
                                 "is flat (1 stretch over 100 median steps, the travel advancing at the curve's speed)") == 0,
                       note);
         CHECK(note.find('\n') == std::string::npos);  // one line
-        // a last sample 0.5 s after the force went flat, the travel at the speed (a logger's sample
-        // at the end of the test): read too; the longest silence is still the 0.502 s one
-        const Recording end = parse_recording(csv(after(pre_contact, 0.5, 0.0, 4 * 0.5)), "silent_end.csv");
-        CHECK(end.size() == 302);
+        // a last sample 0.5 s after the force went flat (hovering for 6 samples after the fall), the
+        // travel at the speed (a logger's sample at the end of the test): read too; the longest
+        // silence is still the 0.502 s one
+        const Recording end = parse_recording(csv(after(hover(pre_contact, 6), 0.5, 0.0, 4 * 0.5)), "silent_end.csv");
+        CHECK(end.size() == 314);
         CHECK_MESSAGE(irregular_note(end).find("silent for up to 0.502 s where the force is flat (2 stretches over 100 median steps") !=
                           std::string::npos,
                       irregular_note(end));
+        // the same last sample right after the fall (the force falling 25 N/s into the jump, not
+        // flat before it): what the 0.5 s lost cannot be told, refused
+        CHECK_THROWS_WITH_AS(parse_recording(csv(after(pre_contact, 0.5, 0.0, 4 * 0.5)), "fall_then_jump.csv"),
+                             doctest::Contains("the time jumps from 1.36 s to 1.86 s between two rows (250 sampling steps in one)"), RecordingError);
     }
-    // Up to 10.3 N at 0.2 s, flat for 0.402 s (201 steps), then 0.1 N on at 0.602 s, up to 20.3 N
-    // at 0.8 s and down to 10.3 N at 1.0 s: the crosshead moving on (a plateau), or stopped (a hold:
-    // the travel 0.008 mm on, the 2 ms since it started again).
-    auto middle = [&](double df, double travel) { return go(go(after(go({{0.0, 0.0, 0.3}}, 100, 0.1), 0.402, df, travel), 99, 0.1), 100, -0.1); };
+    // Up to 10.3 N at 0.2 s, hovering 6 samples to 0.26 s, flat for 0.402 s (201 steps), then 0.1 N
+    // on at 0.662 s, hovering 6 samples, up to 20.3 N and down to 10.3 N at 4 ms: the crosshead
+    // moving on (a plateau), or stopped (a hold: the travel 0.008 mm on across the silence).
+    auto middle = [&](double df, double travel) {
+        return go(go(hover(after(hover(go({{0.0, 0.0, 0.3}}, 100, 0.1), 6), 0.402, df, travel), 6), 99, 0.1), 100, -0.1, 0.004);
+    };
     SUBCASE("a silent flat stretch in the middle, the crosshead moving on or holding: read, with the note") {
         const Recording plateau = parse_recording(csv(middle(0.1, 4 * 0.402)), "plateau.csv");
-        CHECK(plateau.size() == 301);
-        CHECK(plateau.sampling_hz == doctest::Approx(300 / 1.0).epsilon(1e-9));  // 300 steps in 1.000 s
+        CHECK(plateau.size() == 313);
+        // 312 steps in 0.2 + 0.06 + 0.402 + 0.06 + 0.198 + 0.4 = 1.320 s (times printed to the ms: exact to rounding)
+        CHECK(plateau.sampling_hz == doctest::Approx(312 / 1.32).epsilon(1e-9));
         CHECK_MESSAGE(irregular_note(plateau).find("; silent for up to 0.402 s where the force is flat (1 stretch over 100 median steps, the travel "
                                                    "advancing at the curve's speed)") != std::string::npos,
                       irregular_note(plateau));
         const Recording hold = parse_recording(csv(middle(0.1, 0.008)), "hold.csv");
-        CHECK(hold.size() == 301);
+        CHECK(hold.size() == 313);
         CHECK_MESSAGE(irregular_note(hold).find("; silent for up to 0.402 s where the force is flat (1 stretch over 100 median steps, the travel "
                                                 "still: a hold)") != std::string::npos,
                       irregular_note(hold));
@@ -421,34 +487,71 @@ TEST_CASE("time jumps: a logger silent where the force is flat is read with a no
     SUBCASE("a jump across which the force changes, or the travel does not move at the speed: refused as before") {
         // the force 20 N on across the 0.402 s (a gap in the recording, the curve's rise lost)
         CHECK_THROWS_WITH_AS(parse_recording(csv(middle(20.0, 4 * 0.402)), "force_jump.csv"),
-                             doctest::Contains("the time jumps from 0.2 s to 0.602 s between two rows (201 sampling steps in one): a summary row at "
+                             doctest::Contains("the time jumps from 0.26 s to 0.662 s between two rows (201 sampling steps in one): a summary row at "
                                                "the end, or a gap in the recording?"),
                              RecordingError);
         // the force flat, but the travel twice the speed's (8 mm/s across)
-        CHECK_THROWS_WITH_AS(parse_recording(csv(middle(0.1, 8 * 0.402)), "travel_jump.csv"), doctest::Contains("the time jumps from 0.2 s to 0.602 s"),
+        CHECK_THROWS_WITH_AS(parse_recording(csv(middle(0.1, 8 * 0.402)), "travel_jump.csv"), doctest::Contains("the time jumps from 0.26 s to 0.662 s"),
                              RecordingError);
-        // summary rows at 5 s after the curve (ended at 1.1 s, 4.4 mm, 10.3 N): the peak repeated,
-        // or the last force and travel repeated (a hold's closing sample would look the same: the
-        // last step does not count as a hold)
+        // summary rows at 5 s after the curve (ended at 1.36 s, 10.3 N): the peak repeated, or the
+        // last force and travel repeated (a hold's closing sample would look the same: the last
+        // step does not count as a hold)
         for (const double f : {20.3, 10.3}) {
             CAPTURE(f);
-            std::vector<Row> rows = pre_contact;
+            std::vector<Row> rows = hover(pre_contact, 6);
             rows.push_back({5.0, rows.back().d, f});
-            CHECK_THROWS_WITH_AS(parse_recording(csv(rows), "summary_after_silence.csv"), doctest::Contains("the time jumps from 1.1 s to 5 s between two rows"),
+            CHECK_THROWS_WITH_AS(parse_recording(csv(rows), "summary_after_silence.csv"), doctest::Contains("the time jumps from 1.42 s to 5 s between two rows"),
                                  RecordingError);
         }
     }
+    SUBCASE("an event logger's dropout over the peak: the force the same at both ends, rising into the jump and falling out of it, refused") {
+        // up to 20.3 N at 2 ms, 0.4 s lost, then 0.1 N down and falling at 4 ms; the travel at the
+        // speed across. The ends are 0.1 N apart (within flat_within, 0.3 N), the 5 steps before
+        // rise 0.5 N and the 5 after fall 0.5 N: not flat on either side
+        const auto peak_lost = go(after(go(hover(go({{0.0, 0.0, 0.3}}, 100, 0.1), 6), 100, 0.1), 0.4, -0.1, 4 * 0.4), 150, -0.1, 0.004);
+        CHECK_THROWS_WITH_AS(parse_recording(csv(peak_lost), "event_peak_lost.csv"),
+                             doctest::Contains("the time jumps from 0.46 s to 0.86 s between two rows (200 sampling steps in one): a summary row"),
+                             RecordingError);
+    }
+    SUBCASE("a regular clock with a dropout is a gap, refused, even where the force is flat on both sides and the travel at the speed") {
+        // (1) 1000 Hz, the force 0.3 N to 0.1 s, rising as 34.7 N x ((t - 0.1)/0.5)^1.5 to 35 N at
+        // 0.6 s, falling 170 N/s to 1 N at 0.8 s, flat to 1.2 s; the rows 0.450 to 0.684 s lost: the
+        // peak gone, 20.54 N rising before and 20.55 N falling after (as /tmp/review/f3c). Read as a
+        // flat silence by bec2a8f; refused before it and now.
+        auto load = [](double t) {
+            return t < 0.1 ? 0.3 : t < 0.6 ? 0.3 + 34.7 * std::pow((t - 0.1) / 0.5, 1.5) : t < 0.8 ? 35.0 - 34.0 * (t - 0.6) / 0.2 : 1.0;
+        };
+        std::vector<Row> peak;
+        for (int k = 0; k <= 1200; ++k)
+            if (k < 450 || k > 684) peak.push_back({k / 1000.0, 4 * k / 1000.0, load(k / 1000.0)});
+        CHECK_THROWS_WITH_AS(parse_recording(csv(peak), "dropout_over_peak_1k.csv"),
+                             doctest::Contains("the time jumps from 0.449 s to 0.685 s between two rows (236 sampling steps in one): a summary row"),
+                             RecordingError);
+        // (2) 100 Hz, the same curve to 0.8 s, flat at 1 N to 4 s, the rows 1.51 to 3.49 s lost (as
+        // /tmp/review/f4): flat on both sides, the travel at the speed, but a regular clock: a
+        // dropout, not a logger's silence (bec2a8f read it as event-logged)
+        std::vector<Row> tail;
+        for (int k = 0; k <= 400; ++k)
+            if (k <= 150 || k >= 350) tail.push_back({k / 100.0, 4 * k / 100.0, load(k / 100.0)});
+        CHECK_THROWS_WITH_AS(parse_recording(csv(tail), "tail_dropout_100.csv"),
+                             doctest::Contains("the time jumps from 1.5 s to 3.5 s between two rows (200 sampling steps in one)"), RecordingError);
+        // (3) the pre-contact silence of the first subcase from a 2 ms clock (every step 2 ms, the
+        // fixture of bec2a8f's test, which read it): refused now, the clock being regular
+        const auto regular = go(go(after({{0.0, 0.0, 0.3}}, 0.502, 0.1, 4 * 0.502), 199, 0.1), 100, -0.1);
+        CHECK_THROWS_WITH_AS(parse_recording(csv(regular), "regular_pre_contact.csv"),
+                             doctest::Contains("the time jumps from 0 s to 0.502 s between two rows (251 sampling steps in one)"), RecordingError);
+    }
     SUBCASE("without a travel column: a flat silence with samples after it is read, one at the last row refused") {
         const Recording r = parse_recording(csv(pre_contact, false), "silent_no_travel.csv");
-        CHECK(r.size() == 301);
+        CHECK(r.size() == 307);
         CHECK(r.displacement_mm[1] == doctest::Approx(4 * 0.502).epsilon(1e-9));  // 240 mm/min x 0.502 s
         CHECK_MESSAGE(irregular_note(r).find("silent for up to 0.502 s where the force is flat (1 stretch over 100 median steps, no travel column to check)") !=
                           std::string::npos,
                       irregular_note(r));
-        // a last row 0.5 s on with the last force: a summary row repeating it cannot be told from a
-        // silence without the travel, so it is refused
-        CHECK_THROWS_WITH_AS(parse_recording(csv(after(pre_contact, 0.5, 0.0, 2.0), false), "summary_no_travel.csv"),
-                             doctest::Contains("the time jumps from 1.1 s to 1.6 s between two rows (250 sampling steps in one): a summary row"),
+        // a last row 0.5 s on with the last force, flat before it: a summary row repeating it
+        // cannot be told from a silence without the travel, so it is refused
+        CHECK_THROWS_WITH_AS(parse_recording(csv(after(hover(pre_contact, 6), 0.5, 0.0, 2.0), false), "summary_no_travel.csv"),
+                             doctest::Contains("the time jumps from 1.42 s to 1.92 s between two rows (250 sampling steps in one): a summary row"),
                              RecordingError);
     }
 }

@@ -658,18 +658,23 @@ Recording parse_recording(const std::string& text_in, const std::string& source,
                                          "column (Time, Extension, Traversenweg, ...){}; name them with --map force=NAME:UNIT",
                                          source, found.empty() ? " — the file has no data" : fmt::format(" — first row: '{}'", found)));
     }
-    // A line whose first cell is a key written "key:" is a preamble entry, neither a results
-    // table's header nor its row; so is a line whose first cell names a speed or a preload (the
-    // keys the reader takes a value from) where it would be the row: a two-cell table's row looks
-    // just like "Preload (N);0,5", and a line of two names above it ("Specimen;Operator",
-    // "Material;Straw") would otherwise take it as its row, and the preload would be lost. (A
-    // table's header may start with such a name: "Speed (mm/min),Maximum Load (N)" over "240,70.3".)
+    // A line whose first cell is a key written "key:" (or "key=") is a preamble entry, neither a
+    // results table's header nor its row; so is a line whose first cell names a speed or a preload
+    // (the keys the reader takes a value from), written without a digit, where it would be the
+    // row: a two-cell table's row looks just like "Preload (N);0,5", and a line of two names above
+    // it ("Specimen;Operator", "Material;Straw") would otherwise take it as its row, and the
+    // preload would be lost. (A table's header may start with such a name: "Speed (mm/min),Maximum
+    // Load (N)" over "240,70.3".)
     auto key_cell = [&](std::size_t i, char d, bool value_keys) {
         const auto cells = split(lines[i], d);
         if (cells.empty() || looks_numeric(cells[0])) return false;
         const std::string key = lower(cells[0]);
         if (!key.empty() && (key.back() == ':' || key.back() == '=')) return true;
-        if (value_keys)
+        // A speed or preload key has no digit in it (its unit, "(mm/min)" or "[N]", has none); a
+        // results table's row starting with a specimen's label that contains such a word
+        // ("Speed240-1", "High-speed shear 3", "Geschwindigkeitsreihe 240") almost always numbers
+        // the specimen, and is left to be read as the table's row.
+        if (value_keys && std::none_of(key.begin(), key.end(), [](unsigned char c) { return std::isdigit(c) != 0; }))
             for (const char* w : {"speed", "geschwindigkeit", "vorkraft", "vorlast", "preload", "pre-load"})
                 if (key.find(w) != std::string::npos) return true;
         return false;
@@ -1062,13 +1067,13 @@ Recording parse_recording(const std::string& text_in, const std::string& source,
         std::vector<double> steps = dt;
         std::sort(dt.begin(), dt.end());
         const double median_step = dt[dt.size() / 2];
-        // A step of a hundred samples or more in one: a summary row appended, the logging stopped,
+        // A step of more than 100 median steps in one: a summary row appended, the logging stopped,
         // or a logger that writes only on a change of the force, silent where it is flat (the whole
         // pre-contact stretch, a plateau, a hold). The silence is told by what happens across the
-        // step. (1) The force is flat: within 3 of the curve's typical sample-to-sample changes (the
+        // step and beside it, and by the logger's other steps ((4) and (5) below). (1) The force is flat: within 3 of the curve's typical sample-to-sample changes (the
         // median over the other steps; an event logger's is its threshold, and the first sample after
         // a silence is one threshold on, two where the force moves fast at contact), or 1 % of the
-        // force range where that median is smaller (a force printed coarsely repeats its values). A
+        // force range where 3 x that median is smaller (a force printed coarsely repeats its values). A
         // summary row repeats the peak or a result, tens of % of the range away. (2) Where there is a
         // displacement column, the travel across the step is the curve's speed (its travel per second
         // over the other steps) times the step, within 25 % (the crosshead's start from rest takes a
@@ -1097,10 +1102,42 @@ Recording parse_recording(const std::string& text_in, const std::string& source,
             const auto [fmin, fmax] = std::minmax_element(f.begin(), f.end());
             const double flat_within = std::max(3 * df[df.size() / 2], 0.01 * (*fmax - *fmin));
             const double speed = moving_time > 0 ? travel / moving_time : 0;  // mm/s over the steps that are not jumps
+            // (4) The logger is seen to write on events: the steps other than the jumps are
+            // irregular by the test below (their spread, 10th percentile to the larger of the 90th
+            // and their mean, over 0.3 of the median step and 1.5 x the time's printed resolution).
+            // A regular clock has no reason to fall silent where the force is flat: a jump in it is
+            // a dropout, and what the dropout lost cannot be told from its ends (a peak's rise and
+            // fall can meet at the same force across it), so it is refused.
+            bool event_driven = false;
+            {
+                std::vector<double> other;
+                for (const double s : steps)
+                    if (s <= 100 * median_step) other.push_back(s);
+                std::sort(other.begin(), other.end());
+                if (!other.empty()) {
+                    double sum = 0;
+                    for (const double s : other) sum += s;
+                    const double o_median = other[other.size() / 2];
+                    const double o_spread = std::max(other[(other.size() * 9) / 10], sum / static_cast<double>(other.size())) - other[other.size() / 10];
+                    event_driven = o_spread > 0.3 * o_median && o_spread > 1.5 * std::min(time_resolution, other.front());
+                }
+            }
+            // (5) The force is flat on both sides: the 6 samples up to the jump and the 6 from it (5
+            // steps each; fewer at the file's ends) span no more than the same flat_within. An event
+            // logger writes a sample per threshold change, so a rise or fall running into the jump
+            // moves 5 thresholds over 5 steps, more than the 3 of flat_within (and more than 1 % of
+            // the range while the range is under 500 thresholds), where a flat force's samples stay
+            // within a threshold or two: a dropout over a peak is refused even in an event-logged file.
+            auto flat_span = [&](std::size_t from, std::size_t to) {  // samples from..to inclusive
+                const auto [lo, hi] = std::minmax_element(f.begin() + static_cast<std::ptrdiff_t>(from), f.begin() + static_cast<std::ptrdiff_t>(to) + 1);
+                return *hi - *lo <= flat_within;
+            };
             for (std::size_t k = 0; k < steps.size(); ++k) {
                 if (steps[k] <= 100 * median_step) continue;
                 const bool last = k + 1 == steps.size();
-                bool silent = std::abs(f[k + 1] - f[k]) <= flat_within, hold = false;
+                bool silent = event_driven && std::abs(f[k + 1] - f[k]) <= flat_within && flat_span(k >= 5 ? k - 5 : 0, k) &&
+                              flat_span(k + 1, std::min(k + 6, f.size() - 1)),
+                     hold = false;
                 if (silent && dc.index >= 0) {
                     const double expected = speed * steps[k], moved = d[k + 1] - d[k];
                     hold = !last && std::abs(moved) <= 0.25 * std::abs(expected);
