@@ -400,7 +400,7 @@ TEST_CASE("sampling: irregular steps give the mean rate and a note, jittered or 
     }
 }
 
-TEST_CASE("time jumps: a silence is read only from an event-driven logger with the force flat on both sides, a summary row or a dropout refused") {
+TEST_CASE("time jumps: a silence is read only from an event-driven logger with the force flat on a side, a summary row or a dropout refused") {
     // An event logger: a sample on each 0.1 N change of the force, checked every 2 ms; rising at
     // 50 N/s that is a sample each 2 ms, falling at 25 N/s each 4 ms, and a flat force hovering on
     // the threshold gives a sample each 10 ms, 0.1 N up or down. The crosshead at 240 mm/min
@@ -463,6 +463,20 @@ TEST_CASE("time jumps: a silence is read only from an event-driven logger with t
         // flat before it): what the 0.5 s lost cannot be told, refused
         CHECK_THROWS_WITH_AS(parse_recording(csv(after(pre_contact, 0.5, 0.0, 4 * 0.5)), "fall_then_jump.csv"),
                              doctest::Contains("the time jumps from 1.36 s to 1.86 s between two rows (250 sampling steps in one)"), RecordingError);
+    }
+    SUBCASE("a silence before contact that ends where the rise begins: read (flat on the side before it)") {
+        // Flat at 0.3 N: hovering for 6 samples (60 ms), silent for 0.502 s, then the rise at once,
+        // 199 x 0.1 N at 2 ms, and down 100 x 0.1 N at 4 ms: the force flat before the jump, rising
+        // after it, as an event logger gives a test's contact (a blind event-logged file had this form)
+        const std::vector<Row> rows = go(go(after(hover({{0.0, 0.0, 0.3}}, 6), 0.502, 0.1, 4 * 0.502), 199, 0.1), 100, -0.1, 0.004);
+        const Recording r = parse_recording(csv(rows), "silence_then_rise.csv");
+        CHECK(r.size() == 307);  // the first row, 6 hovering, the one after the silence, 199 up, 100 down
+        // the mean rate: 306 steps in 0.060 + 0.502 + 0.398 + 0.400 = 1.360 s (printed to the ms)
+        CHECK(r.sampling_hz == doctest::Approx(306 / 1.36).epsilon(1e-9));
+        CHECK(irregular_note(r).find("silent for up to 0.502 s where the force is flat") != std::string::npos);
+        // the same rise with the samples before the silence rising too (no flat side): refused
+        const std::vector<Row> no_flat_side = go(go(after(go({{0.0, 0.0, 0.3}}, 6, 0.1), 0.502, 0.1, 4 * 0.502), 199, 0.1), 100, -0.1, 0.004);
+        CHECK_THROWS_AS(parse_recording(csv(no_flat_side), "rise_silence_rise.csv"), RecordingError);
     }
     // Up to 10.3 N at 0.2 s, hovering 6 samples to 0.26 s, flat for 0.402 s (201 steps), then 0.1 N
     // on at 0.662 s, hovering 6 samples, up to 20.3 N and down to 10.3 N at 4 ms: the crosshead

@@ -1122,7 +1122,7 @@ Recording parse_recording(const std::string& text_in, const std::string& source,
                     event_driven = o_spread > 0.3 * o_median && o_spread > 1.5 * std::min(time_resolution, other.front());
                 }
             }
-            // (5) The force is flat on both sides: the 6 samples up to the jump and the 6 from it (5
+            // (5) The force is flat on a side: the 6 samples up to the jump or the 6 from it (5
             // steps each; fewer at the file's ends) span no more than the same flat_within. An event
             // logger writes a sample per threshold change, so a rise or fall running into the jump
             // moves 5 thresholds over 5 steps, more than the 3 of flat_within (and more than 1 % of
@@ -1135,8 +1135,12 @@ Recording parse_recording(const std::string& text_in, const std::string& source,
             for (std::size_t k = 0; k < steps.size(); ++k) {
                 if (steps[k] <= 100 * median_step) continue;
                 const bool last = k + 1 == steps.size();
-                bool silent = event_driven && std::abs(f[k + 1] - f[k]) <= flat_within && flat_span(k >= 5 ? k - 5 : 0, k) &&
-                              flat_span(k + 1, std::min(k + 6, f.size() - 1)),
+                // flat on one side at least: an event logger silent before contact writes its next
+                // sample where the rise begins, and one silent in the tail wrote its last where the
+                // fall ended; the side after counts only with its 6 samples (a last step's single
+                // sample says nothing)
+                bool silent = event_driven && std::abs(f[k + 1] - f[k]) <= flat_within &&
+                              (flat_span(k >= 5 ? k - 5 : 0, k) || (k + 6 < f.size() && flat_span(k + 1, k + 6))),
                      hold = false;
                 if (silent && dc.index >= 0) {
                     const double expected = speed * steps[k], moved = d[k + 1] - d[k];
