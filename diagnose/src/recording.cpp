@@ -328,6 +328,16 @@ double printed_resolution(const std::string& cell, char decimal) {
     return std::pow(10.0, exponent - decimals);
 }
 
+/// Whether sorted time steps are irregular (a logger writing on events or triggers, not a clock):
+/// their spread, from the 10th percentile to the larger of the 90th and the mean step, over 0.3 of
+/// the median step and over 1.5 times the time's printed resolution (no finer than the shortest
+/// step). Why those bounds: read_recording, "Irregular steps".
+bool irregular_steps(const std::vector<double>& sorted_steps, double mean_step, double time_resolution) {
+    const std::vector<double>& s = sorted_steps;
+    const double spread = std::max(s[(s.size() * 9) / 10], mean_step) - s[s.size() / 10];
+    return spread > 0.3 * s[s.size() / 2] && spread > 1.5 * std::min(time_resolution, s.front());
+}
+
 bool looks_numeric(const std::string& f) {
     return parse_number(f, '.').has_value() || parse_number(f, ',').has_value();
 }
@@ -1103,8 +1113,7 @@ Recording parse_recording(const std::string& text_in, const std::string& source,
             const double flat_within = std::max(3 * df[df.size() / 2], 0.01 * (*fmax - *fmin));
             const double speed = moving_time > 0 ? travel / moving_time : 0;  // mm/s over the steps that are not jumps
             // (4) The logger is seen to write on events: the steps other than the jumps are
-            // irregular by the test below (their spread, 10th percentile to the larger of the 90th
-            // and their mean, over 0.3 of the median step and 1.5 x the time's printed resolution).
+            // irregular by the same test as the whole file's below (irregular_steps).
             // A regular clock has no reason to fall silent where the force is flat: a jump in it is
             // a dropout, and what the dropout lost cannot be told from its ends (a peak's rise and
             // fall can meet at the same force across it), so it is refused.
@@ -1117,9 +1126,7 @@ Recording parse_recording(const std::string& text_in, const std::string& source,
                 if (!other.empty()) {
                     double sum = 0;
                     for (const double s : other) sum += s;
-                    const double o_median = other[other.size() / 2];
-                    const double o_spread = std::max(other[(other.size() * 9) / 10], sum / static_cast<double>(other.size())) - other[other.size() / 10];
-                    event_driven = o_spread > 0.3 * o_median && o_spread > 1.5 * std::min(time_resolution, other.front());
+                    event_driven = irregular_steps(other, sum / static_cast<double>(other.size()), time_resolution);
                 }
             }
             // (5) The force is flat on a side: the 6 samples up to the jump or the 6 from it (5
@@ -1171,12 +1178,8 @@ Recording parse_recording(const std::string& text_in, const std::string& source,
         // (three times that jitter's; a logger's steps of one and two base periods give 0.5 to 1)
         // and over 1.5 times that resolution (no more than the shortest step: the steps are its
         // multiples), or a silent stretch taken above.
-        const double p10 = dt[dt.size() / 10], p90 = dt[(dt.size() * 9) / 10];
         const double duration = t.back() - t.front();
-        const double mean_step = duration / static_cast<double>(dt.size());
-        const double spread = std::max(p90, mean_step) - p10;
-        const double resolution = std::min(time_resolution, dt.front());
-        if (silent_stretches > 0 || (spread > 0.3 * median_step && spread > 1.5 * resolution)) {
+        if (silent_stretches > 0 || irregular_steps(dt, duration / static_cast<double>(dt.size()), time_resolution)) {
             rec.sampling_hz = static_cast<double>(dt.size()) / duration;
             std::string silence;
             if (silent_stretches > 0) {
@@ -1202,7 +1205,7 @@ Recording parse_recording(const std::string& text_in, const std::string& source,
             // time they span over their count: 700 and 300 Hz. A step outside the band (a short
             // gap, under the hundred steps refused above) is left out of it. Where every step is
             // the same the mean is the median, so exactly sampled files keep their rate.
-            const double band = std::max(0.3 * median_step, 1.5 * resolution);
+            const double band = std::max(0.3 * median_step, 1.5 * std::min(time_resolution, dt.front()));
             double sum = 0;
             std::size_t count = 0;
             for (const double s : steps)
