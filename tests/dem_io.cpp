@@ -1,4 +1,4 @@
-// The quasi-static check, VTK output (particles, bonds, walls, collections) and STL walls.
+// The quasi-static check, VTK output (particles, bonds, walls, collections), STL walls and the curve's sensor.
 #include <dem/geometry.hpp>
 #include <dem/simulation.hpp>
 
@@ -528,4 +528,85 @@ TEST_CASE("STL wall: a sphere dropped on an STL square rebounds as on the equiva
   CHECK(m.tc == doctest::Approx(p.tc).epsilon(1e-9).scale(0));
   CHECK(m.fmax == doctest::Approx(p.fmax).epsilon(1e-9).scale(0));
   std::filesystem::remove_all(dir);
+}
+
+// A compression between two planes: the lower plate stands, the upper one moves down. A load cell
+// under the fixed plate (measure on the lower plane) reads the same curve as one on the crosshead,
+// within the inertia of the column; before this was built it read 0 N (its own velocity, 0, gave
+// no direction) and 0 mm of travel. At 20 x the nominal speed the column is quasi-static; at 1000 x
+// (the other tests' speed) the two ends differ by 2.2 N of a 3.8 N peak, and this test fails.
+TEST_CASE("a measured wall that stands still reads the reaction along the moving wall's motion, and that wall's travel") {
+  const std::string base = dem_test::short_straw("1", "0.3");
+  const auto without_walls = base.substr(0, base.find("[[walls]]"));
+  const auto tail = base.substr(base.find("[stop]"));
+  const auto scenario = [&](bool measure_lower, bool lower_moves) {
+    return without_walls + fmt::format(R"([[walls]]
+name = "lower"
+type = "plane"
+material = "steel"
+point_mm = [0, 0, -0.2]
+normal = [0, 0, 1]
+velocity_mm_min = [0, 0, {}]
+measure = {}
+
+[[walls]]
+name = "upper"
+type = "plane"
+material = "steel"
+point_mm = [0, 0, 6.5]
+normal = [0, 0, -1]
+velocity_mm_min = [0, 0, -240]
+touch_particles = true
+measure = {}
+
+)", lower_moves ? "0.001" : "0", measure_lower, !measure_lower) + tail;
+  };
+  const std::string clamps = "[clamps]";
+  const auto parse = [&](std::string text) {
+    // no clamps: the column stands on the lower plate
+    const auto c = text.find(clamps);
+    text.erase(c, text.find("[[walls]]") - c);
+    return dem::parse_scenario(text, "test.toml", {"simulation.speed_scale=20"});
+  };
+  const dem::Result crosshead = dem::run(parse(scenario(false, false)));
+  const dem::Result base_cell = dem::run(parse(scenario(true, false)));
+  REQUIRE(crosshead.curve.force_N.size() == base_cell.curve.force_N.size());
+  REQUIRE(crosshead.summary.peak_force_N > 1);
+  // the same run: the same travel, the upper plate's, to the last sample
+  CHECK(base_cell.curve.displacement_mm == crosshead.curve.displacement_mm);
+  CHECK(base_cell.curve.displacement_mm.back() >= 0.3);
+  // the reaction at the base equals the crosshead's resistance in quasi-static equilibrium (Newton's
+  // third law on the column, its momentum steady): within 2 % of the peak over the curve's second
+  // half, past the seating (measured 0.0074 N of 3.69 N, 0.2 %)
+  const std::size_t n = crosshead.curve.force_N.size();
+  double worst = 0;
+  for (std::size_t k = n / 2; k < n; ++k) worst = std::max(worst, std::abs(base_cell.curve.force_N[k] - crosshead.curve.force_N[k]));
+  MESSAGE("largest difference over the second half: " << worst << " N of a peak " << crosshead.summary.peak_force_N << " N");
+  CHECK(worst < 0.02 * crosshead.summary.peak_force_N);
+  CHECK(base_cell.summary.peak_force_N == doctest::Approx(crosshead.summary.peak_force_N).epsilon(0.02));
+}
+
+TEST_CASE("with no wall moving, a measured plane reads the push along its normal, and a measured box is refused, naming it") {
+  std::string text = dem_test::short_straw("1", "0.3");
+  const std::string v = "velocity_mm_min = [-240.0, 0.0, 0.0]\ntouch_particles = true\n";
+  REQUIRE(text.find(v) != std::string::npos);
+  text.replace(text.find(v), v.size(), "");  // the blade stands: nothing moves
+  const dem::Scenario box = dem::parse_scenario(text, "fixed.toml", {"stop.max_steps=10", "stop.travel_mm=0"});
+  CHECK_THROWS_WITH_AS(dem::run(box), doctest::Contains("fixed.toml: wall 'blade' has measure = true, but no wall moves"),
+                       dem::InputError);
+  // a floor at z = 0, inside the contact spheres of the straw's first layer (the column starts there):
+  // the particles push it along -z, its normal is +z, and the curve reads that push as positive
+  const std::string m = "measure = true\n";
+  text.replace(text.find(m), m.size(), "");
+  text.insert(text.find("[stop]"), "[[walls]]\nname = \"floor\"\ntype = \"plane\"\nmaterial = \"steel\"\nmeasure = true\n\n");
+  const dem::Result r = dem::run(dem::parse_scenario(text, "fixed.toml", {"stop.max_steps=10", "stop.travel_mm=0"}));
+  const auto& names = r.curve.extra_names;
+  const auto z = static_cast<std::size_t>(std::find(names.begin(), names.end(), "force_z_N") - names.begin());
+  REQUIRE(z < names.size());
+  REQUIRE(r.curve.force_N.size() >= 2);
+  CHECK(r.curve.force_N[0] > 0);
+  for (std::size_t k = 0; k < r.curve.force_N.size(); ++k) {
+    CHECK(r.curve.force_N[k] == -r.curve.extra[z][k]);  // the definition: the push against the normal
+    CHECK(r.curve.displacement_mm[k] == 0);
+  }
 }

@@ -177,6 +177,45 @@ Simulation build_simulation(const Scenario& s, int* measured) {
 }
 
 namespace {
+// What curve.csv reads: the force on the measured wall along a direction, and the travel of the
+// wall that drives the test along it.
+struct CurveAxes {
+  int travel_wall = -1;  // the wall whose translation is the curve's displacement; -1: none
+  Vec3 dir;              // unit vector of the test's motion
+  double force_sign = -1;
+};
+
+// A measured wall that moves is a load cell on the crosshead: it reads the force against its own
+// motion and its own travel. One that stands still (a load cell under the fixed support, a shear
+// box's fixed half) reads the reaction along the driving wall's motion, and the curve's travel is
+// the driver's: the specimen pushes (or pulls) the fixed wall the way the driver moves, and in
+// quasi-static equilibrium that reaction equals the resistance the driver meets. With no wall
+// moving, a fixed plane reads the particles' push along its normal, which points at them.
+CurveAxes curve_axes(const Simulation& sim, int meas, const std::string& source) {
+  CurveAxes a;
+  if (meas < 0) return a;
+  const auto unit = [](Vec3 v) { return v * (1.0 / norm(v)); };
+  if (norm(sim.wall_spec(meas).velocity) > 0) {
+    a.travel_wall = meas;
+    a.dir = unit(sim.wall_spec(meas).velocity);
+    return a;
+  }
+  for (int k = 0; k < static_cast<int>(sim.wall_count()); ++k)
+    if (norm(sim.wall_spec(k).velocity) > 0) {
+      a.travel_wall = k;
+      a.dir = unit(sim.wall_spec(k).velocity);
+      a.force_sign = 1;
+      return a;
+    }
+  const WallSpec& w = sim.wall_spec(meas);
+  if (w.kind != WallKind::plane)
+    throw InputError(fmt::format("{}: wall '{}' has measure = true, but no wall moves and a {} has no one direction to "
+                                 "read its force along: give a wall a velocity_mm_min, or measure a plane",
+                                 source, w.name, w.kind == WallKind::box ? "box" : "mesh"));
+  a.dir = unit(w.normal);
+  return a;
+}
+
 Result run_once(const Scenario& s, const RunOptions& ro) {
   const auto t0 = std::chrono::steady_clock::now();
   int meas = -1;
@@ -193,10 +232,11 @@ Result run_once(const Scenario& s, const RunOptions& ro) {
   }
   // A length in m where mm is meant (radius_mm = 0.00035) makes the step a thousand times
   // smaller and the run hours long, silently with --quiet or no terminal: estimate the steps the
-  // travel needs and refuse before stepping. The travel stop compares the measured wall's
-  // displacement with stop.travel_mm; max_steps ends the run sooner where it is smaller.
-  if (meas >= 0 && s.stop.travel > 0 && s.stop.max_estimated_steps > 0) {
-    const WallSpec& w = sim.wall_spec(meas);  // velocity already times speed_scale
+  // travel needs and refuse before stepping. The travel stop compares the curve's travel (the
+  // driving wall's displacement) with stop.travel_mm; max_steps ends the run sooner where it is smaller.
+  const CurveAxes axes = curve_axes(sim, meas, s.source);
+  if (axes.travel_wall >= 0 && s.stop.travel > 0 && s.stop.max_estimated_steps > 0) {
+    const WallSpec& w = sim.wall_spec(axes.travel_wall);  // velocity already times speed_scale
     const double v = norm(w.velocity);
     if (v > 0) {
       // 5.4e6, 2e6: a step count as people write it (fmt's {:g} gives 2e+06)
@@ -217,11 +257,6 @@ Result run_once(const Scenario& s, const RunOptions& ro) {
   Result res;
   Curve& cv = res.curve;
   cv.extra_names = {"force_x_N", "force_y_N", "force_z_N", "kinetic_energy_J", "elastic_energy_J", "broken_bonds"};
-  Vec3 dir;
-  if (meas >= 0) {
-    const Vec3 v = sim.wall_spec(meas).velocity;
-    dir = norm(v) > 0 ? v * (1.0 / norm(v)) : Vec3{};
-  }
   const long every = s.output.curve_every;
   double peak = 0, dpeak = 0;
   std::string reason = "max_steps";
@@ -242,8 +277,9 @@ Result run_once(const Scenario& s, const RunOptions& ro) {
   }
   auto sample = [&]() {
     const WallState ws = meas >= 0 ? sim.wall_state(meas) : WallState{};
-    const double d = dot(ws.displacement, dir) * 1e3;
-    const double f = -dot(ws.force, dir);
+    const Vec3 travel = axes.travel_wall >= 0 ? sim.wall_state(axes.travel_wall).displacement : Vec3{};
+    const double d = dot(travel, axes.dir) * 1e3;
+    const double f = axes.force_sign * dot(ws.force, axes.dir);
     const Energy e = sim.energy();
     cv.add(sim.time() * s.sim.speed_scale, d, f,
            {ws.force.x, ws.force.y, ws.force.z, e.kinetic(), e.elastic(), static_cast<double>(sim.broken_bond_count())});

@@ -106,11 +106,12 @@ const std::vector<ScenarioKey>& scenario_keys() {
       {"walls[]", "velocity_mm_min", K::vec3, "mm/min", "[0, 0, 0]",
        "nominal translation velocity (the test's speed; the simulation moves it speed_scale × faster)"},
       {"walls[]", "start_time_s", K::number, "s", "0", ">= 0: simulated time before which the wall is at rest"},
-      {"walls[]", "measure", K::boolean, "-", "false", "the force sensor of curve.csv (one wall at most; if none is, the first moving wall)"},
+      {"walls[]", "measure", K::boolean, "-", "false", "the force sensor of curve.csv (one wall at most; if none is, the first moving wall); a sensor that stands "
+       "still reads the reaction along the first moving wall's motion, and the curve's travel is that wall's"},
       {"walls[]", "touch_particles", K::boolean, "-", "false",
        "before the run, move the wall along its velocity until it just touches the particles (needs a velocity)"},
 
-      {"stop", "travel_mm", K::number, "mm", "0", ">= 0: stop when the measured wall has travelled this far; 0: no limit"},
+      {"stop", "travel_mm", K::number, "mm", "0", ">= 0: stop when the curve's travel (the measured wall's, or the first moving wall's where it stands) reaches this; 0: no limit"},
       {"stop", "force_drop_fraction", K::number, "-", "0",
        "stop past the peak once the force falls below this fraction of it, in [0, 1); 0: off"},
       {"stop", "min_peak_force_N", K::number, "N", "0", ">= 0: the drop rule applies only once the peak exceeds this"},
