@@ -568,6 +568,10 @@ measure = {}
     text.erase(c, text.find("[[walls]]") - c);
     return dem::parse_scenario(text, "test.toml", {"simulation.speed_scale=20"});
   };
+  // the test's speed and travel are the upper plate's (index 1) wherever the load cell sits
+  CHECK(dem::travel_wall(parse(scenario(false, false))) == 1);
+  CHECK(dem::travel_wall(parse(scenario(true, false))) == 1);
+  CHECK(dem::travel_wall(parse(scenario(true, true))) == 0);  // a measured wall that moves is its own
   const dem::Result crosshead = dem::run(parse(scenario(false, false)));
   const dem::Result base_cell = dem::run(parse(scenario(true, false)));
   REQUIRE(crosshead.curve.force_N.size() == base_cell.curve.force_N.size());
@@ -592,6 +596,7 @@ TEST_CASE("with no wall moving, a measured plane reads the push along its normal
   REQUIRE(text.find(v) != std::string::npos);
   text.replace(text.find(v), v.size(), "");  // the blade stands: nothing moves
   const dem::Scenario box = dem::parse_scenario(text, "fixed.toml", {"stop.max_steps=10", "stop.travel_mm=0"});
+  CHECK(dem::travel_wall(box) == -1);
   CHECK_THROWS_WITH_AS(dem::run(box), doctest::Contains("fixed.toml: wall 'blade' has measure = true, but no wall moves"),
                        dem::InputError);
   // a floor at z = 0, inside the contact spheres of the straw's first layer (the column starts there):

@@ -176,6 +176,15 @@ Simulation build_simulation(const Scenario& s, int* measured) {
   return sim;
 }
 
+int travel_wall(const Scenario& s) {
+  const auto moves = [&](std::size_t k) { return norm(s.walls[k].spec.velocity) > 0; };
+  for (std::size_t k = 0; k < s.walls.size(); ++k)
+    if (s.walls[k].measure && moves(k)) return static_cast<int>(k);
+  for (std::size_t k = 0; k < s.walls.size(); ++k)
+    if (moves(k)) return static_cast<int>(k);
+  return -1;
+}
+
 namespace {
 // What curve.csv reads: the force on the measured wall along a direction, and the travel of the
 // wall that drives the test along it.
@@ -191,27 +200,21 @@ struct CurveAxes {
 // the driver's: the specimen pushes (or pulls) the fixed wall the way the driver moves, and in
 // quasi-static equilibrium that reaction equals the resistance the driver meets. With no wall
 // moving, a fixed plane reads the particles' push along its normal, which points at them.
-CurveAxes curve_axes(const Simulation& sim, int meas, const std::string& source) {
+CurveAxes curve_axes(const Scenario& s, const Simulation& sim, int meas) {
   CurveAxes a;
   if (meas < 0) return a;
   const auto unit = [](Vec3 v) { return v * (1.0 / norm(v)); };
-  if (norm(sim.wall_spec(meas).velocity) > 0) {
-    a.travel_wall = meas;
-    a.dir = unit(sim.wall_spec(meas).velocity);
+  a.travel_wall = travel_wall(s);
+  if (a.travel_wall >= 0) {
+    a.dir = unit(sim.wall_spec(a.travel_wall).velocity);
+    if (a.travel_wall != meas) a.force_sign = 1;
     return a;
   }
-  for (int k = 0; k < static_cast<int>(sim.wall_count()); ++k)
-    if (norm(sim.wall_spec(k).velocity) > 0) {
-      a.travel_wall = k;
-      a.dir = unit(sim.wall_spec(k).velocity);
-      a.force_sign = 1;
-      return a;
-    }
   const WallSpec& w = sim.wall_spec(meas);
   if (w.kind != WallKind::plane)
     throw InputError(fmt::format("{}: wall '{}' has measure = true, but no wall moves and a {} has no one direction to "
                                  "read its force along: give a wall a velocity_mm_min, or measure a plane",
-                                 source, w.name, w.kind == WallKind::box ? "box" : "mesh"));
+                                 s.source, w.name, w.kind == WallKind::box ? "box" : "mesh"));
   a.dir = unit(w.normal);
   return a;
 }
@@ -234,7 +237,7 @@ Result run_once(const Scenario& s, const RunOptions& ro) {
   // smaller and the run hours long, silently with --quiet or no terminal: estimate the steps the
   // travel needs and refuse before stepping. The travel stop compares the curve's travel (the
   // driving wall's displacement) with stop.travel_mm; max_steps ends the run sooner where it is smaller.
-  const CurveAxes axes = curve_axes(sim, meas, s.source);
+  const CurveAxes axes = curve_axes(s, sim, meas);
   if (axes.travel_wall >= 0 && s.stop.travel > 0 && s.stop.max_estimated_steps > 0) {
     const WallSpec& w = sim.wall_spec(axes.travel_wall);  // velocity already times speed_scale
     const double v = norm(w.velocity);

@@ -177,6 +177,10 @@ struct RunOptions {
 // The simulation a scenario describes, ready to step; `measured` receives the index of the
 // force-sensing wall (-1 if none).
 Simulation build_simulation(const Scenario& s, int* measured = nullptr);
+// The wall whose travel is the curve's displacement and whose speed is the test's: the measured
+// wall where it moves, else the first moving wall (the crosshead, where the load cell sits under
+// a fixed support); -1 where no wall moves. Example: `s.walls[travel_wall(s)].spec.velocity`.
+int travel_wall(const Scenario& s);
 // Runs a scenario to its stop condition (and, when asked, the quasi-static rerun).
 // Throws InputError for bad input and BlowUpError for an unstable run.
 Result run(const Scenario& s, const RunOptions& options = {});
