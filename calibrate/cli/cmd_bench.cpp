@@ -2,12 +2,13 @@
 // The reference straw of shared/peers/yade_straw_bench.py on dem_core.
 #include "commands.hpp"
 
+#include "doe/csv.hpp"
+
 #include <dem/bench.hpp>
 
 #include <fmt/format.h>
 
 #include <filesystem>
-#include <fstream>
 #include <memory>
 #include <stdexcept>
 
@@ -22,20 +23,22 @@ void register_bench(CLI::App& app) {
   sub->add_option("--lattice", o->lattice, "hcp (3150 particles) or sc (2300)")->capture_default_str();
   sub->add_option("--json", *json, "Also write the result as JSON to this file");
   sub->callback([o, json]() {
+    // a --json that cannot be written is refused before the benchmark runs, not after it
+    if (!json->empty()) {
+      std::error_code ec;
+      const std::filesystem::path p(*json);
+      if (std::filesystem::is_directory(p, ec))
+        throw std::runtime_error(fmt::format("--json {}: is a directory, not a file", *json));
+      const std::filesystem::path parent = p.parent_path().empty() ? std::filesystem::path(".") : p.parent_path();
+      if (!std::filesystem::is_directory(parent, ec))
+        throw std::runtime_error(fmt::format("--json {}: its directory {} does not exist", *json, parent.string()));
+    }
     const dem::BenchResult b = dem::run_bench(*o);
     fmt::print("lattice {}  particles {}  bonds {}  steps {}  threads {}\n", b.lattice, b.particles, b.bonds, b.steps, b.threads);
     fmt::print("wall {:.3f} s  {:.1f} us/step  bond_steps_per_s {:.4g}  particle_steps_per_s {:.4g}  ({:.4f} us/bond-step)\n",
                b.wall_s, b.us_per_step, b.bond_steps_per_s, b.particle_steps_per_s, 1e6 / b.bond_steps_per_s);
     fmt::print("dt {:.4g} s ({})  contacts {}  broken bonds {}  peak RSS {:.1f} MB\n", b.dt_s, b.dt_mode, b.contacts,
                b.broken_bonds, b.peak_rss_kb / 1024.0);
-    if (!json->empty()) {
-      const std::filesystem::path tmp = *json + ".tmp";
-      {
-        std::ofstream f(tmp);
-        if (!f) throw std::runtime_error(fmt::format("cannot write {}", tmp.string()));
-        f << b.to_json();
-      }
-      std::filesystem::rename(tmp, *json);
-    }
+    if (!json->empty()) doe::write_file_atomic(*json, b.to_json());  // no half-written file, no .tmp left
   });
 }

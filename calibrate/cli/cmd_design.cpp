@@ -26,8 +26,9 @@ void add_kind(CLI::App& design, const std::shared_ptr<DesignArgs>& args, const s
         ->check(CLI::ExistingFile);
     sub->add_option("--seed", args->seed, "Randomise the run order with this seed (standard order without)");
     sub->add_option("--out", args->out, "Output CSV")->required();
-    if (kind == "pb" || kind == "lhs") sub->add_option("--runs", args->request.runs, "Number of runs")->required();
-    if (kind == "bbd" || kind == "ccd") sub->add_option("--center", args->request.center, "Centre runs");
+    // 0 and -1 are the request's "not given": a count the user gives is checked here, not taken for that
+    if (kind == "pb" || kind == "lhs") sub->add_option("--runs", args->request.runs, "Number of runs")->required()->check(at_least(1));
+    if (kind == "bbd" || kind == "ccd") sub->add_option("--center", args->request.center, "Centre runs")->check(at_least(0));
     if (kind == "ccd")
         sub->add_option("--alpha", args->request.alpha, "Axial distance: rotatable, face, orthogonal")
             ->capture_default_str();

@@ -136,7 +136,16 @@ diagnose::Simulator dem_simulator(const calibrate::Config& cfg, const std::map<s
         std::map<std::string, std::string> p = params;
         for (auto& [k, v] : p) {
             const bool stiff = k.find("stiffness") != std::string::npos, strength = k.find("stress") != std::string::npos;
-            double x = std::stod(v);
+            // a value that is not one number (a [fixed] vector of the run's parameters.toml,
+            // walls.blade.center_mm = [ 4.0, 0.0, 8.0 ], a string, a flag) is passed as written
+            double x = 0;
+            std::size_t used = 0;
+            try {
+                x = std::stod(v, &used);
+            } catch (const std::exception&) {
+                used = 0;
+            }
+            if (used == 0 || used != v.size()) continue;
             if (stiff) x *= a / b;
             else if (strength) x *= a;
             for (const auto& [name, d] : physics) {

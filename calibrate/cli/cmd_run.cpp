@@ -53,7 +53,9 @@ void register_run(CLI::App& app) {
             fmt::print("{}", summary.report());
             if (summary.json.contains("report_error"))
                 fmt::print(stderr, "calibrate: warning: report not written: {}\n", summary.json["report_error"].get<std::string>());
-            fmt::print("results in {}/{{summary.json, parameters.toml, report/index.html}}\n", args->options.out.string());
+            // without the report (--no-report, or one that could not be written) it is not named
+            const bool report = args->options.write_report && !summary.json.contains("report_error");
+            fmt::print("results in {}/{{summary.json, parameters.toml{}}}\n", args->options.out.string(), report ? ", report/index.html" : "");
         } catch (const calibrate::Interrupted& e) {
             fmt::print(stderr, "calibrate: {}\n", e.what());
             std::exit(130);  // 128 + SIGINT, as shells report an interrupted command

@@ -13,6 +13,7 @@
 #include <unistd.h>
 
 #include <cstdio>
+#include <filesystem>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -34,7 +35,7 @@ void register_simulate(CLI::App& app) {
   CLI::Option* out = sub->add_option("--out", o->out, "Output directory (curve.csv, summary.json, breaks.csv)")->required();
   sub->add_flag("--check-quasi-static", o->check_qs, "Rerun at a lower speed and compare the peak forces");
   sub->add_flag("--vtk", o->vtk, "Write VTK snapshots for ParaView to OUT/vtk (open particles.pvd and walls.pvd): the first and the last state, and every [output] vtk_every_steps steps between");
-  sub->add_option("--threads", o->threads, "OpenMP threads (overrides simulation.threads)");
+  sub->add_option("--threads", o->threads, "OpenMP threads (overrides simulation.threads)")->check(at_least(0));
   sub->add_flag("--quiet", o->quiet, "No progress line");
   // Option callbacks run before CLI11 checks the required options: with --list-keys neither the
   // scenario nor --out is needed (without it the messages for a missing one are CLI11's own).
@@ -50,6 +51,18 @@ void register_simulate(CLI::App& app) {
     if (o->list_keys) {
       fmt::print("{}", dem::scenario_keys_markdown());
       return;
+    }
+    // an --out that is a file would be found only after the whole simulation
+    {
+      std::error_code ec;
+      if (std::filesystem::exists(o->out, ec) && !std::filesystem::is_directory(o->out, ec))
+        throw std::runtime_error(fmt::format("{}: the output directory is a file (--out)", o->out));
+      for (std::filesystem::path p = std::filesystem::absolute(o->out, ec).parent_path(); !p.empty() && p != p.parent_path(); p = p.parent_path())
+        if (std::filesystem::exists(p, ec)) {
+          if (!std::filesystem::is_directory(p, ec))
+            throw std::runtime_error(fmt::format("{}: cannot make the output directory: {} is a file (--out)", o->out, p.string()));
+          break;
+        }
     }
     std::vector<std::string> sets;
     if (!o->params.empty()) {

@@ -4,6 +4,26 @@
 
 #include <CLI/CLI.hpp>
 
+#include <string>
+
+/// A whole number >= `min` (CLI::NonNegativeNumber's message prints the range's end, 1.8e308, in
+/// full): "--center: must be >= 0 (got -1)".
+inline CLI::Validator at_least(long min) {
+    return CLI::Validator(
+        [min](std::string& text) -> std::string {
+            bool whole = false;
+            try {
+                std::size_t used = 0;
+                const long v = std::stol(text, &used);
+                whole = used == text.size();
+                if (whole && v >= min) return {};
+            } catch (const std::exception&) {
+            }
+            return std::string(whole ? "must be >= " : "must be a whole number >= ") + std::to_string(min) + " (got " + text + ")";
+        },
+        ">=" + std::to_string(min));
+}
+
 void register_design(CLI::App& app);
 void register_analyze(CLI::App& app);
 void register_solve(CLI::App& app);

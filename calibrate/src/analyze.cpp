@@ -117,6 +117,8 @@ doe::Design build_design(const DesignRequest& request) {
 }
 
 AnalyzeResult analyze(const AnalyzeRequest& request) {
+    if (!(request.alpha > 0 && request.alpha < 1))
+        throw doe::InputError(fmt::format("--alpha: the significance level must lie in (0, 1) (got {})", request.alpha));
     const doe::CsvTable table = doe::read_csv(request.data_path);
     const std::vector<std::string> names = factor_names(request.factors);
     for (const auto& name : names) (void)table.column(name);  // names the missing column

@@ -7,7 +7,9 @@
 #include <toml++/toml.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
+#include <cstring>
 #include <fstream>
 #include <set>
 #include <sstream>
@@ -146,8 +148,13 @@ void flatten(const toml::table& t, const std::string& prefix, const std::string&
         if (const toml::table* inner = v.as_table()) {
             flatten(*inner, key, file, c);
         } else {
+            // "a.b" = 1 (one quoted key) and a.b = 2 (a dotted one) are two TOML keys but one override:
+            // the later would win silently
+            const std::string where = fmt::format("{}:{}", file, v.source().begin.line);
+            if (const auto seen = c.fixed_where.find(key); seen != c.fixed_where.end())
+                throw InputError(fmt::format("{}: key 'fixed.{}': given twice ({} and {}): keep one", where, key, seen->second, where));
             c.fixed[key] = toml_text(v);
-            c.fixed_where[key] = fmt::format("{}:{}", file, v.source().begin.line);
+            c.fixed_where[key] = where;
         }
     }
 }
@@ -382,6 +389,14 @@ void read_stages(Reader& top, Config& c) {
     if (const toml::table* t = top.table("noise")) {
         Reader r = sub(top, *t, "noise");
         c.noise.seed_key = r.string("seed_key", "");
+        // the seed is written over the key in every evaluation: a factor there would not vary, a
+        // [fixed] value there would not hold
+        for (const auto& f : c.factors)
+            if (f.key == c.noise.seed_key)
+                r.fail("seed_key", fmt::format("'{}' is the key of factor '{}' ({}): the seed key is the packing's seed", c.noise.seed_key, f.name, f.where));
+        if (const auto at = c.fixed_where.find(c.noise.seed_key); at != c.fixed_where.end())
+            r.fail("seed_key", fmt::format("'{}' is also a [fixed] key ({}), which the seed would replace in every evaluation: remove one of them",
+                                           c.noise.seed_key, at->second));
         c.noise.common_random_numbers = r.boolean("common_random_numbers", true);
         c.noise.design_replicates = static_cast<int>(r.integer("design_replicates", 1, 1));
         r.reject_unknown();
@@ -484,8 +499,14 @@ Config parse_config(const std::string& toml_text_in, const std::filesystem::path
     }
     const toml::array* targets = top.array_of_tables("target");
     if (!targets || targets->empty()) top.fail("target", "missing: at least one [[target]] (response, value)");
-    for (std::size_t i = 0; i < targets->size(); ++i)
-        c.targets.push_back(read_target(Reader(*(*targets)[i].as_table(), fmt::format("target[{}]", i + 1), file)));
+    for (std::size_t i = 0; i < targets->size(); ++i) {
+        Reader r(*(*targets)[i].as_table(), fmt::format("target[{}]", i + 1), file);
+        Target t = read_target(r);
+        for (std::size_t j = 0; j < c.targets.size(); ++j)
+            if (c.targets[j].response == t.response)
+                r.fail("response", fmt::format("'{}' is already targeted by target[{}]: one value per response", t.response, j + 1));
+        c.targets.push_back(std::move(t));
+    }
     const toml::array* factors = top.array_of_tables("factor");
     if (!factors || factors->size() < 2) top.fail("factor", "at least two [[factor]] tables are required");
     for (std::size_t i = 0; i < factors->size(); ++i) {
@@ -500,6 +521,11 @@ Config parse_config(const std::string& toml_text_in, const std::filesystem::path
             throw InputError(fmt::format("{}: key 'evaluator.exponents.{}': not a factor", file, name));
     }
     if (const toml::table* fixed = top.table("fixed")) flatten(*fixed, "", file, c);
+    // a factor's value is written over its key in every evaluation: a [fixed] value there never holds
+    for (const auto& f : c.factors)
+        if (const auto at = c.fixed_where.find(f.key); at != c.fixed_where.end())
+            throw InputError(fmt::format("{}: key 'fixed.{}': is the key of factor '{}' ({}), which the design varies: remove one of them",
+                                         at->second, f.key, f.name, f.where));
     read_stages(top, c);
     if (c.response_surface.design == "box_behnken" && c.screening.keep == 1)
         top.fail("screening", "keep = 1 leaves no response surface (Box–Behnken needs 3 to 7 factors)");
@@ -508,8 +534,11 @@ Config parse_config(const std::string& toml_text_in, const std::filesystem::path
 }
 
 Config load_config(const std::filesystem::path& path) {
+    // a directory opens as an empty file, which would be reported as a config without [calibration]
+    std::error_code ec;
+    if (std::filesystem::is_directory(path, ec)) throw InputError(fmt::format("{}: is a directory, not a config file", path.string()));
     std::ifstream in(path);
-    if (!in) throw InputError(fmt::format("{}: cannot read the config file", path.string()));
+    if (!in) throw InputError(fmt::format("{}: cannot read the config file ({})", path.string(), std::strerror(errno)));
     std::stringstream s;
     s << in.rdbuf();
     return parse_config(s.str(), path);

@@ -1021,6 +1021,15 @@ void check_scenario_keys(const Config& c) {
         if (const auto e = refusal(f.key + "=" + exact_text(f.low)))
             throw InputError(fmt::format("{}: key 'factor[{}].key': factor '{}': {}", f.where.empty() ? file : f.where,
                                          i + 1, f.name, *e));
+        // the high end and the value a dropped factor is held at reach the scenario too, the hold
+        // only after the screening has run
+        if (const auto e = refusal(f.key + "=" + exact_text(f.high)))
+            throw InputError(fmt::format("{}: key 'factor[{}].high': factor '{}' at {}: {}", f.where.empty() ? file : f.where,
+                                         i + 1, f.name, exact_text(f.high), *e));
+        if (f.hold)
+            if (const auto e = refusal(f.key + "=" + exact_text(*f.hold)))
+                throw InputError(fmt::format("{}: key 'factor[{}].hold': factor '{}' held at {}: {}", f.where.empty() ? file : f.where,
+                                             i + 1, f.name, exact_text(*f.hold), *e));
     }
     if (!c.noise.seed_key.empty())
         if (const auto e = refusal(c.noise.seed_key + "=1"))

@@ -5,11 +5,14 @@
 
 #include <fmt/format.h>
 
+#include <filesystem>
 #include <fstream>
 
 namespace calibrate {
 
 surrogate::Fit read_fit_json(const std::string& path) {
+    std::error_code ec;
+    if (std::filesystem::is_directory(path, ec)) throw doe::InputError(fmt::format("{}: is a directory, not a fit file (JSON)", path));
     std::ifstream in(path);
     if (!in) throw doe::InputError(fmt::format("{}: cannot open the fit file", path));
     nlohmann::json j;

@@ -1,0 +1,192 @@
+// A hostile user's inputs across the commands (besides the recording reader): a config whose keys
+// contradict each other, a directory where a file belongs, options out of their range, an output
+// path that cannot be written. Each: one line naming the file, line, key or option; a non-zero
+// exit; no output left behind.
+#include "calibrate/config.hpp"
+#include "calibrate/pipeline.hpp"
+#include "calibrate/solve_json.hpp"
+
+#include "calibrate_support.hpp"
+
+#include <doctest/doctest.h>
+#include <fmt/format.h>
+
+#include <algorithm>
+
+using namespace support;
+
+namespace {
+
+std::string config_error(const std::string& text) {
+    try {
+        (void)calibrate::parse_config(text, "cfg.toml");
+    } catch (const doe::InputError& e) {
+        return e.what();
+    }
+    return "(no error)";
+}
+
+int lines(const std::string& s) { return static_cast<int>(std::count(s.begin(), s.end(), '\n')); }
+
+}  // namespace
+
+TEST_CASE("bad config: a [fixed] key that a factor varies is refused, not silently overridden") {
+    // tests/data/calibrate_model.toml: [fixed] is line 62, the factor bond_radius's key line 57.
+    const std::string e = config_error(model_config({{"[fixed]\n", "[fixed]\nbonds.radius_mm = 0.5\n"}}));
+    CHECK(e == "cfg.toml:63: key 'fixed.bonds.radius_mm': is the key of factor 'bond_radius' (cfg.toml:57), which the design "
+               "varies: remove one of them");
+}
+
+TEST_CASE("bad config: one [fixed] key spelt twice (quoted and dotted) is refused with both lines") {
+    const std::string e = config_error(model_config({{"[fixed]\n", "[fixed]\n\"a.length_mm\" = 16\na.length_mm = 20\n"}}));
+    CHECK(e.find("key 'fixed.a.length_mm': given twice") != std::string::npos);
+    CHECK(e.find("cfg.toml:63") != std::string::npos);
+    CHECK(e.find("cfg.toml:64") != std::string::npos);
+}
+
+TEST_CASE("bad config: noise.seed_key naming a factor's key or a [fixed] key is refused") {
+    std::string e = config_error(model_config({{"common_random_numbers = true", "common_random_numbers = true\nseed_key = \"bonds.radius_mm\""}}));
+    CHECK(e.find("key 'noise.seed_key': 'bonds.radius_mm' is the key of factor 'bond_radius'") != std::string::npos);
+    CHECK(e.find("cfg.toml:") == 0);
+    e = config_error(model_config({{"[fixed]\n", "[fixed]\nparticles.seed = 3\n"},
+                                   {"common_random_numbers = true", "common_random_numbers = true\nseed_key = \"particles.seed\""}}));
+    CHECK(e.find("key 'noise.seed_key': 'particles.seed' is also a [fixed] key (cfg.toml:63)") != std::string::npos);
+}
+
+TEST_CASE("bad config: the same response targeted twice is refused") {
+    const std::string e = config_error(model_config(
+        {{"[[target]]\n", "[[target]]\nresponse = \"peak_force_N\"\nvalue = 30.0\n\n[[target]]\n"}}));
+    CHECK(e.find("key 'target[2].response': 'peak_force_N' is already targeted by target[1]") != std::string::npos);
+    CHECK(e.find("cfg.toml:") == 0);
+}
+
+TEST_CASE("bad config: a directory or a missing file given as the config is named as such") {
+    const fs::path dir = scratch("bad_input_config_dir");
+    std::string e;
+    try {
+        (void)calibrate::load_config(dir);
+    } catch (const doe::InputError& x) {
+        e = x.what();
+    }
+    CHECK(e == dir.string() + ": is a directory, not a config file");
+    e.clear();
+    try {
+        (void)calibrate::load_config(dir / "missing.toml");
+    } catch (const doe::InputError& x) {
+        e = x.what();
+    }
+    CHECK(e == (dir / "missing.toml").string() + ": cannot read the config file (No such file or directory)");
+    const auto o = cli("run " + dir.string() + " --out " + (dir / "run").string() + " --quiet");
+    CHECK(o.exit_code == 1);
+    CHECK(o.err == "calibrate: error: " + dir.string() + ": is a directory, not a config file\n");
+    CHECK_FALSE(fs::exists(dir / "run"));
+}
+
+TEST_CASE("bad fit file: a directory given to solve is named") {
+    const fs::path dir = scratch("bad_input_fit_dir");
+    std::string e;
+    try {
+        (void)calibrate::read_fit_json(dir.string());
+    } catch (const doe::InputError& x) {
+        e = x.what();
+    }
+    CHECK(e == dir.string() + ": is a directory, not a fit file (JSON)");
+}
+
+TEST_CASE("bad options: negative counts and levels are refused, not taken for the default") {
+    const fs::path dir = scratch("bad_input_options");
+    const std::string out = (dir / "d.csv").string();
+    auto o = cli("design bbd --factors 3 --center -1 --out " + out);
+    CHECK(o.exit_code != 0);
+    CHECK(o.err.find("--center") != std::string::npos);
+    CHECK(lines(o.err) == 1);
+    CHECK_FALSE(fs::exists(out));
+    o = cli("design lhs --factors 3 --runs 0 --out " + out);
+    CHECK(o.exit_code != 0);
+    CHECK(o.err.find("--runs") != std::string::npos);
+    CHECK(o.err.find("is required") == std::string::npos);  // it was given
+    CHECK_FALSE(fs::exists(out));
+    o = cli("analyze " + std::string(DEMCAL_PAPER_DIR) + "/table11_box_behnken.csv --response Fm_N --factors X1,X2,X5 --alpha 1.5");
+    CHECK(o.exit_code != 0);
+    CHECK(o.err.find("--alpha") != std::string::npos);
+    CHECK(lines(o.err) == 1);
+}
+
+#if __has_include(<dem/version.hpp>)
+TEST_CASE("bad options: bench dem --json to a directory is refused before the run, and leaves no temporary file") {
+    const fs::path dir = scratch("bad_input_bench");
+    const auto o = cli("bench dem --steps 5 --json " + dir.string());
+    CHECK(o.exit_code != 0);
+    CHECK(o.err.find(dir.string()) != std::string::npos);
+    CHECK(o.err.find("is a directory") != std::string::npos);
+    CHECK(lines(o.err) == 1);
+    CHECK(o.out.empty());  // refused before the benchmark ran
+    CHECK_FALSE(fs::exists(dir.string() + ".tmp"));
+}
+
+TEST_CASE("bad options: simulate --threads below 0 and an --out that is a file are refused before the run") {
+    const fs::path dir = scratch("bad_input_simulate");
+    const std::string scenario = std::string(DEMCAL_SOURCE_DIR) + "/examples/rice_straw/shear.toml";
+    auto o = cli("simulate " + scenario + " --threads -3 --quiet --out " + (dir / "sim").string());
+    CHECK(o.exit_code != 0);
+    CHECK(o.err.find("--threads") != std::string::npos);
+    CHECK(lines(o.err) == 1);
+    CHECK_FALSE(fs::exists(dir / "sim"));
+    std::ofstream(dir / "file") << "x";
+    o = cli("simulate " + scenario + " --quiet --out " + (dir / "file").string());
+    CHECK(o.exit_code != 0);
+    CHECK(o.err.find((dir / "file").string() + ": the output directory is a file") != std::string::npos);
+    CHECK(lines(o.err) == 1);
+    CHECK(o.out.empty());  // refused before the simulation ran
+}
+
+TEST_CASE("bad config: a factor's hold the scenario refuses is named before any evaluation") {
+    const fs::path dir = scratch("bad_input_hold");
+    const std::string examples = std::string(DEMCAL_SOURCE_DIR) + "/examples/rice_straw/";
+    std::string text = slurp(examples + "quick.toml");
+    text.replace(text.find("scenario = \"shear.toml\""), 23, "scenario = \"" + examples + "shear.toml\"");
+    const std::string from = "low = 0.35\nhigh = 0.70\n";
+    REQUIRE(text.find(from) != std::string::npos);
+    text.replace(text.find(from), from.size(), "low = 0.35\nhigh = 0.70\nhold = -0.5\n");
+    const fs::path cfg = write_config(dir, text, "cfg.toml");
+    calibrate::RunOptions o;
+    o.out = dir / "run";
+    o.quiet = true;
+    std::string e = "(no error)";
+    try {
+        (void)calibrate::run_pipeline(calibrate::load_config(cfg), o);
+    } catch (const doe::InputError& x) {
+        e = x.what();
+    }
+    CHECK(e.find(cfg.string() + ":55: key 'factor[5].hold': factor 'bond_radius' held at -0.5: ") == 0);
+    CHECK(e.find("must be > 0") != std::string::npos);
+    CHECK_FALSE(fs::exists(dir / "run"));
+}
+TEST_CASE("diagnose: a run's parameters.toml with a [fixed] vector is simulated, not refused with 'stod'") {
+    // `calibrate run examples/rice_straw/quick.toml` writes walls.blade.center_mm = [ 4.0, 0.0, 8.0 ]
+    // among its parameters; the diagnosis's simulator read every value as one number
+    const fs::path dir = scratch("bad_input_diagnose_vector");
+    const std::string src = DEMCAL_SOURCE_DIR;
+    std::ofstream(dir / "params.toml") << slurp(std::string(DEMCAL_TEST_DATA) + "/quick_params.toml")
+                                       << "walls.blade.center_mm = [ 4.0, 0.0, 8.0 ]\n";
+    const auto o = cli("diagnose --config " + src + "/examples/rice_straw/quick.toml --params " + (dir / "params.toml").string() +
+                       " --recording " + src + "/examples/rice_straw/recordings/compliance_240.csv --out " + (dir / "diag").string() +
+                       " --no-rerun --recentre-rounds 0 --grid-refinements 0 --specimens 0 --curvature-intervals --candidates machine_compliance --jobs 2");
+    INFO(o.err);
+    CHECK(o.exit_code == 0);
+    CHECK(o.err.find("stod") == std::string::npos);
+    const std::string corrected = slurp(dir / "diag" / "parameters.toml");
+    CHECK(corrected.find("walls.blade.center_mm = [ 4.0, 0.0, 8.0 ]\n") != std::string::npos);  // passed as written
+    CHECK(fs::exists(dir / "diag" / "diagnosis.json"));
+}
+#endif
+
+TEST_CASE("run --no-report: the closing line does not name a report that was not written") {
+    const fs::path dir = scratch("bad_input_no_report");
+    const fs::path cfg = write_config(dir, model_config(), "cfg.toml");
+    const auto o = cli("run " + cfg.string() + " --out " + (dir / "run").string() + " --quiet --no-report");
+    CHECK(o.exit_code == 0);
+    CHECK(o.out.find("results in " + (dir / "run").string() + "/{summary.json, parameters.toml}") != std::string::npos);
+    CHECK(o.out.find("report/index.html") == std::string::npos);
+    CHECK_FALSE(fs::exists(dir / "run" / "report"));
+}
