@@ -190,3 +190,29 @@ TEST_CASE("run --no-report: the closing line does not name a report that was not
     CHECK(o.out.find("report/index.html") == std::string::npos);
     CHECK_FALSE(fs::exists(dir / "run" / "report"));
 }
+
+#if __has_include(<dem/version.hpp>)
+TEST_CASE("diagnose: a parameter set whose [fixed] value differs from the config's is refused before anything is simulated") {
+    const fs::path dir = scratch("bad_input_diagnose_fixed");
+    const std::string src = DEMCAL_SOURCE_DIR;
+    const std::string params = slurp(std::string(DEMCAL_TEST_DATA) + "/quick_params.toml");
+    const int n = lines(params);
+    // quick.toml fixes particles.length_mm = 16 (its line 61): a set with 80 is another config's
+    std::ofstream(dir / "other.toml") << params << "particles.length_mm = 80  # fixed by the config\n";
+    // the same values written otherwise are the same: 16.0 for 16, a vector with other blanks and digits
+    std::ofstream(dir / "same.toml") << params << "particles.length_mm = 16.0\nwalls.blade.center_mm = [4, 0.0, 8.0]\n";
+    const std::string base = "diagnose --config " + src + "/examples/rice_straw/quick.toml --recording " + src +
+                             "/examples/rice_straw/recordings/compliance_240.csv --no-rerun --recentre-rounds 0 --grid-refinements 0 "
+                             "--specimens 0 --curvature-intervals --candidates machine_compliance --jobs 2";
+    auto o = cli(base + " --params " + (dir / "other.toml").string() + " --out " + (dir / "a").string());
+    CHECK(o.exit_code != 0);
+    CHECK(o.err.find(fmt::format("{}:{}: 'particles.length_mm' = 80, but the config fixes it at 16 ({}/examples/rice_straw/quick.toml:61)",
+                                 (dir / "other.toml").string(), n + 1, src)) != std::string::npos);
+    CHECK(lines(o.err) == 1);
+    CHECK(o.out.empty());  // refused before the recordings are read and anything is simulated
+    CHECK_FALSE(fs::exists(dir / "a"));
+    o = cli(base + " --params " + (dir / "same.toml").string() + " --out " + (dir / "b").string());
+    INFO(o.err);
+    CHECK(o.exit_code == 0);
+}
+#endif

@@ -45,6 +45,35 @@ struct Args {
     bool no_tentative_correction = false;
 };
 
+/// Two values of a key as TOML text, the same where they read as the same numbers (16 and 16.0,
+/// [4.0, 0.0, 8.0] and [ 4, 0, 8 ]), else where their text without blanks is the same.
+bool same_value(const std::string& a, const std::string& b) {
+    auto strip = [](std::string t) {
+        std::erase_if(t, [](char c) { return c == ' ' || c == '\t'; });
+        return t;
+    };
+    auto number = [](const std::string& t) -> std::optional<double> {
+        try {
+            std::size_t used = 0;
+            const double v = std::stod(t, &used);
+            if (used == t.size()) return v;
+        } catch (const std::exception&) {
+        }
+        return std::nullopt;
+    };
+    const std::string x = strip(a), y = strip(b);
+    if (x.size() > 1 && y.size() > 1 && x.front() == '[' && y.front() == '[' && x.back() == ']' && y.back() == ']') {
+        const auto xs = doe::split_list(x.substr(1, x.size() - 2)), ys = doe::split_list(y.substr(1, y.size() - 2));
+        if (xs.size() != ys.size()) return false;
+        for (std::size_t i = 0; i < xs.size(); ++i)
+            if (!same_value(xs[i], ys[i])) return false;
+        return true;
+    }
+    const auto u = number(x), v = number(y);
+    if (u && v) return *u == *v || std::abs(*u - *v) <= 1e-12 * std::max(std::abs(*u), std::abs(*v));
+    return x == y;
+}
+
 /// The parameter set, checked against the config: every key a factor or fixed key, values in range.
 std::map<std::string, std::string> load_params(const std::string& path, const calibrate::Config& cfg) {
     std::ifstream f(path);
@@ -57,8 +86,16 @@ std::map<std::string, std::string> load_params(const std::string& path, const ca
         throw diagnose::RecordingError(fmt::format("{}:1: a parameter set for '{}', the config is '{}' ({}): a parameter set from another material?",
                                                    path, std::string(m[1]), cfg.name, cfg.path.string()));
     std::map<std::string, std::string> kv;
-    for (const auto& p : read_parameter_set(path)) kv[p.key] = p.value;
+    std::map<std::string, long> line;
+    for (const auto& p : read_parameter_set(path)) kv[p.key] = p.value, line[p.key] = p.line;
     for (const auto& [k, v] : kv) {
+        // a [fixed] key at another value than the config's: the set's value would be simulated
+        // (the straw's length, the blade's position of another config), not the config's
+        if (const auto f = cfg.fixed.find(k); f != cfg.fixed.end() && !same_value(v, f->second)) {
+            const auto at = cfg.fixed_where.find(k);
+            throw diagnose::RecordingError(fmt::format("{}:{}: '{}' = {}, but the config fixes it at {} ({}): a parameter set from another config?",
+                                                       path, line[k], k, v, f->second, at != cfg.fixed_where.end() ? at->second : cfg.path.string()));
+        }
         const calibrate::FactorSpec* fs = nullptr;
         for (const auto& fc : cfg.factors)
             if (fc.key == k) fs = &fc;
