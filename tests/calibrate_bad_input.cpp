@@ -216,3 +216,37 @@ TEST_CASE("diagnose: a parameter set whose [fixed] value differs from the config
     CHECK(o.exit_code == 0);
 }
 #endif
+
+TEST_CASE("bad input: a directory given as analyze's data CSV is named as such") {
+    const fs::path dir = scratch("bad_input_csv_dir");
+    const auto o = cli("analyze " + dir.string() + " --response y --factors A,B");
+    CHECK(o.exit_code != 0);
+    CHECK(o.err == "calibrate: error: " + dir.string() + ": is a directory, not a CSV file\n");
+}
+
+#if __has_include(<dem/version.hpp>)
+TEST_CASE("bad options: synthesize-recording names the option out of range; bench diagnose refuses negative counts") {
+    const fs::path dir = scratch("bad_input_synth");
+    std::ofstream(dir / "curve.csv") << "displacement_mm,force_N\n0,0\n1,10\n2,5\n";
+    const std::string base = "synthesize-recording --curve " + (dir / "curve.csv").string() + " --out " + (dir / "rec.csv").string();
+    for (const auto& [option, needle] : std::vector<std::pair<std::string, std::string>>{
+             {" --speed 0", "--speed: must be > 0 mm/min (got 0)"},
+             {" --speed 240 --hz 0", "--hz: must be > 0 (got 0)"},
+             {" --speed 240 --noise-percent -2", "--noise-percent: must be >= 0 (got -2)"},
+             {" --speed 240 --precontact-mm -0.1", "--precontact-mm: must be >= 0 (got -0.1)"}}) {
+        const auto o = cli(base + option);
+        CAPTURE(option);
+        CHECK(o.exit_code != 0);
+        CHECK(o.err.find(needle) != std::string::npos);
+        CHECK(lines(o.err) == 1);
+        CHECK_FALSE(fs::exists(dir / "rec.csv"));
+    }
+    for (const char* option : {"--per-candidate", "--null", "--out-of-library"}) {
+        const auto o = cli(fmt::format("bench diagnose --per-candidate 0 --null 0 --out-of-library 0 {} -2", option));
+        CAPTURE(option);
+        CHECK(o.exit_code != 0);
+        CHECK(o.err.find(fmt::format("{}: must be >= 0 (got -2)", option)) != std::string::npos);
+        CHECK(o.out.empty());
+    }
+}
+#endif

@@ -411,6 +411,11 @@ void register_diagnose(CLI::App& app) {
     sy->add_option("--seed", y->seed, "Noise seed")->capture_default_str();
     sy->add_option("--out", y->out, "Recording to write (CSV)")->required();
     sy->callback([y]() {
+        // each option named (the recording's writer checks them together, without their names)
+        if (!(y->speed > 0)) throw diagnose::RecordingError(fmt::format("--speed: must be > 0 mm/min (got {})", y->speed));
+        if (!(y->hz > 0)) throw diagnose::RecordingError(fmt::format("--hz: must be > 0 (got {})", y->hz));
+        if (!(y->noise >= 0)) throw diagnose::RecordingError(fmt::format("--noise-percent: must be >= 0 (got {})", y->noise));
+        if (!(y->pre >= 0)) throw diagnose::RecordingError(fmt::format("--precontact-mm: must be >= 0 (got {})", y->pre));
         // the curve: the columns displacement_mm and force_N of calibrate simulate's curve.csv (doe's
         // CSV reader: missing columns, ragged rows and non-numbers name the file and line)
         const doe::CsvTable t = doe::read_csv(y->curve);
@@ -448,9 +453,9 @@ void register_diagnose(CLI::App& app) {
     CLI::App* bench = app.get_subcommand("bench");
     auto b = std::make_shared<diagnose::BenchOptions>();
     CLI::App* bd = bench->add_subcommand("diagnose", "Concealed-effect benchmark of calibrate diagnose (fibre-bundle stand-in recordings)");
-    bd->add_option("--per-candidate", b->per_candidate, "Cases per candidate")->capture_default_str();
-    bd->add_option("--null", b->null_cases, "Null cases (nothing concealed)")->capture_default_str();
-    bd->add_option("--out-of-library", b->out_of_library, "Cases with an effect outside the library")->capture_default_str();
+    bd->add_option("--per-candidate", b->per_candidate, "Cases per candidate")->check(at_least(0))->capture_default_str();
+    bd->add_option("--null", b->null_cases, "Null cases (nothing concealed)")->check(at_least(0))->capture_default_str();
+    bd->add_option("--out-of-library", b->out_of_library, "Cases with an effect outside the library")->check(at_least(0))->capture_default_str();
     bd->add_option("--seed", b->seed, "Seed")->capture_default_str();
     bd->add_option("--only", b->only, "One candidate only");
     bd->add_flag("--quick", b->quick, "Fewer fit starts");

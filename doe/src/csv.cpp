@@ -147,6 +147,8 @@ Eigen::MatrixXd CsvTable::numeric_columns(const std::vector<std::string>& names)
 }
 
 CsvTable read_csv(const std::string& path) {
+    std::error_code ec;
+    if (std::filesystem::is_directory(path, ec)) throw InputError(fmt::format("{}: is a directory, not a CSV file", path));
     std::ifstream in(path, std::ios::binary);
     if (!in) throw InputError(fmt::format("{}: cannot open file", path));
     CsvTable table;
