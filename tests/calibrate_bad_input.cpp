@@ -250,3 +250,19 @@ TEST_CASE("bad options: synthesize-recording names the option out of range; benc
     }
 }
 #endif
+
+TEST_CASE("bad options: a negative --seed is refused, not read as 2^64 - 1") {
+    const fs::path dir = scratch("bad_input_seed");
+    const std::string out = (dir / "d.csv").string();
+    auto o = cli("design bbd --factors 3 --seed -1 --out " + out);
+    CHECK(o.exit_code != 0);
+    CHECK(o.err.find("--seed: must be a whole number >= 0 (got -1)") != std::string::npos);
+    CHECK(lines(o.err) == 1);
+    CHECK_FALSE(fs::exists(out));
+    o = cli("design bbd --factors 3 --seed 18 --out " + out);  // a seed is still a seed
+    CHECK(o.exit_code == 0);
+    CHECK(o.out.find("randomised with seed 18") != std::string::npos);
+    o = cli("solve " + (dir / "fit.json").string() + " --target 30 --seed -3");
+    CHECK(o.exit_code != 0);
+    CHECK(o.err.find("--seed: must be a whole number >= 0 (got -3)") != std::string::npos);
+}

@@ -24,7 +24,7 @@ void add_kind(CLI::App& design, const std::shared_ptr<DesignArgs>& args, const s
     sub->add_option("--factors", args->factors, "Factor names, comma-separated (X1,X2,...), or a count")->required();
     sub->add_option("--levels", args->request.levels_path, "CSV of factor levels: code, low, high [, name, unit, scale]")
         ->check(CLI::ExistingFile);
-    sub->add_option("--seed", args->seed, "Randomise the run order with this seed (standard order without)");
+    sub->add_option("--seed", args->seed, "Randomise the run order with this seed (standard order without)")->check(seed_value());
     sub->add_option("--out", args->out, "Output CSV")->required();
     // 0 and -1 are the request's "not given": a count the user gives is checked here, not taken for that
     if (kind == "pb" || kind == "lhs") sub->add_option("--runs", args->request.runs, "Number of runs")->required()->check(at_least(1));

@@ -408,7 +408,7 @@ void register_diagnose(CLI::App& app) {
     sy->add_option("--hz", y->hz, "Sampling rate, Hz")->capture_default_str();
     sy->add_option("--baseline-N", y->baseline, "Load-cell offset, N")->capture_default_str();
     sy->add_option("--precontact-mm", y->pre, "Crosshead travel before contact, mm")->capture_default_str();
-    sy->add_option("--seed", y->seed, "Noise seed")->capture_default_str();
+    sy->add_option("--seed", y->seed, "Noise seed")->check(seed_value())->capture_default_str();
     sy->add_option("--out", y->out, "Recording to write (CSV)")->required();
     sy->callback([y]() {
         // each option named (the recording's writer checks them together, without their names)
@@ -456,7 +456,7 @@ void register_diagnose(CLI::App& app) {
     bd->add_option("--per-candidate", b->per_candidate, "Cases per candidate")->check(at_least(0))->capture_default_str();
     bd->add_option("--null", b->null_cases, "Null cases (nothing concealed)")->check(at_least(0))->capture_default_str();
     bd->add_option("--out-of-library", b->out_of_library, "Cases with an effect outside the library")->check(at_least(0))->capture_default_str();
-    bd->add_option("--seed", b->seed, "Seed")->capture_default_str();
+    bd->add_option("--seed", b->seed, "Seed")->check(seed_value())->capture_default_str();
     bd->add_option("--only", b->only, "One candidate only");
     bd->add_flag("--quick", b->quick, "Fewer fit starts");
     bd->add_flag("--verbose", b->verbose, "Each case's verdict, evidence and candidate table on stderr");

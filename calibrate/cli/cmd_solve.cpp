@@ -21,7 +21,7 @@ void register_solve(CLI::App& app) {
     sub->add_option("fit", args->fit_path, "Fit JSON written by `calibrate analyze --json`")->required();
     sub->add_option("--target", args->options.target, "Target response, in the response's units")->required();
     sub->add_option("--starts", args->options.starts, "Multi-start points")->capture_default_str();
-    sub->add_option("--seed", args->options.seed, "Seed of the start points")->capture_default_str();
+    sub->add_option("--seed", args->options.seed, "Seed of the start points")->check(seed_value())->capture_default_str();
     sub->add_option("--max-solutions", args->options.max_solutions, "Solutions listed")->capture_default_str();
     sub->add_option("--rank", args->ranking, "Rank by: center (nearest the design centre) or sensitivity")
         ->capture_default_str();

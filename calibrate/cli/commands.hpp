@@ -24,6 +24,16 @@ inline CLI::Validator at_least(long min) {
         ">=" + std::to_string(min));
 }
 
+/// A seed: digits only. CLI11 reads "-1" into an unsigned integer as 2^64 - 1, silently.
+inline CLI::Validator seed_value() {
+    return CLI::Validator(
+        [](std::string& text) -> std::string {
+            if (!text.empty() && text.find_first_not_of("0123456789") == std::string::npos) return {};
+            return "must be a whole number >= 0 (got " + text + ")";
+        },
+        "SEED");
+}
+
 void register_design(CLI::App& app);
 void register_analyze(CLI::App& app);
 void register_solve(CLI::App& app);
