@@ -266,3 +266,19 @@ TEST_CASE("bad options: a negative --seed is refused, not read as 2^64 - 1") {
     CHECK(o.exit_code != 0);
     CHECK(o.err.find("--seed: must be a whole number >= 0 (got -3)") != std::string::npos);
 }
+
+TEST_CASE("bad options: an empty name in --factors (A,,B) is refused, not dropped") {
+    const fs::path dir = scratch("bad_input_factor_names");
+    const std::string out = (dir / "d.csv").string();
+    auto o = cli("design pb --runs 12 --factors A,,B --out " + out);
+    CHECK(o.exit_code != 0);
+    CHECK(o.err.find("--factors: 'A,,B': name 2 is empty") != std::string::npos);
+    CHECK(lines(o.err) == 1);
+    CHECK_FALSE(fs::exists(out));
+    o = cli("analyze " + std::string(DEMCAL_PAPER_DIR) + "/table11_box_behnken.csv --response Fm_N --factors X1,X2,X5,");
+    CHECK(o.exit_code != 0);
+    CHECK(o.err.find("--factors: 'X1,X2,X5,': name 4 is empty") != std::string::npos);
+    o = cli("design pb --runs 12 --factors \" A, B ,C\" --out " + out);  // blanks around names are fine
+    CHECK(o.exit_code == 0);
+    CHECK(slurp(out).find("A,B,C") != std::string::npos);
+}

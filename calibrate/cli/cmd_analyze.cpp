@@ -28,7 +28,7 @@ void register_analyze(CLI::App& app) {
     sub->add_option("--alpha", args->request.alpha, "Significance level")->capture_default_str();
     sub->add_option("--json", args->json, "Write the fit as JSON (input of `calibrate solve`)");
     sub->callback([args] {
-        args->request.factors = doe::split_list(args->factors);
+        args->request.factors = name_list("--factors", args->factors);
         const auto result = calibrate::analyze(args->request);
         if (!args->json.empty()) doe::write_file_atomic(args->json, result.json.dump(2) + "\n");
         fmt::print("{}", result.report);

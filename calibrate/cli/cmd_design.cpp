@@ -39,7 +39,7 @@ void add_kind(CLI::App& design, const std::shared_ptr<DesignArgs>& args, const s
             ->capture_default_str();
     sub->callback([args, kind, sub] {
         args->request.kind = kind;
-        args->request.factors = doe::split_list(args->factors);
+        args->request.factors = name_list("--factors", args->factors);
         args->request.generators = doe::split_list(args->generators);
         if (sub->count("--seed")) args->request.seed = args->seed;
         const doe::Design design = calibrate::build_design(args->request);

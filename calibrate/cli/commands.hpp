@@ -5,6 +5,7 @@
 #include <CLI/CLI.hpp>
 
 #include <string>
+#include <vector>
 
 /// A whole number >= `min` (CLI::NonNegativeNumber's message prints the range's end, 1.8e308, in
 /// full): "--center: must be >= 0 (got -1)".
@@ -32,6 +33,25 @@ inline CLI::Validator seed_value() {
             return "must be a whole number >= 0 (got " + text + ")";
         },
         "SEED");
+}
+
+/// The names of a comma-separated option (--factors A,B,C), each trimmed; an empty one (A,,B or a
+/// trailing comma) is refused rather than dropped, so that the design has the factors meant.
+inline std::vector<std::string> name_list(const std::string& option, const std::string& text) {
+    std::vector<std::string> names;
+    std::size_t start = 0;
+    while (true) {
+        const std::size_t comma = text.find(',', start);
+        std::string item = text.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+        item.erase(0, item.find_first_not_of(" \t"));
+        item.erase(item.find_last_not_of(" \t") + 1);
+        if (item.empty() && !text.empty())
+            throw CLI::ValidationError(option, "'" + text + "': name " + std::to_string(names.size() + 1) + " is empty");
+        if (!item.empty()) names.push_back(item);
+        if (comma == std::string::npos) break;
+        start = comma + 1;
+    }
+    return names;
 }
 
 void register_design(CLI::App& app);
