@@ -282,3 +282,15 @@ TEST_CASE("bad options: an empty name in --factors (A,,B) is refused, not droppe
     CHECK(o.exit_code == 0);
     CHECK(slurp(out).find("A,B,C") != std::string::npos);
 }
+
+TEST_CASE("bad output path: the reason a file cannot be written is given") {
+    const fs::path dir = scratch("bad_input_out_reason");
+    std::ofstream(dir / "file") << "x";
+    auto o = cli("design pb --runs 12 --factors 3 --out " + (dir / "none" / "d.csv").string());
+    CHECK(o.exit_code != 0);
+    CHECK(o.err.find((dir / "none" / "d.csv.tmp").string() + ": No such file or directory)") != std::string::npos);
+    o = cli("design pb --runs 12 --factors 3 --out " + (dir / "file" / "d.csv").string());
+    CHECK(o.exit_code != 0);
+    CHECK(o.err.find((dir / "file" / "d.csv.tmp").string() + ": Not a directory)") != std::string::npos);
+    CHECK(lines(o.err) == 1);
+}

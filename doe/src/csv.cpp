@@ -9,7 +9,9 @@
 
 #include <algorithm>
 #include <charconv>
+#include <cerrno>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -229,8 +231,10 @@ std::string design_to_csv(const Design& design) {
 void write_file_atomic(const std::string& path, const std::string& content) {
     const std::string tmp = path + ".tmp";
     {
+        errno = 0;
         std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-        if (!out) throw InputError(fmt::format("{}: cannot write file (cannot create {})", path, tmp));
+        if (!out)  // the reason too: a missing folder, a file where a folder should be, permissions
+            throw InputError(fmt::format("{}: cannot write file (cannot create {}{})", path, tmp, errno ? std::string(": ") + std::strerror(errno) : ""));
         out << content;
         out.flush();
         if (!out) {
