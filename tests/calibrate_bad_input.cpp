@@ -225,7 +225,7 @@ TEST_CASE("bad input: a directory given as analyze's data CSV is named as such")
 }
 
 #if __has_include(<dem/version.hpp>)
-TEST_CASE("bad options: synthesize-recording names the option out of range; bench diagnose refuses negative counts") {
+TEST_CASE("bad options: synthesize-recording names the option out of range, and bench diagnose refuses negative counts") {
     const fs::path dir = scratch("bad_input_synth");
     std::ofstream(dir / "curve.csv") << "displacement_mm,force_N\n0,0\n1,10\n2,5\n";
     const std::string base = "synthesize-recording --curve " + (dir / "curve.csv").string() + " --out " + (dir / "rec.csv").string();

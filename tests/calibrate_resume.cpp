@@ -1,5 +1,5 @@
 // Runs that never lose work: SIGKILL part-way and run again -> no finished evaluation lost or
-// repeated, results identical to an uninterrupted run; SIGINT stops cleanly (exit 130) and resumes.
+// repeated, results identical to an uninterrupted run; SIGINT and SIGTERM stop cleanly (exit 130, 143) and resume.
 #include "calibrate_support.hpp"
 
 #include <doctest/doctest.h>
@@ -74,15 +74,24 @@ TEST_CASE("resume: SIGKILL part-way, run again: nothing lost, nothing repeated, 
           uninterrupted["evaluations"]["computed"].get<int>() + uninterrupted["evaluations"]["reused"].get<int>());
 }
 
-TEST_CASE("resume: SIGINT stops cleanly with exit 130, and the next run completes") {
-    const fs::path dir = scratch("sigint");
-    const fs::path cfg = write_config(dir, slow_config());
-    const pid_t pid = start_run(cfg, dir / "run");
-    wait_for(dir / "run", 8, pid);
-    ::kill(pid, SIGINT);
-    CHECK(wait_exit(pid) == 130);
-    const int kept = stored_evaluations(dir / "run");
-    CHECK(kept >= 8);
-    REQUIRE(wait_exit(start_run(cfg, dir / "run")) == 0);
-    CHECK(summary(dir / "run")["evaluations"]["computed"].get<int>() == stored_evaluations(dir / "run") - kept);
+TEST_CASE("resume: SIGINT and SIGTERM stop cleanly (exit 130, 143 from the handler), and the next run completes") {
+    for (const int sig : {SIGINT, SIGTERM}) {
+        CAPTURE(sig);
+        const fs::path dir = scratch(sig == SIGINT ? "sigint" : "sigterm");
+        const fs::path cfg = write_config(dir, slow_config());
+        const pid_t pid = start_run(cfg, dir / "run");
+        wait_for(dir / "run", 8, pid);
+        ::kill(pid, sig);
+        int status = 0;
+        ::waitpid(pid, &status, 0);
+        // exited through the handler's message and exit, not killed by the signal (before: SIGTERM
+        // killed the process, with no word of what was kept)
+        REQUIRE(WIFEXITED(status));
+        CHECK(WEXITSTATUS(status) == 128 + sig);
+        CHECK_FALSE(fs::exists(dir / "run" / "summary.json"));
+        const int kept = stored_evaluations(dir / "run");
+        CHECK(kept >= 8);
+        REQUIRE(wait_exit(start_run(cfg, dir / "run")) == 0);
+        CHECK(summary(dir / "run")["evaluations"]["computed"].get<int>() == stored_evaluations(dir / "run") - kept);
+    }
 }

@@ -14,8 +14,13 @@
 #include <memory>
 
 namespace {
-// SIGINT stops cleanly: nothing new starts, running DEM evaluations abort, stored ones stay.
-void on_interrupt(int) { calibrate::interrupt_requested() = true; }
+// SIGINT (Ctrl-C) and SIGTERM (kill, a job's time limit) stop cleanly: nothing new starts, running
+// DEM evaluations abort, stored ones stay, and the message says so.
+volatile std::sig_atomic_t stop_signal = 0;
+void on_interrupt(int sig) {
+    stop_signal = sig;
+    calibrate::interrupt_requested() = true;
+}
 }  // namespace
 
 void register_run(CLI::App& app) {
@@ -48,6 +53,7 @@ void register_run(CLI::App& app) {
         args->options.write_report = !args->no_report;
         const calibrate::Config config = calibrate::load_config(args->config);
         std::signal(SIGINT, on_interrupt);
+        std::signal(SIGTERM, on_interrupt);
         try {
             const auto summary = calibrate::run_pipeline(config, args->options);
             fmt::print("{}", summary.report());
@@ -58,7 +64,7 @@ void register_run(CLI::App& app) {
             fmt::print("results in {}/{{summary.json, parameters.toml{}}}\n", args->options.out.string(), report ? ", report/index.html" : "");
         } catch (const calibrate::Interrupted& e) {
             fmt::print(stderr, "calibrate: {}\n", e.what());
-            std::exit(130);  // 128 + SIGINT, as shells report an interrupted command
+            std::exit(128 + (stop_signal ? stop_signal : SIGINT));  // 130 or 143, as shells report a command the signal ended
         }
     });
 }
