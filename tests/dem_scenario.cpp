@@ -87,6 +87,24 @@ TEST_CASE("bad values stop with a message naming the cause") {
   CHECK(contains(error_of(kBase, {"bonds.tangential_stiffness_N_m3=-3e10"}), "bonds.tangential_stiffness_N_m3"));
 }
 
+TEST_CASE("a straw length or a bond radius in m (or µm) where mm is meant is refused, naming the key") {
+  // kBase: 0.35 mm spheres. 0.016 for 16 mm gave one ring of spheres and, in the shear fixture,
+  // "touch_particles: no particle lies in its path"; a bond radius of 0.35e-3 mm ran and broke
+  // 1931 of 2469 bonds in 10 steps
+  std::string e = error_of(kBase, {"particles.length_mm=0.016"});
+  CHECK(contains(e, "key 'particles.length_mm': 0.016 mm is shorter than one particle (diameter 0.7 mm): a length in m where mm is meant?"));
+  e = error_of(kBase, {"bonds.radius_mm=0.35e-3"});
+  CHECK(contains(e, "key 'bonds.radius_mm': 0.00035 mm is 0.001 x particles.radius_mm (0.35 mm)"));
+  CHECK(contains(e, "a length in m where mm is meant?"));
+  CHECK(contains(error_of(kBase, {"bonds.radius_mm=350"}), "a length in µm where mm is meant?"));
+  // at the limits: a straw one particle long, bonds of 0.01 and nearly 100 particle radii are read
+  // (35 / 0.35 is 100.00000000000001 in doubles)
+  for (const char* set : {"particles.length_mm=0.7", "bonds.radius_mm=0.0035", "bonds.radius_mm=34.9"}) {
+    CAPTURE(set);
+    CHECK_NOTHROW(dem::parse_scenario(kBase, "test.toml", {set}));
+  }
+}
+
 TEST_CASE("a time step override above the stable limit is refused, naming the limit and its mode") {
   const std::string e = error_of(kBase, {"simulation.time_step_s=1e-5"});
   CHECK(contains(e, "above the stable limit"));
