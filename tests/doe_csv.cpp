@@ -113,6 +113,30 @@ TEST_CASE("read_levels_csv reads Tables 6 and 10 (centres checked)") {
     CHECK(log.factors[1].scale == doe::Scale::linear);          // explicit "linear", empty centre
 }
 
+TEST_CASE("coded -1 and +1 are the levels file's low and high to the bit, on either scale") {
+    // Audit: 1.5e11 .. 1.5e13 log wrote 150000000000.00003 and 15000000000000.004 at -1 and +1,
+    // since 10^(lg low) rounds. The ends are the levels as given, so exact equality (no tolerance).
+    const doe::Coding log = doe::read_levels_csv(data("doe_levels_log.csv"));
+    const doe::Factor& x3 = log.factors[0];
+    CHECK(x3.to_natural(-1.0) == 1.5e11);
+    CHECK(x3.to_natural(1.0) == 1.5e13);
+    CHECK(x3.to_natural(0.0) == 1.5e12);  // sqrt(1.5e11 * 1.5e13) = 1.5e12, exact in double
+    CHECK(x3.to_coded(1.5e11) == -1.0);
+    CHECK(x3.to_coded(1.5e13) == 1.0);
+    CHECK(x3.to_coded(1.5e12) == 0.0);
+    // Interior points are unchanged: coded 0.5 is 10^(11.5 + lg 1.5 + 0.5), relative 1e-14 (double rounding).
+    CHECK(x3.to_natural(0.5) == doctest::Approx(std::pow(10.0, 12.5) * 1.5).epsilon(1e-14));
+    // Linear ends that c + x h does not hit exactly (0.1 .. 0.7: 0.4 - 0.3 = 0.10000000000000003).
+    const doe::Factor lin{"Y", "", "", 0.1, 0.7, doe::Scale::linear};
+    CHECK(lin.to_natural(-1.0) == 0.1);
+    CHECK(lin.to_natural(1.0) == 0.7);
+    CHECK(lin.to_coded(0.1) == -1.0);
+    CHECK(lin.to_coded(0.7) == 1.0);
+    // Round trip of an interior point, 1e-12 absolute in coded units (double rounding of log10/pow).
+    CHECK(x3.to_coded(x3.to_natural(0.3)) == doctest::Approx(0.3).epsilon(1e-12));
+    CHECK(lin.to_coded(lin.to_natural(-0.4)) == doctest::Approx(-0.4).epsilon(1e-12));
+}
+
 TEST_CASE("read_levels_csv errors name the file, line and factor") {
     using doctest::Contains;
     CHECK_THROWS_WITH_AS(doe::read_levels_csv(data("doe_levels_low_high.csv")),

@@ -33,8 +33,13 @@ double Factor::center() const {
 
 double Factor::half_range() const { return 0.5 * (scaled(*this, high) - scaled(*this, low)); }
 
+// The ends and the centre are returned as given, not through the formula: 10^(lg 1.5e11) is
+// 150000000000.00003 and 0.4 - 0.3 is 0.10000000000000003, so a design's -1/+1 runs would not be
+// the levels file's low and high. to_coded maps the same three values back exactly.
 double Factor::to_natural(double coded) const {
     if (coded == 0.0) return center();  // the same centre as a held factor's, to the bit
+    if (coded == -1.0) return low;
+    if (coded == 1.0) return high;
     const double c = 0.5 * (scaled(*this, low) + scaled(*this, high));
     const double s = c + coded * half_range();
     return scale == Scale::log ? std::pow(10.0, s) : s;
@@ -43,6 +48,9 @@ double Factor::to_natural(double coded) const {
 double Factor::to_coded(double natural) const {
     if (scale == Scale::log && !(natural > 0.0))
         throw InputError(fmt::format("factor {}: log-coded value must be positive (got {})", code, natural));
+    if (natural == low) return -1.0;
+    if (natural == high) return 1.0;
+    if (natural == center()) return 0.0;
     const double c = 0.5 * (scaled(*this, low) + scaled(*this, high));
     return (scaled(*this, natural) - c) / half_range();
 }
