@@ -60,6 +60,38 @@ TEST_CASE("bad config: the same response targeted twice is refused") {
     CHECK(e.find("cfg.toml:") == 0);
 }
 
+TEST_CASE("bad config: a target value at or below 0 for a response positive by definition is refused at load") {
+    // tests/data/calibrate_model.toml: target[1].value = 35.68 is line 21. The audit's -35.68 ran
+    // screening and steepest ascent before failing.
+    CHECK(config_error(model_config({{"value = 35.68", "value = -35.68"}})) ==
+          "cfg.toml:21: key 'target[1].value': must be > 0: peak_force_N is positive by definition (got -35.68)");
+    CHECK(config_error(model_config({{"value = 35.68", "value = 0"}})) ==
+          "cfg.toml:21: key 'target[1].value': must be > 0: peak_force_N is positive by definition (got 0)");
+    for (const char* response : {"initial_slope_N_per_mm", "energy_to_peak_J", "displacement_at_peak_mm"}) {
+        CAPTURE(response);
+        const std::string e = config_error(model_config({{"response = \"peak_force_N\"\nvalue = 35.68\nunit = \"N\"",
+                                                          fmt::format("response = \"{}\"\nvalue = -2.5", response)}}));
+        CHECK(e == fmt::format("cfg.toml:21: key 'target[1].value': must be > 0: {} is positive by definition (got -2.5)", response));
+    }
+    CHECK(config_error(model_config()) == "(no error)");  // 35.68 still reads
+}
+
+TEST_CASE("bad config: verification percentages outside (0, 100) are refused naming the key") {
+    // tests/data/calibrate_model.toml: [verification] acceptance_percent is line 80; interval_percent,
+    // added after it, line 81.
+    CHECK(config_error(model_config({{"acceptance_percent = 2.0", "acceptance_percent = 200"}})) ==
+          "cfg.toml:80: key 'verification.acceptance_percent': must be in (0, 100) percent of the target (got 200)");
+    CHECK(config_error(model_config({{"acceptance_percent = 2.0", "acceptance_percent = 100"}})) ==
+          "cfg.toml:80: key 'verification.acceptance_percent': must be in (0, 100) percent of the target (got 100)");
+    CHECK(config_error(model_config({{"acceptance_percent = 2.0", "acceptance_percent = 0"}})) ==
+          "cfg.toml:80: key 'verification.acceptance_percent': must be in (0, 100) percent of the target (got 0)");
+    CHECK(config_error(model_config({{"acceptance_percent = 2.0", "acceptance_percent = 2.0\ninterval_percent = 150.0"}})) ==
+          "cfg.toml:81: key 'verification.interval_percent': must be in (0, 100) percent of the target (got 150)");
+    CHECK(config_error(model_config({{"acceptance_percent = 2.0", "acceptance_percent = 2.0\ninterval_percent = -5"}})) ==
+          "cfg.toml:81: key 'verification.interval_percent': must be in (0, 100) percent of the target (got -5)");
+    CHECK(config_error(model_config({{"acceptance_percent = 2.0", "acceptance_percent = 99.5"}})) == "(no error)");
+}
+
 TEST_CASE("bad config: a directory or a missing file given as the config is named as such") {
     const fs::path dir = scratch("bad_input_config_dir");
     std::string e;

@@ -216,10 +216,23 @@ void check_unit(Reader& r, const std::string& unit, const std::string& name, con
                                spellings->front()));
 }
 
+/// The responses whose every value is > 0 (all of known_responses() at present).
+const std::vector<std::string>& positive_responses() {
+    static const std::vector<std::string> names{"peak_force_N", "initial_slope_N_per_mm", "energy_to_peak_J",
+                                                "displacement_at_peak_mm"};
+    return names;
+}
+
 Target read_target(Reader r) {
     Target t;
     t.response = r.choice("response", "", known_responses());
     t.value = r.number("value");
+    // Every known response is positive by definition (a peak force, a slope to it, the energy and
+    // displacement up to it): a value <= 0 could never be met, and was found only after screening
+    // and steepest ascent had run.
+    if (std::find(positive_responses().begin(), positive_responses().end(), t.response) != positive_responses().end() &&
+        !(t.value > 0))
+        r.fail("value", fmt::format("must be > 0: {} is positive by definition (got {})", t.response, t.value));
     if (t.value == 0) r.fail("value", "must be non-zero (errors are relative to it)");
     t.unit = r.string("unit", "");
     check_unit(r, t.unit, t.response, "give the value");
@@ -375,8 +388,14 @@ void read_stages(Reader& top, Config& c) {
     if (const toml::table* t = top.table("verification")) {
         Reader r = sub(top, *t, "verification");
         c.verification.replicates = static_cast<int>(r.integer("replicates", 5, 1));
-        c.verification.acceptance_percent = r.positive("acceptance_percent", 2.0);
-        c.verification.interval_percent = r.positive("interval_percent", 5.0);
+        // percent of the target: 100 or more accepts anything from 0 to twice the target
+        auto percent = [&r](const std::string& key, double fallback) {
+            const double v = r.number(key, fallback);
+            if (!(v > 0 && v < 100)) r.fail(key, fmt::format("must be in (0, 100) percent of the target (got {})", v));
+            return v;
+        };
+        c.verification.acceptance_percent = percent("acceptance_percent", 2.0);
+        c.verification.interval_percent = percent("interval_percent", 5.0);
         r.reject_unknown();
     }
     if (const toml::table* t = top.table("refinement")) {
