@@ -283,6 +283,39 @@ TEST_CASE("bad options: synthesize-recording names the option out of range, and 
 }
 #endif
 
+#if __has_include(<dem/version.hpp>)
+TEST_CASE("bad options: synthesize-recording --effect refuses a parameter outside its physical domain, not one outside the fitting range") {
+    const fs::path dir = scratch("bad_input_synth_effect");
+    std::ofstream(dir / "curve.csv") << "displacement_mm,force_N\n0,0\n1,10\n2,5\n";
+    const std::string base = "synthesize-recording --curve " + (dir / "curve.csv").string() + " --speed 240 --out " + (dir / "rec.csv").string();
+    for (const auto& [option, needle] : std::vector<std::pair<std::string, std::string>>{
+             {" --effect machine_compliance=-0.1", "--effect machine_compliance: compliance_mm_per_N = -0.1 mm/N is not physical: it must be at least 0"},
+             {" --effect blade_friction=-0.05", "--effect blade_friction: friction_coefficient = -0.05 is not physical: it must be at least 0"},
+             {" --effect seating_offset=-1,2", "--effect seating_offset: toe_mm = -1 mm is not physical: it must be at least 0"},
+             {" --effect seating_offset=0.2,0", "--effect seating_offset: toe_force_N = 0 N is not physical: it must be above 0"},
+             {" --effect seating_offset=0.2,-3", "--effect seating_offset: toe_force_N = -3 N is not physical: it must be above 0"}}) {
+        const auto o = cli(base + option);
+        CAPTURE(option);
+        CHECK(o.exit_code != 0);
+        CHECK(o.err.find(needle) != std::string::npos);
+        CHECK(lines(o.err) == 1);
+        CHECK_FALSE(fs::exists(dir / "rec.csv"));
+    }
+    // 0.2 mm/N is physical, above the registry's 0 .. 0.05 that diagnose searches by default: written,
+    // with a note on how to diagnose it
+    auto o = cli(base + " --effect machine_compliance=0.2");
+    CHECK(o.exit_code == 0);
+    CHECK(fs::exists(dir / "rec.csv"));
+    CHECK(o.err.find("note: --effect machine_compliance: compliance_mm_per_N = 0.2 mm/N is outside the range calibrate diagnose "
+                     "searches by default (0 to 0.05); diagnose it with --range machine_compliance.compliance_mm_per_N=0:0.2") !=
+          std::string::npos);
+    fs::remove(dir / "rec.csv");
+    o = cli(base + " --effect machine_compliance=0");  // the floor itself: nothing concealed, no note
+    CHECK(o.exit_code == 0);
+    CHECK(o.err.empty());
+}
+#endif
+
 TEST_CASE("bad options: a negative --seed is refused, not read as 2^64 - 1") {
     const fs::path dir = scratch("bad_input_seed");
     const std::string out = (dir / "d.csv").string();

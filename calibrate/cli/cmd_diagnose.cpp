@@ -426,6 +426,7 @@ void register_diagnose(CLI::App& app) {
             xy.force_N.push_back(t.number(i, cf));
         }
         std::string how = fmt::format("from {} at {} mm/min", y->curve, y->speed);
+        std::vector<std::string> notes;  // printed once the recording is written
         if (!y->effect.empty()) {
             const auto eq = y->effect.find('=');
             if (eq == std::string::npos) throw diagnose::RecordingError(fmt::format("--effect '{}': expected NAME=P1[,P2]", y->effect));
@@ -439,6 +440,18 @@ void register_diagnose(CLI::App& app) {
             }
             if (p.size() != c.parameters.size())
                 throw diagnose::RecordingError(fmt::format("--effect {}: {} parameter(s) expected, got {}", c.name, c.parameters.size(), p.size()));
+            // A value below the physical floor (a negative compliance, toe, friction) is refused; one
+            // beyond the range diagnose searches is physical and written, with a note on covering it.
+            for (std::size_t i = 0; i < p.size(); ++i) {
+                const diagnose::ParameterSpec& s = c.parameters[i];
+                const std::string value = fmt::format("{} = {}{}", s.name, p[i], s.unit == "-" ? "" : " " + s.unit);
+                if (const std::string why = diagnose::unphysical(s, p[i]); !why.empty())
+                    throw diagnose::RecordingError(fmt::format("--effect {}: {} is not physical: {}", c.name, value, why));
+                if (p[i] < s.low || p[i] > s.high)
+                    notes.push_back(fmt::format("calibrate: note: --effect {}: {} is outside the range calibrate diagnose searches by "
+                                                "default ({} to {}); diagnose it with --range {}.{}={}:{}\n",
+                                                c.name, value, s.low, s.high, c.name, s.name, std::min(s.low, p[i]), std::max(s.high, p[i])));
+            }
             c.apply(xy, p.data(), y->speed / 60.0);
             how += ", " + y->effect + " concealed";
         }
@@ -447,6 +460,7 @@ void register_diagnose(CLI::App& app) {
         how += fmt::format(", {} % noise, {} Hz, baseline {} N, {} mm pre-contact, seed {}", y->noise, y->hz, y->baseline, y->pre, y->seed);
         const std::string csv = diagnose::synthetic_recording_csv(cv, y->speed, y->noise, y->hz, y->baseline, y->pre, y->seed, how);
         doe::write_file_atomic(y->out, csv);  // no half-written recording
+        for (const auto& n : notes) fmt::print(stderr, "{}", n);
         fmt::print("wrote {} ({})\n", y->out, how);
     });
 

@@ -224,6 +224,12 @@ std::vector<Candidate> make_registry() {
 
 }  // namespace
 
+std::string unphysical(const ParameterSpec& p, double value) {
+    if (!std::isfinite(value)) return "it must be finite";
+    if (value < 0 || (p.low > 0 && value <= 0)) return fmt::format("it must be {} 0", p.low > 0 ? "above" : "at least");
+    return "";
+}
+
 const std::vector<Candidate>& registry() {
     static const std::vector<Candidate> r = make_registry();
     return r;
@@ -263,8 +269,8 @@ std::vector<Candidate> registry_with(const std::vector<RangeOverride>& ranges) {
         // where the registry's own range starts above 0 (the force a seating layer closes over,
         // which divides), above 0
         const ParameterSpec& own = registry()[c - library.begin()].parameters[p - c->parameters.begin()];
-        if (r.low < 0 || (own.low > 0 && r.low <= 0))
-            throw bad(fmt::format("the low end {} {} is not physical: it must be {} 0", r.low, own.unit, own.low > 0 ? "above" : "at least"));
+        if (const std::string why = unphysical(own, r.low); !why.empty())
+            throw bad(fmt::format("the low end {} {} is not physical: {}", r.low, own.unit, why));
         p->low = r.low;
         p->high = r.high;
         p->high_per_peak = 0;

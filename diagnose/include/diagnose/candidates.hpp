@@ -32,6 +32,12 @@ struct ParameterSpec {
     double high_per_peak = 0;
 };
 
+/// Why `value` is outside the parameter's physical domain, or "" where it is inside: finite, and
+/// >= 0 (> 0 where the registry's range starts above 0, e.g. the force a seating layer closes over,
+/// which divides). Only the floor is physical; the range's upper end is where the fit searches (a
+/// compliance of 0.2 mm/N is a machine, though the registry's range ends at 0.05).
+std::string unphysical(const ParameterSpec& p, double value);
+
 /// A curve on its own displacement grid (mm, N), the state a candidate acts on.
 struct CurveXY {
     std::vector<double> x_mm, force_N;
