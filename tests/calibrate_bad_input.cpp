@@ -316,6 +316,20 @@ TEST_CASE("bad options: synthesize-recording --effect refuses a parameter outsid
 }
 #endif
 
+#if __has_include(<dem/version.hpp>)
+TEST_CASE("bad options: bench diagnose with no case to run is refused, not an empty benchmark") {
+    auto o = cli("bench diagnose --per-candidate 0 --null 0 --out-of-library 0");
+    CHECK(o.exit_code != 0);
+    CHECK(o.err.find("nothing to run: --per-candidate 0, --null 0 and --out-of-library 0 give no case") != std::string::npos);
+    CHECK(lines(o.err) == 1);
+    CHECK(o.out.empty());
+    o = cli("bench diagnose --only blade_friction --per-candidate 0 --null 0 --out-of-library 0");
+    CHECK(o.exit_code != 0);
+    CHECK(o.err.find("nothing to run") != std::string::npos);
+    CHECK(o.out.empty());
+}
+#endif
+
 TEST_CASE("bad options: a negative --seed is refused, not read as 2^64 - 1") {
     const fs::path dir = scratch("bad_input_seed");
     const std::string out = (dir / "d.csv").string();

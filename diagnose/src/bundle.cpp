@@ -187,6 +187,9 @@ BenchResult run_bench(const BenchOptions& o) {
             throw std::invalid_argument(fmt::format("--only: {}", e.what()));
         }
     }
+    if (kinds.empty())
+        throw std::invalid_argument(fmt::format("nothing to run: --per-candidate {}, --null {} and --out-of-library {} give no case",
+                                                o.per_candidate, o.null_cases, o.out_of_library));
     if (o.only_case > static_cast<int>(kinds.size()))
         throw std::invalid_argument(fmt::format("--case {}: this benchmark has {} case(s) ({} per candidate{}, {} null, {} out of the library)",
                                                 o.only_case, kinds.size(), o.per_candidate, o.only.empty() ? "" : " of " + o.only, o.null_cases,
