@@ -119,6 +119,32 @@ TEST_CASE("analyze -> solve on Table 11: JSON keys, and solutions that predict 3
     CHECK(s["solution_set_dimension"] == 2);
 }
 
+TEST_CASE("solve with a target the model cannot reach: the closest point is reported and written, and the exit is 1") {
+    const auto fit = scratch() / "fit_unreachable.json", sol = scratch() / "solve_unreachable.json";
+    Outcome o = run("analyze " + paper("table11_box_behnken.csv") + " --response Fm_N --factors X1,X2,X5 --model quadratic"
+                    " --levels " + paper("table10_bbd_factor_levels.csv") + " --json " + fit.string());
+    REQUIRE_MESSAGE(o.exit_code == 0, o.err);
+    // Table 11's Fm_N runs from 11.96 to 52.98 N (the quadratic reaches about 4.8 .. 52.8 in the cube): 500 N is far outside
+    o = run("solve " + fit.string() + " --target 500 --json " + sol.string());
+    CHECK(o.exit_code == 1);  // as calibrate run exits for the same situation: a script must not take it for a solution
+    CHECK(o.out.find("is outside what the model reaches") != std::string::npos);
+    CHECK(o.out.find("closest reachable point (coded):") != std::string::npos);
+    CHECK(count_lines(o.err) == 1);
+    CHECK(o.err.find("calibrate: error: no solution: target 500 is outside what the model reaches") == 0);
+    CHECK(o.err.find("the closest reachable point is in " + sol.string()) != std::string::npos);
+    REQUIRE(fs::exists(sol));  // the closest point is still written
+    const auto s = nlohmann::json::parse(doe::read_file_text(sol));
+    CHECK(s["reachable"] == false);
+    CHECK(s["solutions"].empty());
+    // the closest value is the reachable maximum, as written beside it (same double, no tolerance)
+    CHECK(s["closest"]["value"].get<double>() == s["reachable_range"][1].get<double>());
+    // without --json: the same exit, the report on stdout
+    o = run("solve " + fit.string() + " --target 500");
+    CHECK(o.exit_code == 1);
+    CHECK(o.out.find("closest reachable point (coded):") != std::string::npos);
+    CHECK(o.err.find("the closest reachable point is reported above") != std::string::npos);
+}
+
 TEST_CASE("analyze without replicates has no lack-of-fit row and says why") {
     const Outcome o = run("analyze " + data("calibrate_bbd_one_center.csv") + " --response Fm_N --factors X1,X2,X5");
     REQUIRE_MESSAGE(o.exit_code == 0, o.err);

@@ -8,6 +8,7 @@
 #include <fmt/format.h>
 
 #include <memory>
+#include <stdexcept>
 
 void register_solve(CLI::App& app) {
     struct Args {
@@ -32,6 +33,15 @@ void register_solve(CLI::App& app) {
         const auto summary = calibrate::solve(args->options, fit);
         if (!args->json.empty()) doe::write_file_atomic(args->json, calibrate::to_json(summary).dump(2) + "\n");
         fmt::print("{}", summary.report());
+        // No solution meets the target: exit 1, as calibrate run does, so that a script does not take
+        // the closest point for a solution; the report and the JSON (with `closest`) are still written.
+        if (summary.solutions.empty()) {
+            if (!summary.reachable)
+                throw std::runtime_error(fmt::format("no solution: {}; the closest reachable point is {}", summary.message,
+                                                     args->json.empty() ? "reported above" : "in " + args->json));
+            throw std::runtime_error(fmt::format("no solution: target {:.6g} is within the reachable range but none of the {} starts "
+                                                 "converged to it (try more --starts)", summary.target, args->options.starts));
+        }
         if (!args->json.empty()) fmt::print("\nsolutions written to {}\n", args->json);
     });
 }
