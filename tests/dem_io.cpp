@@ -16,6 +16,7 @@
 #include <sstream>
 #include <string>
 #include <vector>
+#include <unistd.h>
 
 using dem::Vec3;
 
@@ -96,7 +97,7 @@ std::vector<double> pvd_times(const std::string& t) {
   return r;
 }
 std::filesystem::path temp_dir(const std::string& name) {
-  const auto d = std::filesystem::temp_directory_path() / ("demcal_test_" + name);
+  const auto d = std::filesystem::temp_directory_path() / ("demcal_test_" + name + "_" + std::to_string(::getpid()));
   std::filesystem::remove_all(d);
   std::filesystem::create_directories(d);
   return d;

@@ -12,6 +12,7 @@
 #include <sstream>
 #include <string>
 #include <vector>
+#include <unistd.h>
 
 using namespace diagnose;
 namespace fs = std::filesystem;
@@ -82,7 +83,7 @@ TEST_CASE("report: no parameter lines where nothing is named") {
 }
 
 TEST_CASE("write: the HTML report shows the winner's parameter lines under its heading") {
-    const fs::path dir = fs::temp_directory_path() / "demcal_test_diagnose_report";
+    const fs::path dir = fs::temp_directory_path() / ("demcal_test_diagnose_report_" + std::to_string(::getpid()));
     fs::remove_all(dir);
     named_compliance().write(dir);
     const std::string html = doe::read_file_text(dir / "report" / "index.html");
@@ -120,7 +121,7 @@ TEST_CASE("report and write: a parameter with no curvature interval") {
     CHECK(r.find("nan") == std::string::npos);
     CHECK(r.find("compliance_mm_per_N = 0.02988 [none: the chi-square is not curved upward there] mm/N") != std::string::npos);
 
-    const fs::path dir = fs::temp_directory_path() / "demcal_test_diagnose_report_nan";
+    const fs::path dir = fs::temp_directory_path() / ("demcal_test_diagnose_report_nan_" + std::to_string(::getpid()));
     fs::remove_all(dir);
     d.write(dir);
     const std::string html = doe::read_file_text(dir / "report" / "index.html");

@@ -14,13 +14,14 @@
 #include <iterator>
 #include <memory>
 #include <string>
+#include <unistd.h>
 
 using namespace diagnose;
 namespace fs = std::filesystem;
 
 namespace {
 fs::path fresh_dir(const std::string& name) {
-    const fs::path d = fs::temp_directory_path() / ("demcal_test_simulation_store_" + name);
+    const fs::path d = fs::temp_directory_path() / ("demcal_test_simulation_store_" + name + "_" + std::to_string(::getpid()));
     fs::remove_all(d);
     return d;
 }
