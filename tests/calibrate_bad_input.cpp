@@ -257,22 +257,31 @@ TEST_CASE("bad input: a directory given as analyze's data CSV is named as such")
 }
 
 #if __has_include(<dem/version.hpp>)
-TEST_CASE("bad options: synthesize-recording names the option out of range, and bench diagnose refuses negative counts") {
-    const fs::path dir = scratch("bad_input_synth");
-    std::ofstream(dir / "curve.csv") << "displacement_mm,force_N\n0,0\n1,10\n2,5\n";
-    const std::string base = "synthesize-recording --curve " + (dir / "curve.csv").string() + " --out " + (dir / "rec.csv").string();
-    for (const auto& [option, needle] : std::vector<std::pair<std::string, std::string>>{
-             {" --speed 0", "--speed: must be > 0 mm/min (got 0)"},
-             {" --speed 240 --hz 0", "--hz: must be > 0 (got 0)"},
-             {" --speed 240 --noise-percent -2", "--noise-percent: must be >= 0 (got -2)"},
-             {" --speed 240 --precontact-mm -0.1", "--precontact-mm: must be >= 0 (got -0.1)"}}) {
+namespace {
+// Each `base + option` refused: a non-zero exit, one line holding its needle, `output` not written.
+void refused_each(const std::string& base, const fs::path& output, const std::vector<std::pair<std::string, std::string>>& cases) {
+    for (const auto& [option, needle] : cases) {
         const auto o = cli(base + option);
         CAPTURE(option);
         CHECK(o.exit_code != 0);
         CHECK(o.err.find(needle) != std::string::npos);
         CHECK(lines(o.err) == 1);
-        CHECK_FALSE(fs::exists(dir / "rec.csv"));
+        CHECK_FALSE(fs::exists(output));
     }
+}
+}  // namespace
+#endif
+
+#if __has_include(<dem/version.hpp>)
+TEST_CASE("bad options: synthesize-recording names the option out of range, and bench diagnose refuses negative counts") {
+    const fs::path dir = scratch("bad_input_synth");
+    std::ofstream(dir / "curve.csv") << "displacement_mm,force_N\n0,0\n1,10\n2,5\n";
+    const std::string base = "synthesize-recording --curve " + (dir / "curve.csv").string() + " --out " + (dir / "rec.csv").string();
+    refused_each(base, dir / "rec.csv", {
+             {" --speed 0", "--speed: must be > 0 mm/min (got 0)"},
+             {" --speed 240 --hz 0", "--hz: must be > 0 (got 0)"},
+             {" --speed 240 --noise-percent -2", "--noise-percent: must be >= 0 (got -2)"},
+             {" --speed 240 --precontact-mm -0.1", "--precontact-mm: must be >= 0 (got -0.1)"}});
     for (const char* option : {"--per-candidate", "--null", "--out-of-library"}) {
         const auto o = cli(fmt::format("bench diagnose --per-candidate 0 --null 0 --out-of-library 0 {} -2", option));
         CAPTURE(option);
@@ -288,19 +297,12 @@ TEST_CASE("bad options: synthesize-recording --effect refuses a parameter outsid
     const fs::path dir = scratch("bad_input_synth_effect");
     std::ofstream(dir / "curve.csv") << "displacement_mm,force_N\n0,0\n1,10\n2,5\n";
     const std::string base = "synthesize-recording --curve " + (dir / "curve.csv").string() + " --speed 240 --out " + (dir / "rec.csv").string();
-    for (const auto& [option, needle] : std::vector<std::pair<std::string, std::string>>{
+    refused_each(base, dir / "rec.csv", {
              {" --effect machine_compliance=-0.1", "--effect machine_compliance: compliance_mm_per_N = -0.1 mm/N is not physical: it must be at least 0"},
              {" --effect blade_friction=-0.05", "--effect blade_friction: friction_coefficient = -0.05 is not physical: it must be at least 0"},
              {" --effect seating_offset=-1,2", "--effect seating_offset: toe_mm = -1 mm is not physical: it must be at least 0"},
              {" --effect seating_offset=0.2,0", "--effect seating_offset: toe_force_N = 0 N is not physical: it must be above 0"},
-             {" --effect seating_offset=0.2,-3", "--effect seating_offset: toe_force_N = -3 N is not physical: it must be above 0"}}) {
-        const auto o = cli(base + option);
-        CAPTURE(option);
-        CHECK(o.exit_code != 0);
-        CHECK(o.err.find(needle) != std::string::npos);
-        CHECK(lines(o.err) == 1);
-        CHECK_FALSE(fs::exists(dir / "rec.csv"));
-    }
+             {" --effect seating_offset=0.2,-3", "--effect seating_offset: toe_force_N = -3 N is not physical: it must be above 0"}});
     // 0.2 mm/N is physical, above the registry's 0 .. 0.05 that diagnose searches by default: written,
     // with a note on how to diagnose it
     auto o = cli(base + " --effect machine_compliance=0.2");
