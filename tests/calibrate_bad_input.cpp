@@ -283,7 +283,12 @@ TEST_CASE("bad options: synthesize-recording names the option out of range, and 
              {" --speed 240 --noise-percent -2", "--noise-percent: must be >= 0 (got -2)"},
              {" --speed 240 --precontact-mm -0.1", "--precontact-mm: must be >= 0 (got -0.1)"}});
     for (const char* option : {"--per-candidate", "--null", "--out-of-library"}) {
-        const auto o = cli(fmt::format("bench diagnose --per-candidate 0 --null 0 --out-of-library 0 {} -2", option));
+        // each count given once: the one tested at -2, the others at 0 (given twice, CLI11 would
+        // refuse the repeat instead, with exit 105, whatever the validator said)
+        std::string command = "bench diagnose";
+        for (const char* other : {"--per-candidate", "--null", "--out-of-library"})
+            command += fmt::format(" {} {}", other, std::string(other) == option ? "-2" : "0");
+        const auto o = cli(command);
         CAPTURE(option);
         CHECK(o.exit_code != 0);
         CHECK(o.err.find(fmt::format("{}: must be >= 0 (got -2)", option)) != std::string::npos);

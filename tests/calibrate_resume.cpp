@@ -74,7 +74,7 @@ TEST_CASE("resume: SIGKILL part-way, run again: nothing lost, nothing repeated, 
           uninterrupted["evaluations"]["computed"].get<int>() + uninterrupted["evaluations"]["reused"].get<int>());
 }
 
-TEST_CASE("resume: SIGINT and SIGTERM stop cleanly (exit 130, 143 from the handler), and the next run completes") {
+TEST_CASE("resume: SIGINT and SIGTERM stop cleanly (a message and exit 130, 143, not killed by the signal), and the next run completes") {
     for (const int sig : {SIGINT, SIGTERM}) {
         CAPTURE(sig);
         const fs::path dir = scratch(sig == SIGINT ? "sigint" : "sigterm");

@@ -573,6 +573,11 @@ measure = {}
   CHECK(dem::travel_wall(parse(scenario(false, false))) == 1);
   CHECK(dem::travel_wall(parse(scenario(true, false))) == 1);
   CHECK(dem::travel_wall(parse(scenario(true, true))) == 0);  // a measured wall that moves is its own
+  // a standing sensor with two walls moving: which one it follows is not guessed
+  CHECK_THROWS_WITH_AS(dem::travel_wall(parse(scenario(true, false) + "[[walls]]\nname = \"platen\"\ntype = \"plane\"\n"
+                                                                       "point_mm = [9, 0, 0]\nnormal = [-1, 0, 0]\nvelocity_mm_min = [-1, 0, 0]\n")),
+                       doctest::Contains("wall 'lower' has measure = true and stands still, and walls 'upper' and 'platen' both move"),
+                       dem::InputError);
   const dem::Result crosshead = dem::run(parse(scenario(false, false)));
   const dem::Result base_cell = dem::run(parse(scenario(true, false)));
   REQUIRE(crosshead.curve.force_N.size() == base_cell.curve.force_N.size());

@@ -92,17 +92,32 @@ TEST_CASE("a straw length or a bond radius in m (or µm) where mm is meant is re
   // "touch_particles: no particle lies in its path"; a bond radius of 0.35e-3 mm ran and broke
   // 1931 of 2469 bonds in 10 steps
   std::string e = error_of(kBase, {"particles.length_mm=0.016"});
-  CHECK(contains(e, "key 'particles.length_mm': 0.016 mm is shorter than one particle (diameter 0.7 mm): a length in m where mm is meant?"));
+  CHECK(contains(e, "key 'particles.length_mm': 0.016 mm is shorter than one particle radius (0.35 mm), which leaves one ring of spheres: "
+                    "a length in m where mm is meant?"));
   e = error_of(kBase, {"bonds.radius_mm=0.35e-3"});
   CHECK(contains(e, "key 'bonds.radius_mm': 0.00035 mm is 0.001 x particles.radius_mm (0.35 mm)"));
   CHECK(contains(e, "a length in m where mm is meant?"));
   CHECK(contains(error_of(kBase, {"bonds.radius_mm=350"}), "a length in µm where mm is meant?"));
-  // at the limits: a straw one particle long, bonds of 0.01 and nearly 100 particle radii are read
-  // (35 / 0.35 is 100.00000000000001 in doubles)
-  for (const char* set : {"particles.length_mm=0.7", "bonds.radius_mm=0.0035", "bonds.radius_mm=34.9"}) {
+  // at the limits: a straw one particle radius long, bonds of 0.01 and 100 particle radii (35 / 0.35
+  // is 100.00000000000001 in doubles) are read
+  for (const char* set : {"particles.length_mm=0.35", "bonds.radius_mm=0.0035", "bonds.radius_mm=35"}) {
     CAPTURE(set);
     CHECK_NOTHROW(dem::parse_scenario(kBase, "test.toml", {set}));
   }
+  // a radius the scenario does not give (the 0.5 mm default), or bonds that do not form, is not
+  // checked: 60 mm spheres (100 mm contact radius) are read without [bonds] radius_mm, or with
+  // enabled = false
+  const std::string big = "particles.radius_mm=60", contact = "particles.contact_radius_mm=100";
+  std::string no_radius = kBase;
+  const std::string line = "radius_mm = 0.4\n";
+  const auto bonds = no_radius.find("[bonds]");
+  REQUIRE(bonds != std::string::npos);
+  REQUIRE(no_radius.find(line, bonds) != std::string::npos);
+  no_radius.erase(no_radius.find(line, bonds), line.size());
+  CHECK_NOTHROW(dem::parse_scenario(no_radius, "test.toml", {big, contact, "particles.length_mm=600"}));
+  CHECK_NOTHROW(dem::parse_scenario(kBase, "test.toml", {big, contact, "particles.length_mm=600", "bonds.enabled=false"}));
+  CHECK_THROWS_WITH_AS(dem::parse_scenario(kBase, "test.toml", {big, contact, "particles.length_mm=600"}),
+                       doctest::Contains("key 'bonds.radius_mm': 0.4 mm is 0.00667 x particles.radius_mm (60 mm)"), dem::InputError);
 }
 
 TEST_CASE("a time step override above the stable limit is refused, naming the limit and its mode") {

@@ -145,13 +145,10 @@ diagnose::Simulator dem_simulator(const calibrate::Config& cfg, const std::map<s
     std::vector<std::string> base;
     for (const auto& [k, v] : cfg.fixed) base.push_back(k + "=" + v);
     const dem::Scenario s0 = dem::load_scenario(cfg.scenario, base);
-    int wi = -1;
-    for (std::size_t i = 0; i < s0.walls.size(); ++i)
-        if (s0.walls[i].measure) wi = static_cast<int>(i);
-    if (wi < 0) throw diagnose::RecordingError(fmt::format("{}: the scenario has no measuring wall (measure = true)", cfg.scenario.string()));
     // the test's speed is the driving wall's: the measured one, or the crosshead where the load
-    // cell sits under a fixed support (dem::travel_wall)
-    wi = dem::travel_wall(s0);
+    // cell sits under a fixed support, or the first moving wall where none is marked (dem::travel_wall,
+    // as dem_core's curve follows it)
+    const int wi = dem::travel_wall(s0);
     if (wi < 0) throw diagnose::RecordingError(fmt::format("{}: no wall of the scenario moves (velocity_mm_min): no test speed to simulate the recordings at", cfg.scenario.string()));
     const auto vel = s0.walls[wi].spec.velocity;
     const double v0 = std::sqrt(vel.x * vel.x + vel.y * vel.y + vel.z * vel.z) * 60000.0;  // mm/min

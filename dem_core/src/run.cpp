@@ -7,6 +7,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <initializer_list>
 #include <chrono>
 #include <limits>
@@ -178,11 +179,20 @@ Simulation build_simulation(const Scenario& s, int* measured) {
 
 int travel_wall(const Scenario& s) {
   const auto moves = [&](std::size_t k) { return norm(s.walls[k].spec.velocity) > 0; };
-  for (std::size_t k = 0; k < s.walls.size(); ++k)
+  std::vector<std::size_t> moving;
+  for (std::size_t k = 0; k < s.walls.size(); ++k) {
     if (s.walls[k].measure && moves(k)) return static_cast<int>(k);
-  for (std::size_t k = 0; k < s.walls.size(); ++k)
-    if (moves(k)) return static_cast<int>(k);
-  return -1;
+    if (moves(k)) moving.push_back(k);
+  }
+  if (moving.empty()) return -1;
+  // A sensor that stands still with two walls moving (a direct shear box's normal platen and its
+  // shear driver) would read along whichever is listed first: refused rather than guessed.
+  const auto standing = std::find_if(s.walls.begin(), s.walls.end(), [](const WallEntry& w) { return w.measure; });
+  if (standing != s.walls.end() && moving.size() > 1)
+    throw InputError(fmt::format("{}: wall '{}' has measure = true and stands still, and walls '{}' and '{}' both move: which motion its "
+                                 "force and the curve's travel follow is not clear; measure a moving wall instead",
+                                 s.source, standing->spec.name, s.walls[moving[0]].spec.name, s.walls[moving[1]].spec.name));
+  return static_cast<int>(moving.front());
 }
 
 namespace {

@@ -290,11 +290,13 @@ Scenario parse_scenario(const std::string& text, const std::string& src, const s
     p.inner_diameter = r.positive("inner_diameter_mm", p.inner_diameter * 1e3, true) * 1e-3;
     if (p.inner_diameter >= p.outer_diameter) r.fail("inner_diameter_mm", "must be smaller than outer_diameter_mm");
     p.length = r.positive("length_mm", p.length * 1e3) * 1e-3;
-    // a straw shorter than one of its particles is a length in m (0.016 for 16 mm): the lattice
-    // would give one ring of spheres and the blade a path with none in it
-    if (p.generator == "hollow_cylinder" && p.length < 2 * p.radius)
-      r.fail("length_mm", fmt::format("{:g} mm is shorter than one particle (diameter {:g} mm): a length in m where mm is meant?",
-                                      p.length * 1e3, 2 * p.radius * 1e3));
+    // a straw shorter than one particle radius is a length in m (0.016 for 16 mm): a lattice
+    // gives it one ring of spheres (geometry.cpp: sc has round(L / 2r) = 0 layers above z = 0,
+    // hcp int(L / 1.63 r) = 0) and the blade a path with none in it; a random packing, which
+    // needs r <= z <= L - r, none at all. Only a length the scenario gives is checked.
+    if (p.generator == "hollow_cylinder" && r.has("length_mm") && p.length < p.radius)
+      r.fail("length_mm", fmt::format("{:g} mm is shorter than one particle radius ({:g} mm), which leaves one ring of spheres: a length "
+                                      "in m where mm is meant?", p.length * 1e3, p.radius * 1e3));
     p.box_min = r.vec3("box_min_mm", {}, 1e-3);
     p.box_max = r.vec3("box_max_mm", {}, 1e-3);
     if (r.has("stl")) p.stl = path_of(r.str("stl", ""));
@@ -323,9 +325,11 @@ Scenario parse_scenario(const std::string& text, const std::string& src, const s
     b.params.radius = r.positive("radius_mm", b.params.radius * 1e3) * 1e-3;
     // EDEM's bonded disc radius lies near the particles' (0.35–0.70 mm on 0.35 mm spheres in
     // examples/rice_straw/quick.toml); a thousandth or a thousand times it is a unit slip, whose
-    // bonds all break in the first steps (0.35e-3 mm: 1931 of 2469 in 10 steps) or never
+    // bonds all break in the first steps (0.35e-3 mm: 1931 of 2469 in 10 steps) or never. Only a
+    // radius the scenario gives, for bonds that form; the limits with a relative slack of 1e-9, so
+    // that 35 mm on 0.35 mm spheres (100.00000000000001 in doubles) is within them.
     const double bond_to_particle = b.params.radius / s.particles.radius;
-    if (bond_to_particle < 0.01 || bond_to_particle > 100)
+    if (b.enabled && r.has("radius_mm") && (bond_to_particle < 0.01 * (1 - 1e-9) || bond_to_particle > 100 * (1 + 1e-9)))
       r.fail("radius_mm", fmt::format("{:g} mm is {:.3g} x particles.radius_mm ({:g} mm), outside 0.01 to 100 x: a length in {} where mm is meant?",
                                       b.params.radius * 1e3, bond_to_particle, s.particles.radius * 1e3, bond_to_particle < 1 ? "m" : "µm"));
     // bond extensions, all off by default (dem_core/README.md, "Bond extensions")
