@@ -247,6 +247,27 @@ TEST_CASE("diagnose: a parameter set whose [fixed] value differs from the config
     INFO(o.err);
     CHECK(o.exit_code == 0);
 }
+
+TEST_CASE("diagnose: a scenario in which no wall moves is refused: there is no test speed to simulate at") {
+    // quick.toml with the blade held still (and not moved onto the straw): before dem::travel_wall
+    // the diagnosis divided the recording's speed by the measured wall's, 0
+    const fs::path dir = scratch("bad_input_diagnose_still");
+    const std::string src = DEMCAL_SOURCE_DIR;
+    std::string config = slurp(src + "/examples/rice_straw/quick.toml");
+    const std::string fixed = "\"particles.length_mm\" = 16\n";
+    REQUIRE(config.find(fixed) != std::string::npos);
+    config.replace(config.find(fixed), fixed.size(), fixed + "\"walls.blade.velocity_mm_min\" = [0.0, 0.0, 0.0]\n\"walls.blade.touch_particles\" = false\n");
+    const std::string scenario = "scenario = \"shear.toml\"";
+    REQUIRE(config.find(scenario) != std::string::npos);
+    config.replace(config.find(scenario), scenario.size(), "scenario = \"" + src + "/examples/rice_straw/shear.toml\"");
+    std::ofstream(dir / "still.toml") << config;
+    const auto o = cli("diagnose --config " + (dir / "still.toml").string() + " --params " + std::string(DEMCAL_TEST_DATA) +
+                       "/quick_params.toml --recording " + src + "/examples/rice_straw/recordings/null_240.csv --out " + (dir / "d").string());
+    CHECK(o.exit_code != 0);
+    CHECK(o.err == "calibrate: error: " + src + "/examples/rice_straw/shear.toml: no wall of the scenario moves (velocity_mm_min): no test "
+                   "speed to simulate the recordings at\n");
+    CHECK_FALSE(fs::exists(dir / "d"));
+}
 #endif
 
 TEST_CASE("bad input: a directory given as analyze's data CSV is named as such") {
