@@ -224,6 +224,24 @@ TEST_CASE("run --no-report: the closing line does not name a report that was not
 }
 
 #if __has_include(<dem/version.hpp>)
+TEST_CASE("run: a misspelt [diagnose] candidate is refused at its line before the calibration, which does not read the table") {
+    const fs::path dir = scratch("bad_input_run_candidates");
+    std::string text = model_config();
+    const auto line = lines(text) + 4;  // the second name's line: a blank, [diagnose], the first name, then it
+    text += "\n[diagnose]\ncandidates = [\"machine_compliance\",\n              \"platen_friction\"]\n";
+    const fs::path cfg = write_config(dir, text, "cfg.toml");
+    auto o = cli("run " + cfg.string() + " --out " + (dir / "run").string() + " --quiet --no-report");
+    CHECK(o.exit_code != 0);
+    CHECK_MESSAGE(o.err.find(cfg.string() + ":" + std::to_string(line) + ": key 'diagnose.candidates': unknown candidate 'platen_friction'") !=
+                      std::string::npos,
+                  o.err);
+    CHECK_FALSE(fs::exists(dir / "run"));
+    // the names of the library: the same config runs
+    text.replace(text.find("platen_friction"), 15, "seating_offset");
+    o = cli("run " + write_config(dir, text, "good.toml").string() + " --out " + (dir / "good").string() + " --quiet --no-report");
+    CHECK_MESSAGE(o.exit_code == 0, o.err);
+}
+
 TEST_CASE("diagnose: a parameter set whose [fixed] value differs from the config's is refused before anything is simulated") {
     const fs::path dir = scratch("bad_input_diagnose_fixed");
     const std::string src = DEMCAL_SOURCE_DIR;

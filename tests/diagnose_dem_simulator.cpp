@@ -6,6 +6,7 @@
 #include "diagnose/recording.hpp"
 
 #include <doctest/doctest.h>
+#include <fmt/format.h>
 
 #include <filesystem>
 #include <fstream>
@@ -109,4 +110,44 @@ TEST_CASE("the header's material is checked also in a set saved with CR LF line 
           std::string::npos);
     CHECK(refusal(write("nan.toml", set_text("\"half\"")), cfg).find("nan.toml:5: factor 'bonds.radius_mm' = 'half' is not a number") !=
           std::string::npos);
+}
+
+TEST_CASE("a factor at the config's hold, and a set beside its own run's summary.json, are read beyond a decade") {
+    // the hold: 8 mm, more than a decade above [0.35, 0.70] (calibrate run warns and runs it)
+    const calibrate::Config held = config("high = 0.70", "high = 0.70\nhold = 8");
+    std::vector<std::string> notes;
+    const fs::path f = write("held.toml", set_text("8"));
+    CHECK(diagnose::read_calibrated_parameters(f.string(), held, &notes).at("bonds.radius_mm") == "8");
+    REQUIRE(notes.size() == 1);
+    CHECK(notes[0].find("the value the config holds it at when screening drops it") != std::string::npos);
+    // another value as far out is still refused under the same config
+    CHECK(refusal(write("held.toml", set_text("8.5")), held).find("lies more than a decade outside") != std::string::npos);
+
+    // a run directory of this config: parameters.toml beside summary.json (as calibrate run writes
+    // them, Runner::write_parameters); the steepest path of a wide log range can end this far out
+    const fs::path cfg_file = write("cfg.toml", "");
+    calibrate::Config cfg = config();
+    cfg.path = cfg_file;
+    const fs::path run = fs::path(write("x", "")).parent_path() / "run";
+    fs::create_directories(run);
+    auto summary = [&](const std::string& config_path, const std::string& radius) {
+        std::string p = R"({"config": ")" + config_path + R"(", "parameters": {)";
+        for (const auto& fc : cfg.factors) {
+            const std::string v = fc.key == "bonds.radius_mm" ? radius : fc.key.find("stiffness") != std::string::npos ? "4e10" : "1e12";
+            p += fmt::format(R"("{}": {{"value": {}, "key": "{}"}},)", fc.name, v, fc.key);
+        }
+        p.back() = '}';
+        std::ofstream(run / "summary.json") << p << "}";
+    };
+    std::ofstream(run / "parameters.toml") << set_text("9.5");
+    summary(fs::absolute(cfg_file).string(), "9.5");
+    notes.clear();
+    CHECK(diagnose::read_calibrated_parameters((run / "parameters.toml").string(), cfg, &notes).at("bonds.radius_mm") == "9.5");
+    REQUIRE(notes.size() == 1);
+    CHECK(notes[0].find("where the calibration that wrote the set (" + (run / "summary.json").string() + ") ended") != std::string::npos);
+    // the same set edited after the run, or the summary of a run of another config file: refused
+    summary(fs::absolute(cfg_file).string(), "9.4");
+    CHECK(refusal(run / "parameters.toml", cfg).find("lies more than a decade outside") != std::string::npos);
+    summary(fs::absolute(write("other.toml", "")).string(), "9.5");
+    CHECK(refusal(run / "parameters.toml", cfg).find("lies more than a decade outside") != std::string::npos);
 }

@@ -42,6 +42,14 @@ struct Args {
 
 }  // namespace
 
+void check_diagnose_candidates(const calibrate::Config& cfg) {
+    for (std::size_t i = 0; i < cfg.diagnose.candidates.size(); ++i) try {
+            (void)diagnose::candidate(cfg.diagnose.candidates[i]);
+        } catch (const std::invalid_argument& e) {
+            throw diagnose::RecordingError(fmt::format("{}: key 'diagnose.candidates': {}", cfg.diagnose.candidates_where[i], e.what()));
+        }
+}
+
 void register_diagnose(CLI::App& app) {
     auto a = std::make_shared<Args>();
     CLI::App* sub = app.add_subcommand("diagnose", "Locate where a simulation and recordings differ, name the missing physics, refit");
@@ -122,11 +130,7 @@ void register_diagnose(CLI::App& app) {
         diagnose::Options o;
         // the config's candidates for this material (a platen test has no blade friction), its
         // names checked where they were given even when --candidates replaces them
-        for (std::size_t i = 0; i < cfg.diagnose.candidates.size(); ++i) try {
-                (void)diagnose::candidate(cfg.diagnose.candidates[i]);
-            } catch (const std::invalid_argument& e) {
-                throw diagnose::RecordingError(fmt::format("{}: key 'diagnose.candidates': {}", cfg.diagnose.candidates_where[i], e.what()));
-            }
+        check_diagnose_candidates(cfg);
         o.candidates = a->candidates.empty() ? cfg.diagnose.candidates : a->candidates;
         o.ranges = diagnose::candidate_ranges(cfg, a->ranges);
         o.rerun = !a->no_rerun;

@@ -52,6 +52,9 @@ void register_run(CLI::App& app) {
     sub->callback([args] {
         args->options.write_report = !args->no_report;
         const calibrate::Config config = calibrate::load_config(args->config);
+#ifdef DEMCAL_HAVE_DEM
+        check_diagnose_candidates(config);  // the [diagnose] table is read only by diagnose: checked here before the run
+#endif
         std::signal(SIGINT, on_interrupt);
         std::signal(SIGTERM, on_interrupt);
         try {

@@ -64,3 +64,12 @@ void register_report(CLI::App& app);
 void register_simulate(CLI::App& app);
 void register_bench(CLI::App& app);
 void register_diagnose(CLI::App& app);  // after register_bench (adds `bench diagnose`)
+
+namespace calibrate {
+struct Config;
+}
+/// The names of a config's `[diagnose] candidates`, each against the candidate library (in
+/// cmd_diagnose.cpp, where the library is linked): throws "FILE:LINE: key 'diagnose.candidates':
+/// unknown candidate …". `calibrate run` calls it too, so that a misspelt name is found before a
+/// calibration rather than after it.
+void check_diagnose_candidates(const calibrate::Config& cfg);

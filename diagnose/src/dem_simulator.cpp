@@ -10,9 +10,11 @@
 #include <dem/simulation.hpp>
 #include <dem/version.hpp>
 #include <fmt/format.h>
+#include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <optional>
 #include <regex>
@@ -69,6 +71,32 @@ bool same_value(const std::string& a, const std::string& b) {
     return x == y;
 }
 
+/// The summary.json of the `calibrate run` that wrote the set at `path` (RUN_DIR/parameters.toml),
+/// where it names this config and gives the set's factor values: its path, else empty. A set moved
+/// away from its run, edited, or written by a run of another config file is not recognised.
+std::string this_configs_run(const std::string& path, const calibrate::Config& cfg, const std::map<std::string, std::string>& kv) {
+    namespace fs = std::filesystem;
+    const fs::path summary = fs::path(path).parent_path() / "summary.json";
+    std::error_code ec;
+    if (!fs::is_regular_file(summary, ec)) return {};
+    try {
+        std::ifstream in(summary);
+        const auto j = nlohmann::json::parse(in);
+        const fs::path ran = j.at("config").get<std::string>();
+        if (!fs::equivalent(ran, cfg.path, ec) || ec) return {};
+        for (const auto& f : cfg.factors) {
+            const auto it = kv.find(f.key);
+            const auto& p = j.at("parameters").at(f.name);
+            if (it == kv.end() || p.at("key").get<std::string>() != f.key) return {};
+            const double written = p.at("value").get<double>();
+            if (!same_value(it->second, fmt::format("{}", written))) return {};
+        }
+    } catch (const std::exception&) {
+        return {};  // not a summary of this kind: the set is judged on its own
+    }
+    return summary.string();
+}
+
 }  // namespace
 
 std::map<std::string, std::string> read_calibrated_parameters(const std::string& path, const calibrate::Config& cfg,
@@ -96,6 +124,7 @@ std::map<std::string, std::string> read_calibrated_parameters(const std::string&
     std::map<std::string, std::string> kv;
     std::map<std::string, long> line;
     for (const auto& p : calibrate::read_parameter_set(path)) kv[p.key] = p.value, line[p.key] = p.line;
+    const std::string own_run = this_configs_run(path, cfg, kv);
     for (const auto& [k, v] : kv) {
         // a [fixed] key at another value than the config's: the set's value would be simulated
         // (the straw's length, the blade's position of another config), not the config's
@@ -136,14 +165,20 @@ std::map<std::string, std::string> read_calibrated_parameters(const std::string&
             const bool outside = x < fs->low - slack || x > fs->high + slack;
             const double width = fs->high - fs->low;
             const bool far = fs->low > 0 ? x < fs->low / 10 || x > fs->high * 10 : x < fs->low - 9 * width || x > fs->high + 9 * width;
-            if (outside && far)
+            // the config's own hold for a screened-out factor, or a run of this config that wrote the
+            // set (its summary.json beside it): wherever they lie, they are this config's values
+            const bool held = fs->hold && same_value(v, fmt::format("{}", *fs->hold));
+            if (outside && far && !held && own_run.empty())
                 throw RecordingError(fmt::format("{}:{}: '{}' = {:.6g} lies more than a decade outside the config's range [{:.6g}, {:.6g}] {}: a "
-                                                 "parameter set from another material?",
+                                                 "parameter set from another material? (A set in the run directory of this config's "
+                                                 "`calibrate run`, beside its summary.json, is read wherever its values lie.)",
                                                  path, line[k], k, x, fs->low, fs->high, fs->unit));
             if (outside && notes)
-                notes->push_back(fmt::format("{}:{}: '{}' = {:.6g} lies outside the config's range [{:.6g}, {:.6g}] {}, where a calibration's "
-                                             "steepest path may end: simulated as given",
-                                             path, line[k], k, x, fs->low, fs->high, fs->unit));
+                notes->push_back(fmt::format("{}:{}: '{}' = {:.6g} lies outside the config's range [{:.6g}, {:.6g}] {}, {}: simulated as given",
+                                             path, line[k], k, x, fs->low, fs->high, fs->unit,
+                                             held ? "the value the config holds it at when screening drops it"
+                                             : !own_run.empty() ? "where the calibration that wrote the set (" + own_run + ") ended"
+                                                                : "where a calibration's steepest path may end"));
         }
     }
     for (const auto& fc : cfg.factors)

@@ -27,7 +27,9 @@ namespace diagnose {
 /// diagnosis's corrected set), checked against the config: every key a factor or a fixed key, a
 /// fixed key at the config's value, each factor given and within a decade of its range (a value
 /// outside the range itself, where a calibration's steepest path may end, is accepted with a line in
-/// `notes`), the header's material the config's. Key → value as TOML text. Throws RecordingError
+/// `notes`), the header's material the config's. A factor at the config's `hold`, and every factor
+/// of a set that the summary.json beside it shows this config's `calibrate run` wrote, is read
+/// wherever it lies (with a note where that is outside the range). Key → value as TOML text. Throws RecordingError
 /// naming the file (and line).
 std::map<std::string, std::string> read_calibrated_parameters(const std::string& path, const calibrate::Config& cfg,
                                                               std::vector<std::string>* notes = nullptr);
