@@ -221,10 +221,12 @@ struct CandidateResult {
     double cv_error = -1, cv_error_base = -1;  ///< leave-one-out chi-square (-1: one recording, or a two-speed candidate whose folds leave one speed)
     int remaining_windows = 0;
     /// Share of the unaugmented refit's excess misfit (chi-square above its noise expectation) that
-    /// the candidate's refit removes: 1 explains it all, 0 nothing.
+    /// the candidate's refit removes: 1 explains it all, 0 nothing; above 1 its χ² falls below the
+    /// noise expectation (it fits some of the noise). A χ² over the whole curve, not the windows':
+    /// it and remaining_area can both exceed 1.
     double explained_fraction = 0;
     /// The located mismatch left after its refit (sum of |mean residual| x width over the remaining
-    /// windows) over the one left by the unaugmented refit: 0 removes it all.
+    /// windows) over the one left by the unaugmented refit: 0 removes it all, above 1 leaves more.
     double remaining_area = 1;
     /// The steepest slope left in the tail of its residual (align.hpp, tail_trend; the recording with
     /// the largest |z|) and its z: 0 without a tail long enough, or with the specimen scatter.
