@@ -75,6 +75,12 @@ std::vector<Vec3> generate(const Scenario& s) {
       c = lattice_fill(lo + Vec3{r, r, r}, hi, a, parse_lattice(p.packing), inside);
   }
   if (p.packing != "random") jitter_sites(c, p.jitter_fraction * r, p.seed);  // 0: the exact lattice
+  if (p.generator == "box" && p.packing != "random" && p.jitter_fraction > 0)
+    for (auto& q : c) {  // jittered spheres stay in the box (they reached 24 um into a platen at box_min_mm)
+      q.x = std::clamp(q.x, p.box_min.x + r, p.box_max.x - r);
+      q.y = std::clamp(q.y, p.box_min.y + r, p.box_max.y - r);
+      q.z = std::clamp(q.z, p.box_min.z + r, p.box_max.z - r);
+    }
   if (c.empty())
     throw InputError(fmt::format("{}: particles do not fit: the {} holds no sphere of radius {} mm", s.source, region, r * 1e3));
   if (p.packing == "random" && p.count > 0 && c.size() < p.count)

@@ -93,7 +93,8 @@ struct BondConstants {
   std::vector<int> si, sj;           // their slots in brow
   std::vector<int> hci;              // Hertz coefficients of the material pair
   std::vector<double> fi;            // r_i / (r_i + r_j): the bond plane's position along i -> j
-  std::vector<double> rsum;          // r_i + r_j (physical radii: Hertz-Mindlin contact when closer)
+  std::vector<double> rsum;          // contact reach: Hertz-Mindlin contact when closer; r_i + r_j, or the
+                                     // centre distance at formation where the spheres overlapped then
   std::vector<double> radi, radj;    // r_i, r_j
   std::vector<double> rstar, mstar;  // contact R* and physical m*
   void resize(std::size_t n) {
@@ -791,6 +792,7 @@ struct Simulation::Impl {
   std::vector<uint8_t> broken;
   std::vector<int> boff, bidx;  // per particle: its bonds (bond << 1 | side), in bond order
   BondConstants bg;             // per-bond constants (ends, row slots, lever fraction, contact R*, m*)
+  std::vector<double> breach;   // per bond: its contact reach (bg.rsum), fixed when it is formed
   std::vector<Slot> brow;       // per particle row (boff): force and torque from each bonded pair
   Vec3Columns bxi;              // Hertz-Mindlin tangential history of bonded pairs in contact
   std::size_t nbroken = 0;
@@ -930,6 +932,15 @@ struct Simulation::Impl {
   // Bond arrays, per-particle rows and per-bond constants (after the bond list changed).
   void setup_bonds() {
     const std::size_t nb = bi.size(), n = x.size(), nm = mats.size();
+    // A pair bonded while its spheres overlap (a jittered lattice) is at rest at that distance: its
+    // contact counts the overlap from there, so the bond, formed unloaded, is not pulled by a
+    // repulsion present from the start (examples/soil_aggregate at its calibrated bonds, untouched
+    // by the platens: 137 of 6305 bonds broke in 10 steps). Fixed when the bond is formed; apart at formation, or closer only by round-off
+    // (an exact lattice: 1e-9 of the radii, as the lattice spacing check), the reach is r_i + r_j.
+    for (std::size_t b = breach.size(); b < nb; ++b) {
+      const double rs = rad[bi[b]] + rad[bj[b]], d0 = norm(x[bj[b]] - x[bi[b]]);
+      breach.push_back(d0 < rs * (1 - 1e-9) ? d0 : rs);
+    }
     bs.resize(nb);
     broken.resize(nb, kIntact);
     bxi.resize(nb);
@@ -942,9 +953,9 @@ struct Simulation::Impl {
       bg.j[b] = j;
       bg.radi[b] = rad[i];
       bg.radj[b] = rad[j];
-      bg.rsum[b] = rad[i] + rad[j];
-      bg.fi[b] = rad[i] / bg.rsum[b];
-      bg.rstar[b] = rad[i] * rad[j] / bg.rsum[b];
+      bg.rsum[b] = breach[b];
+      bg.fi[b] = rad[i] / (rad[i] + rad[j]);
+      bg.rstar[b] = rad[i] * rad[j] / (rad[i] + rad[j]);
       bg.mstar[b] = mphys[i] * mphys[j] / (mphys[i] + mphys[j]);
       bg.hci[b] = static_cast<int>(mat[i] * nm + mat[j]);
     }

@@ -26,7 +26,7 @@ struct ParticleSpec {
   std::filesystem::path stl;                    // stl (file in mm)
   std::size_t count = 0;                        // random: number of spheres (0: as many as fit)
   std::uint64_t seed = 1;
-  double jitter_fraction = 0;                   // lattice sites moved uniformly by up to this x radius per axis (seeded); 0: none
+  double jitter_fraction = 0;                   // lattice sites moved uniformly by up to this x radius per axis (seeded; box: kept in the box); 0: none
   double mass_per_length = 0;                   // kg/m; > 0 calibrates the density to it (axis z)
 };
 
