@@ -26,7 +26,11 @@ constexpr double r = 0.5e-3;  // m, examples/soil_aggregate/compression.toml
 constexpr double kRestTolerance = 1e-9;  // m
 }  // namespace
 
-TEST_CASE("a jittered bonded lattice with no load keeps every bond and does not move") {
+namespace {
+// The jittered lattice of the first case, bonded with compression.toml's bonds; `locked_in`: the
+// bonds' initial_overlap (false: unloaded, the default). Returns the simulation after `steps`, and
+// the largest displacement of a particle in `moved` (m).
+dem::Simulation jittered_at_rest(bool locked_in, int steps, double& moved, int& overlapping) {
   std::vector<Vec3> c = dem::lattice_fill({-2e-3, -2e-3, -2e-3}, {2e-3, 2e-3, 2e-3}, 2 * r,
                                           dem::Lattice::hexagonal_close_packed, [](const Vec3&) { return true; });
   dem::jitter_sites(c, 0.05 * r, 1);
@@ -43,26 +47,59 @@ TEST_CASE("a jittered bonded lattice with no load keeps every bond and does not 
   b.critical_normal_stress = 3e4;
   b.critical_tangential_stress = 3e4;
   b.radius = 0.4e-3;
+  b.locked_in_overlap = locked_in;
   sim.set_bonds(b);
   sim.time_step();
   REQUIRE(sim.bond_count() > 0);
-  int overlapping = 0;  // the premise: bonded pairs that overlap at formation
+  overlapping = 0;  // the premise: bonded pairs that overlap at formation
   for (std::size_t k = 0; k < sim.bond_count(); ++k) {
     const auto [i, j] = sim.bond_ends(static_cast<int>(k));
     const Vec3 d = sim.position(j) - sim.position(i);
     if (std::sqrt(dot(d, d)) < 2 * r * (1 - 1e-3)) ++overlapping;
   }
-  REQUIRE(overlapping > 0);
   std::vector<Vec3> x0;
   for (std::size_t i = 0; i < sim.particle_count(); ++i) x0.push_back(sim.position(static_cast<int>(i)));
-  sim.run(2000);
-  CHECK(sim.broken_bond_count() == 0);
-  double moved = 0;
+  sim.run(steps);
+  moved = 0;
   for (std::size_t i = 0; i < sim.particle_count(); ++i) {
     const Vec3 d = sim.position(static_cast<int>(i)) - x0[i];
     moved = std::max(moved, std::sqrt(dot(d, d)));
   }
+  return sim;
+}
+}  // namespace
+
+TEST_CASE("a jittered bonded lattice with no load keeps every bond and does not move") {
+  double moved = 0;
+  int overlapping = 0;
+  const dem::Simulation sim = jittered_at_rest(false, 2000, moved, overlapping);
+  REQUIRE(overlapping > 0);
+  CHECK(sim.broken_bond_count() == 0);
   CHECK(moved <= kRestTolerance);
+}
+
+TEST_CASE("bonds.initial_overlap = locked_in keeps the overlaps' repulsion: the same lattice breaks bonds at rest") {
+  // Potyondy & Cundall's locked-in forces, the engine before 2026-12-24 (examples/rice_straw's
+  // figures): the run the first case's comment gives for the old engine, 351 bonds broken and
+  // particles thrown 5.8 mm in 2000 steps, so at least one bond and more than the rest tolerance
+  double moved = 0;
+  int overlapping = 0;
+  const dem::Simulation sim = jittered_at_rest(true, 2000, moved, overlapping);
+  REQUIRE(overlapping > 0);
+  CHECK(sim.broken_bond_count() > 0);
+  CHECK(moved > 1e3 * kRestTolerance);
+  // and the key reads as the field: a scenario's [bonds] initial_overlap, a bad value named
+  const std::string base = "[[materials]]\nname = \"soil\"\ndensity_kg_m3 = 1600\nshear_modulus_Pa = 1e7\npoisson_ratio = 0.3\n"
+                           "[particles]\nradius_mm = 0.5\n[bonds]\n";
+  CHECK_FALSE(dem::parse_scenario(base + "[stop]\nmax_steps = 1\n", "a.toml").bonds.params.locked_in_overlap);
+  CHECK(dem::parse_scenario(base + "initial_overlap = \"locked_in\"\n[stop]\nmax_steps = 1\n", "a.toml").bonds.params.locked_in_overlap);
+  std::string e;
+  try {
+    (void)dem::parse_scenario(base + "initial_overlap = \"repel\"\n[stop]\nmax_steps = 1\n", "a.toml");
+  } catch (const std::exception& x) {
+    e = x.what();
+  }
+  CHECK(e.find("key 'bonds.initial_overlap': expected unloaded or locked_in (got 'repel')") != std::string::npos);
 }
 
 TEST_CASE("the box generator keeps jittered spheres in the box: a jittered specimen on its platen stays intact") {

@@ -341,6 +341,10 @@ Scenario parse_scenario(const std::string& text, const std::string& src, const s
     b.params.rate_sensitivity = r.positive("rate_sensitivity", 0.0, true);
     b.params.reference_rate = r.positive("reference_rate_per_s", b.params.reference_rate);
     b.params.rate_filter_time = r.positive("rate_filter_time_s", b.params.rate_filter_time, true);
+    const std::string overlap = r.str("initial_overlap", "unloaded");
+    if (overlap != "unloaded" && overlap != "locked_in")
+      r.fail("initial_overlap", fmt::format("expected unloaded or locked_in (got '{}')", overlap));
+    b.params.locked_in_overlap = overlap == "locked_in";
     r.finish();
   }
   if (const toml::table* t = top.table("clamps")) {

@@ -937,9 +937,11 @@ struct Simulation::Impl {
     // repulsion present from the start (examples/soil_aggregate at its calibrated bonds, untouched
     // by the platens: 137 of 6305 bonds broke in 10 steps). Fixed when the bond is formed; apart at formation, or closer only by round-off
     // (an exact lattice: 1e-9 of the radii, as the lattice spacing check), the reach is r_i + r_j.
+    // (bonds.initial_overlap = "locked_in" keeps the repulsion: Potyondy & Cundall's locked-in
+    // forces, the engine before 2026-12-24, whose figures examples/rice_straw was measured with.)
     for (std::size_t b = breach.size(); b < nb; ++b) {
       const double rs = rad[bi[b]] + rad[bj[b]], d0 = norm(x[bj[b]] - x[bi[b]]);
-      breach.push_back(d0 < rs * (1 - 1e-9) ? d0 : rs);
+      breach.push_back(!bp.locked_in_overlap && d0 < rs * (1 - 1e-9) ? d0 : rs);
     }
     bs.resize(nb);
     broken.resize(nb, kIntact);

@@ -45,6 +45,11 @@ struct BondParameters {
   double rate_sensitivity = 0;              // -, beta: strength gain per decade of deformation rate; 0: off
   double reference_rate = 1e-3;             // 1/s, the rate below which the strength is the static one
   double rate_filter_time = 0.005;          // s (physical), time constant of the per-bond rate filter
+  // A pair bonded while its spheres overlap (a jittered lattice): false (the default), the bond
+  // forms with the pair at rest and its contact counts the overlap from that distance; true, the
+  // overlap's contact force acts from the start and the bond holds it (Potyondy & Cundall 2004's
+  // locked-in forces; a jittered packing then breaks some bonds with nothing loading it).
+  bool locked_in_overlap = false;
   // Whether any extension is on (the bond kernel then runs its extended variant).
   bool extended() const { return strength_weibull_modulus > 0 || softening_ratio > 0 || rate_sensitivity > 0; }
   void validate() const;
