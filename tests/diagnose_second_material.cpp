@@ -1,19 +1,22 @@
 // calibrate diagnose on the second material, end to end: examples/soil_aggregate/calibration.toml
-// (a bonded soil aggregate crushed between steel platens, peak about 6.5 N at 0.14 mm), with no
-// code changes and no option of rice straw's. Two synthetic recordings of the model at the hand-
-// written parameter set tests/data/soil_aggregate_params.toml (each file's second line gives its
-// recipe): a null and a concealed 0.01 mm/N machine compliance (0.065 mm of frame deflection at the
-// peak, about half the travel to it). The measurement-chain candidates that fit a platen test
+// (a bonded soil aggregate crushed between steel platens, peak about 7.3 N at 0.17 mm), with no
+// code changes and no option of rice straw's. Two synthetic recordings of the model at the
+// parameter set tests/data/soil_aggregate_params.toml (calibrate run's solution; each file's second line gives its
+// recipe, with the engine after its at-rest fix, 6c4112f): a null and a concealed 0.01 mm/N machine
+// compliance (0.073 mm of frame deflection at the peak, about 40 % of the travel to it). The measurement-chain candidates that fit a platen test
 // (machine_compliance, seating_offset), without the other specimens, the re-centring, the profile
 // and the full after-run, so that the diagnosis simulates three runs (the model and its two further
 // factors' sensitivities) and the second reads them back: about 40 s of simulation in all. With
-// every default (all six candidates, four other specimens), measured 2026-12-24: the null `none`
-// in 91 simulations, the compliance named at 0.01035 mm/N (+3.5 %) in 94.
+// every default (all six candidates, four other specimens), measured 2026-12-24 with the engine
+// before that fix and the recordings made with it: the null `none` in 91 simulations, the
+// compliance named at 0.01035 mm/N (+3.5 %) in 94 (docs/DIAGNOSE.md, "Another material").
 #include "calibrate_support.hpp"
 
 #include <doctest/doctest.h>
 
 #include <cmath>
+#include <fstream>
+#include <sstream>
 
 using namespace support;
 
@@ -47,19 +50,99 @@ TEST_CASE("diagnose on the soil aggregate: a null is not named, a concealed mach
     REQUIRE(j["verdict"]["missing_physics"] == "machine_compliance");
     const auto& mag = j["verdict"]["parameters"][0];
     CHECK(mag["name"] == "compliance_mm_per_N");
-    // measured 2026-12-24: 0.01014 mm/N (+1.4 %); issue 5's target, recovered magnitudes within 20 %
+    // measured 2026-12-24: 0.01021 mm/N (+2.1 %); issue 5's target, recovered magnitudes within 20 %
     // of the truth (doctest's Approx would take 20 % of the larger of the two)
     CHECK(std::abs(mag["value"].get<double>() - 0.01) <= 0.20 * 0.01);
     // the located mismatch is the compliance's: the recording below the simulation in the rise
     bool rise = false;
     for (const auto& w : j["mismatch"]) rise |= w["phase"] == "elastic rise" && w["mean_residual_N"].get<double>() < 0;
     CHECK(rise);
-    // NRMSE at least halved (measured 0.069 -> 0.019)
+    // NRMSE at least halved (measured 0.100 -> 0.020)
     const auto& rec = j["recordings"][0];
     CHECK(rec["nrmse_after"].get<double>() <= 0.5 * rec["nrmse_before"].get<double>());
     // the corrected parameter set is the soil config's
     const std::string corrected = slurp(dir / "compliance" / "parameters.toml");
     CHECK(corrected.find("soil aggregate crushing") != std::string::npos);
     CHECK(corrected.find("bonds.critical_tangential_stress_Pa") != std::string::npos);
+}
+
+// A recording that ends soon after the failure, as a testing machine's break detection stops it:
+// the compliance recording cut at 1.2 mm of its 3.4 (0.8 mm after its onset; the soil's force is
+// rubble near zero after about 0.43 mm of the simulated 3 mm). The runs after the as-given one
+// stop at the travel that covers the recording (Diagnoser::set_travel_limit), and a run stopped
+// early is the full run's first part, so the diagnosis must be the one --full-travel gives, to the
+// digit. (What it saves is a timing, measured in docs/DIAGNOSE.md, "Cost", not tested here.)
+TEST_CASE("diagnose on the soil aggregate: a recording that ends early is diagnosed on runs stopped at its travel, as on the whole travel") {
+    const fs::path dir = scratch("diagnose_second_material_short");
+    {
+        std::istringstream in(slurp(data + "/soil_aggregate_compliance_60.csv"));
+        std::ofstream out(dir / "short.csv");
+        int kept = 0, cut = 0;
+        for (std::string line; std::getline(in, line);) {
+            const auto c1 = line.find(','), c2 = line.rfind(',');
+            const bool row = !line.empty() && std::isdigit(static_cast<unsigned char>(line[0])) && c1 != c2;
+            if (row && std::stod(line.substr(c1 + 1, c2 - c1 - 1)) > 1.2) ++cut;
+            else out << line << "\n", kept += row;
+        }
+        REQUIRE(kept == 241);  // 0.4 mm before contact and 0.8 after, at 200 Hz and 1 mm/s
+        REQUIRE(cut > 400);
+    }
+    const std::string base = "diagnose --config " + soil + " --params " + params + " --recording " + (dir / "short.csv").string() +
+                             " --candidates machine_compliance --specimens 0 --recentre-rounds 1 --curvature-intervals --no-rerun --jobs 2";
+    auto o = cli(base + " --out " + (dir / "limited").string());
+    REQUIRE_MESSAGE(o.exit_code == 0, o.err);
+    // the as-given run is the same in both: read back in the second
+    fs::create_directories(dir / "full");
+    fs::copy(dir / "limited" / "simulations", dir / "full" / "simulations", fs::copy_options::recursive);
+    o = cli(base + " --full-travel --out " + (dir / "full").string());
+    REQUIRE_MESSAGE(o.exit_code == 0, o.err);
+    const auto lim = nlohmann::json::parse(slurp(dir / "limited" / "diagnosis.json"));
+    const auto full = nlohmann::json::parse(slurp(dir / "full" / "diagnosis.json"));
+
+    // the limit, in the notes of the limited diagnosis only
+    double limit = 0;
+    for (const auto& n : lim["notes"])
+        if (const std::string t = n; t.starts_with("the runs after the as-given one stop at ")) limit = std::stod(t.substr(40));
+    for (const auto& n : full["notes"]) CHECK(n.get<std::string>().find("stop at") == std::string::npos);
+    // measured 2026-12-24: 2.01 mm of the scenario's 3 mm
+    CHECK(limit > 0.8);
+    CHECK(limit < 0.9 * 3.0);
+
+    // the runs stopped there: each stored run (diagnose/simulation_store.hpp: a "# run" line with its
+    // arguments, the curve's rows, "# end") that was given the limit ends within one output step of
+    // it (50 steps of the platen, well under 0.01 mm); the as-given one runs the scenario's 3 mm
+    int stopped = 0, whole = 0;
+    for (const auto& f : fs::directory_iterator(dir / "limited" / "simulations")) {
+        std::istringstream in(slurp(f.path()));
+        std::string line, run, last;
+        while (std::getline(in, line))
+            if (line.starts_with("# run ")) run = line;
+            else if (!line.empty() && line[0] != '#' && std::isdigit(static_cast<unsigned char>(line[0]))) last = line;
+        REQUIRE(!last.empty());
+        const auto c1 = last.find(',');
+        const double end = std::stod(last.substr(c1 + 1, last.find(',', c1 + 1) - c1 - 1));
+        if (const auto at = run.find(" travel_mm="); at != std::string::npos) {
+            const double given = std::stod(run.substr(at + 11));
+            CHECK(std::abs(given - limit) <= 0.005 * limit);  // the note's three digits
+            CHECK(end >= given);
+            CHECK(end - given < 0.01);
+            ++stopped;
+        } else {
+            CHECK(end > 2.99);
+            ++whole;
+        }
+    }
+    CHECK(whole == 1);
+    CHECK(stopped >= 3);  // the re-centred model and its two sensitivities, at least
+
+    // the same diagnosis: the verdict, its magnitude and every candidate's figures to the digit
+    REQUIRE(lim["verdict"]["missing_physics"] == "machine_compliance");
+    CHECK(full["verdict"]["missing_physics"] == "machine_compliance");
+    const double c = lim["verdict"]["parameters"][0]["value"];
+    CHECK(c == full["verdict"]["parameters"][0]["value"].get<double>());
+    CHECK(lim["candidates"][0]["delta_bic"].get<double>() == full["candidates"][0]["delta_bic"].get<double>());
+    CHECK(lim["candidates"][0]["nrmse_after"].get<double>() == full["candidates"][0]["nrmse_after"].get<double>());
+    // and right: issue 5's 20 % of the concealed 0.01 mm/N (measured 0.01077)
+    CHECK(std::abs(c - 0.01) <= 0.20 * 0.01);
 }
 #endif

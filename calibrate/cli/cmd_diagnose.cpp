@@ -37,6 +37,7 @@ struct Args {
     std::optional<double> calibrated_sd;
     bool curvature_intervals = false;
     bool magnitude_mean = false;
+    bool full_travel = false;
     bool no_tentative_correction = false;
 };
 
@@ -100,6 +101,9 @@ void register_diagnose(CLI::App& app) {
                     "Uncertainty (1 SD, relative) of the calibrated parameters: the fits' scales and relative changes are held to them by "
                     "a Gaussian prior on their logarithms (default 0.2; 0: no prior; see docs/DIAGNOSE.md)")
         ->check(CLI::NonNegativeNumber);
+    sub->add_flag("--full-travel", a->full_travel,
+                  "Simulate the scenario's whole travel in every run (by default the runs after the as-given one stop once they cover the "
+                  "recordings, where those end well before the scenario's travel; the diagnosis is the same, only slower)");
     sub->add_flag("--magnitude-mean", a->magnitude_mean,
                   "The winner's magnitude as the mean of its profile likelihood, where the full simulation there does not contradict "
                   "it (default: the fit's value, or the profile's minimum where the simulator contradicts the fit's value)");
@@ -141,6 +145,7 @@ void register_diagnose(CLI::App& app) {
         if (a->calibrated_sd) o.calibrated_sd = *a->calibrated_sd;
         o.profile_interval = !a->curvature_intervals;
         o.magnitude_mean = a->magnitude_mean;
+        o.travel_limit = !a->full_travel;
         o.tentative_correction = !a->no_tentative_correction;
         // each simulation on --threads of its own: no more side by side than the cores hold
         o.jobs = a->jobs > 0 || a->threads <= 1 ? a->jobs : std::max(1, static_cast<int>(std::thread::hardware_concurrency()) / a->threads);

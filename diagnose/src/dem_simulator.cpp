@@ -274,6 +274,8 @@ DemSimulator dem_simulator(const calibrate::Config& cfg, const std::map<std::str
         for (const auto& [name, value] : physics) {
             if (const BondLawKey* b = bond_law_key_for(name))
                 ov.push_back(fmt::format("{}={:.8g}", b->key, name == "reference_speed_mm_min" ? value / 60000.0 / diameter_m : value));
+            else if (name == "travel_mm")
+                ov.push_back(fmt::format("stop.travel_mm={:.8g}", value));  // the diagnosis's limit (Simulator::travel_limit)
             else if (name == "specimen") {
                 // another specimen: the config's packing seed key (noise.seed_key) at a seed of its own
                 if (seed_key.empty()) throw RecordingError("dem_core simulator: the config has no noise.seed_key: one specimen only");
@@ -290,6 +292,7 @@ DemSimulator dem_simulator(const calibrate::Config& cfg, const std::map<std::str
     const bool seeded = s0.particles.packing == "random" || s0.particles.jitter_fraction > 0;
     sim.specimens = !seed_key.empty() && seeded ? 1000 : 0;
     sim.fine_structure = true;  // bonds break one by one, in an order a run at other parameters changes
+    sim.travel_limit = true;    // stop.travel_mm
     sim.run = [=](double speed, double a, double b, const Physics& physics) {
         std::vector<std::string> ov = base;
         for (const auto& [k, v] : scaled(a, b, physics)) ov.push_back(k + "=" + v);
@@ -300,7 +303,8 @@ DemSimulator dem_simulator(const calibrate::Config& cfg, const std::map<std::str
         const double f = speed / v0;
         ov.push_back(fmt::format("walls.{}.velocity_mm_min=[{},{},{}]", wname, vel.x * 60000 * f, vel.y * 60000 * f, vel.z * 60000 * f));
         ov.push_back(fmt::format("simulation.speed_scale={:.10g}", speed_scale0 / f));
-        // the whole travel: the recording's tail (friction, softening) is compared too
+        // the whole travel, or the diagnosis's limit: the recording's tail (friction, softening) is
+        // compared too
         ov.push_back("stop.force_drop_fraction=0");
         if (threads > 0) ov.push_back(fmt::format("simulation.threads={}", threads));
         return dem::run(dem::load_scenario(cfg.scenario, ov)).curve;

@@ -111,7 +111,9 @@ public:
         std::vector<double> seconds(todo.size(), 0.0);
         const int n_threads = side_by_side(todo.size(), jobs, [&](std::size_t i) {
             const auto t0 = std::chrono::steady_clock::now();
-            curves[i] = simulator.run(todo[i].speed_mm_min, todo[i].a, todo[i].b, todo[i].physics);
+            Physics physics = todo[i].physics;
+            if (travel_limit_mm > 0) physics.push_back({"travel_mm", travel_limit_mm});
+            curves[i] = simulator.run(todo[i].speed_mm_min, todo[i].a, todo[i].b, physics);
             seconds[i] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         });
         for (std::size_t i = 0; i < todo.size(); ++i) {
@@ -128,6 +130,9 @@ public:
     }
 
     const int jobs;
+    /// Runs from here on stop at this travel (mm; 0: the scenario's own), for a simulator that takes
+    /// it (Simulator::travel_limit). Not part of a request: the runs before it are the as-given ones.
+    double travel_limit_mm = 0;
     int runs = 0;          // simulations run
     double busy_s = 0;     // their summed wall time (s)
     int most_at_once = 0;  // the most run side by side
@@ -233,6 +238,9 @@ public:
     /// 1. Each recording aligned, simulated at its speed with the calibrated parameters as given, its
     /// noise and weights, and the windows where the as-given simulation differs significantly.
     void compare_as_given();
+    /// 1b. Where the recordings end well before the as-given simulations do, the travel every later
+    /// run stops at (Simulations::travel_limit_mm), with a note.
+    void set_travel_limit();
     /// 2. The unaugmented refit of the calibrated parameters (re-centred), its chi-square, windows and
     /// cross-validation error: what every candidate is compared with.
     void refit_unaugmented();
@@ -477,6 +485,7 @@ void Diagnoser::compare_as_given() {
         for (std::size_t i = 0; i < d.grid.size(); ++i) rr.residual_before_N[i] = d.y[i] - rr.sim_before_N[i];
         rr.nrmse_before = nrmse(d.y, rr.sim_before_N, a.peak_N, d.contact_from);
     }
+    set_travel_limit();
     if (specimens_asked > 0 && n_specimens == 0)
         D.notes.push_back(fmt::format("specimen scatter: {} other specimen(s) {}, but {} makes one specimen only (a packing without a seed "
                                       "key, or an unseeded lattice): the noise alone", specimens_asked,
@@ -609,6 +618,41 @@ double Diagnoser::pooled_nrmse(const Model& m, const std::vector<double>& th) co
     double s = 0;
     for (std::size_t r = 0; r < R; ++r) s += nrmse(ds[r].y, m.predict(ds[r], r, th), ds[r].a->peak_N, ds[r].contact_from);
     return s / R;
+}
+
+// A run's curve is compared only where the recordings have samples (the grid), and the as-given
+// runs keep the scenario's whole travel: they set the grid's end. Every later run can stop once it
+// covers the grid at any fit: a recording's sample x lies on the model at x + anchor + onset shift
+// (Model::predict), the anchor being the model's crossing of 30 % of the recorded peak, which a
+// run's displacement scale and the fit's move (each at most 1.6, so the crossing at most 3 times the
+// as-given one), the onset shift at most 0.2 mm; and the fit's displacement scale (down to 0.6)
+// shrinks what a run covers. Ten per cent more besides, and at least twice the travel at the peak.
+// A crushing test's rubble after the recording stops (examples/soil_aggregate: the force below
+// 0.01 N after 0.43 of 3 mm) is then not simulated. Where that saves little (the limit beyond 90 %
+// of the as-given travel), every run keeps the whole travel.
+void Diagnoser::set_travel_limit() {
+    if (!in.simulator.travel_limit || !o.travel_limit) return;
+    double limit = 0, as_given_end = 1e300;
+    for (std::size_t r = 0; r < R; ++r) {
+        const Data& d = ds[r];
+        const std::size_t ip = std::max_element(d.sim.force_N.begin(), d.sim.force_N.end()) - d.sim.force_N.begin();
+        const double crossing = std::max(0.0, first_crossing(d.sim.x_mm, d.sim.force_N, d.level_N));
+        const double reach = d.grid.back() - d.x_at_level + 0.2 + 3 * crossing;
+        // the run's travel counts from the scenario's start, the curve's from its first sample
+        const auto& run = sims.at(speeds[r]).displacement_mm;
+        const double x0 = run.empty() ? 0.0 : run.front();
+        limit = std::max({limit, x0 + 1.1 * reach / 0.6, x0 + 2 * d.sim.x_mm[ip]});
+        as_given_end = std::min(as_given_end, x0 + d.sim.x_mm.back());
+    }
+    if (!(limit < 0.9 * as_given_end)) return;
+    simulations.travel_limit_mm = limit;
+    D.notes.push_back(fmt::format("the runs after the as-given one{} stop at {:.3g} mm of travel, of the scenario's {:.3g} mm: the recordings end "
+                                  "before (the longest {:.3g} mm after its onset), and that covers them at any fitted scale",
+                                  speeds.size() > 1 || n_specimens > 0 ? "s" : "", limit, as_given_end, [&] {
+                                      double m = 0;
+                                      for (const auto& d : ds) m = std::max(m, d.grid.back());
+                                      return m;
+                                  }()));
 }
 
 void Diagnoser::ic(double chi2, std::size_t k, double& bic, double& aicc) const {
