@@ -68,10 +68,10 @@ TEST_CASE("diagnose on the soil aggregate: a null is not named, a concealed mach
 
 // A recording that ends soon after the failure, as a testing machine's break detection stops it:
 // the compliance recording cut at 1.2 mm of its 3.4 (0.8 mm after its onset; the soil's force is
-// rubble near zero after about 0.43 mm of the simulated 3 mm). The runs after the as-given one
-// stop at the travel that covers the recording (Diagnoser::set_travel_limit), and a run stopped
-// early is the full run's first part, so the diagnosis must be the one --full-travel gives, to the
-// digit. (What it saves is a timing, measured in docs/DIAGNOSE.md, "Cost", not tested here.)
+// rubble near zero after about 0.43 mm of the simulated 3 mm). Every run is compared up to a reach
+// that covers the recording (Diagnoser::set_travel_limit), and the runs after the as-given one stop
+// there; a run stopped early is the full run's first part, so the diagnosis must be the one
+// --full-travel gives, to the digit. (What it saves is a timing, measured in docs/DIAGNOSE.md, "Cost", not tested here.)
 TEST_CASE("diagnose on the soil aggregate: a recording that ends early is diagnosed on runs stopped at its travel, as on the whole travel") {
     const fs::path dir = scratch("diagnose_second_material_short");
     {
@@ -99,12 +99,20 @@ TEST_CASE("diagnose on the soil aggregate: a recording that ends early is diagno
     const auto lim = nlohmann::json::parse(slurp(dir / "limited" / "diagnosis.json"));
     const auto full = nlohmann::json::parse(slurp(dir / "full" / "diagnosis.json"));
 
-    // the limit, in the notes of the limited diagnosis only
-    double limit = 0;
-    for (const auto& n : lim["notes"])
-        if (const std::string t = n; t.starts_with("the runs after the as-given one stop at ")) limit = std::stod(t.substr(40));
-    for (const auto& n : full["notes"]) CHECK(n.get<std::string>().find("stop at") == std::string::npos);
-    // measured 2026-12-24: 2.01 mm of the scenario's 3 mm
+    // the reach, in the notes of both: where the runs stop by default, and where they are compared
+    // in both
+    auto reach = [](const nlohmann::json& j, const std::string& how) {
+        const std::string head = "every run is compared up to ";
+        for (const auto& n : j["notes"])
+            if (const std::string t = n; t.starts_with(head)) {
+                CHECK_MESSAGE(t.find(how) != std::string::npos, t);
+                return std::stod(t.substr(head.size()));
+            }
+        return 0.0;
+    };
+    const double limit = reach(lim, "and the runs after the as-given ones stop there");
+    CHECK(reach(full, "and simulated in full (--full-travel)") == limit);
+    // measured 2026-12-24: 2.21 mm of the scenario's 3 mm (the compliance's largest shift included)
     CHECK(limit > 0.8);
     CHECK(limit < 0.9 * 3.0);
 

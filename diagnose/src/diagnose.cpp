@@ -112,8 +112,9 @@ public:
         const int n_threads = side_by_side(todo.size(), jobs, [&](std::size_t i) {
             const auto t0 = std::chrono::steady_clock::now();
             Physics physics = todo[i].physics;
-            if (travel_limit_mm > 0) physics.push_back({"travel_mm", travel_limit_mm});
+            if (reach_mm > 0 && stop_at_reach) physics.push_back({"travel_mm", reach_mm});
             curves[i] = simulator.run(todo[i].speed_mm_min, todo[i].a, todo[i].b, physics);
+            if (reach_mm > 0) cut(curves[i], reach_mm);
             seconds[i] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         });
         for (std::size_t i = 0; i < todo.size(); ++i) {
@@ -130,9 +131,25 @@ public:
     }
 
     const int jobs;
-    /// Runs from here on stop at this travel (mm; 0: the scenario's own), for a simulator that takes
-    /// it (Simulator::travel_limit). Not part of a request: the runs before it are the as-given ones.
-    double travel_limit_mm = 0;
+    /// Every run's curve from here on, and those run so far, hold only their samples before this
+    /// travel (mm, the runs' own; 0: the whole curve), and with `stop_at_reach` the runs stop there
+    /// (a simulator that takes it: Simulator::travel_limit). A run that stops there and one that
+    /// does not then give the same curve. Not part of a request.
+    void set_reach(double travel_mm, bool stop) {
+        reach_mm = travel_mm, stop_at_reach = stop;
+        for (auto& [q, c] : done) cut(c, reach_mm);
+    }
+    /// A curve's samples before `travel_mm` (its first sample at or beyond it dropped too: a run
+    /// stopped there has one the whole run lacks).
+    static void cut(dem::Curve& c, double travel_mm) {
+        const auto& x = c.displacement_mm;
+        const std::size_t n = static_cast<std::size_t>(std::lower_bound(x.begin(), x.end(), travel_mm) - x.begin());
+        if (n < 2 || n >= x.size()) return;
+        c.time_s.resize(n), c.displacement_mm.resize(n), c.force_N.resize(n);
+        for (auto& e : c.extra) e.resize(n);
+    }
+    double reach_mm = 0;
+    bool stop_at_reach = false;
     int runs = 0;          // simulations run
     double busy_s = 0;     // their summed wall time (s)
     int most_at_once = 0;  // the most run side by side
@@ -239,7 +256,7 @@ public:
     /// noise and weights, and the windows where the as-given simulation differs significantly.
     void compare_as_given();
     /// 1b. Where the recordings end well before the as-given simulations do, the travel every later
-    /// run stops at (Simulations::travel_limit_mm), with a note.
+    /// run is compared to and, by default, stops at (Simulations::set_reach), with a note.
     void set_travel_limit();
     /// 2. The unaugmented refit of the calibrated parameters (re-centred), its chi-square, windows and
     /// cross-validation error: what every candidate is compared with.
@@ -621,38 +638,78 @@ double Diagnoser::pooled_nrmse(const Model& m, const std::vector<double>& th) co
 }
 
 // A run's curve is compared only where the recordings have samples (the grid), and the as-given
-// runs keep the scenario's whole travel: they set the grid's end. Every later run can stop once it
-// covers the grid at any fit: a recording's sample x lies on the model at x + anchor + onset shift
-// (Model::predict), the anchor being the model's crossing of 30 % of the recorded peak, which a
-// run's displacement scale and the fit's move (each at most 1.6, so the crossing at most 3 times the
-// as-given one), the onset shift at most 0.2 mm; and the fit's displacement scale (down to 0.6)
-// shrinks what a run covers. Ten per cent more besides, and at least twice the travel at the peak.
-// A crushing test's rubble after the recording stops (examples/soil_aggregate: the force below
-// 0.01 N after 0.43 of 3 mm) is then not simulated. Where that saves little (the limit beyond 90 %
-// of the as-given travel), every run keeps the whole travel.
+// runs keep the scenario's whole travel: they set the grid's end. A recording's sample x lies on the
+// model at x + anchor + onset shift (Model::predict), the anchor being the model's crossing of 30 %
+// of the recorded peak. That crossing moves with the displacement scales of a run and of the fit
+// (3 times the as-given one is allowed: 1.6 each, and a little more for re-centring) and with a
+// measurement-chain candidate's series element, which shifts the crossing more than the tail where
+// the tail's force is lower (a toe of s closes by the crossing: up to s; searched over its ranges);
+// the onset shift adds at most 0.2 mm; the fit's displacement scale (down to 0.6) shrinks
+// what a run covers. Ten per cent more besides, and at least twice the travel at the as-given peak:
+// the reach. Every run is then compared up to the reach only (Simulations::set_reach), with or
+// without --full-travel, so that stopping the runs there (the default, where the simulator can)
+// changes no figure. A crushing test's rubble after the recording stops (examples/soil_aggregate:
+// the force below 0.01 N after 0.43 of 3 mm) is then not simulated. Where the reach is beyond 90 %
+// of the as-given travel, every run is compared and simulated in full, as before.
 void Diagnoser::set_travel_limit() {
-    if (!in.simulator.travel_limit || !o.travel_limit) return;
-    double limit = 0, as_given_end = 1e300;
+    if (!in.simulator.travel_limit) return;
+    // the tested measurement-chain candidates' largest shift of the crossing past their tail's
+    std::vector<const Candidate*> chain;
+    for (const auto& c : library)
+        if (c.apply && (o.candidates.empty() || std::find(o.candidates.begin(), o.candidates.end(), c.name) != o.candidates.end()))
+            chain.push_back(&c);
+    double limit = 0, as_given_end = 1e300, longest = 0, min_peak_recorded = 1e300;
+    for (const auto& d : ds) min_peak_recorded = std::min(min_peak_recorded, d.a->peak_N);
     for (std::size_t r = 0; r < R; ++r) {
         const Data& d = ds[r];
         const std::size_t ip = std::max_element(d.sim.force_N.begin(), d.sim.force_N.end()) - d.sim.force_N.begin();
         const double crossing = std::max(0.0, first_crossing(d.sim.x_mm, d.sim.force_N, d.level_N));
-        const double reach = d.grid.back() - d.x_at_level + 0.2 + 3 * crossing;
+        // over a grid of 9 values per parameter (the ranges as the fits bound them, Model::specs):
+        // a series element's shift is not largest at a corner (a toe that closes over about the
+        // crossing's force shifts the crossing and leaves the tail)
+        double shift = 0;
+        for (const Candidate* c : chain) {
+            const std::size_t k = c->parameters.size();
+            std::size_t points = 1;
+            for (std::size_t j = 0; j < k; ++j) points *= 9;
+            for (std::size_t at = 0; at < points; ++at) {
+                std::vector<double> p(k);
+                for (std::size_t j = 0, rest = at; j < k; ++j, rest /= 9) {
+                    const ParameterSpec& ps = c->parameters[j];
+                    const double high = ps.high_per_peak > 0 && min_peak_recorded > 0 ? std::max(ps.low, std::min(ps.high, ps.high_per_peak * min_peak_recorded)) : ps.high;
+                    p[j] = ps.low + (high - ps.low) * static_cast<double>(rest % 9) / 8.0;
+                }
+                CurveXY moved = d.sim;
+                c->apply(moved, p.data(), d.v_mm_s);
+                const double dx = first_crossing(moved.x_mm, moved.force_N, d.level_N) - crossing - (moved.x_mm.back() - d.sim.x_mm.back());
+                shift = std::max(shift, dx);
+            }
+        }
+        const double reach = d.grid.back() - d.x_at_level + 0.2 + 3 * crossing + shift;
         // the run's travel counts from the scenario's start, the curve's from its first sample
         const auto& run = sims.at(speeds[r]).displacement_mm;
         const double x0 = run.empty() ? 0.0 : run.front();
         limit = std::max({limit, x0 + 1.1 * reach / 0.6, x0 + 2 * d.sim.x_mm[ip]});
         as_given_end = std::min(as_given_end, x0 + d.sim.x_mm.back());
+        longest = std::max(longest, d.grid.back());
     }
     if (!(limit < 0.9 * as_given_end)) return;
-    simulations.travel_limit_mm = limit;
-    D.notes.push_back(fmt::format("the runs after the as-given one{} stop at {:.3g} mm of travel, of the scenario's {:.3g} mm: the recordings end "
-                                  "before (the longest {:.3g} mm after its onset), and that covers them at any fitted scale",
-                                  speeds.size() > 1 || n_specimens > 0 ? "s" : "", limit, as_given_end, [&] {
-                                      double m = 0;
-                                      for (const auto& d : ds) m = std::max(m, d.grid.back());
-                                      return m;
-                                  }()));
+    const bool stop = o.travel_limit;
+    simulations.set_reach(limit, stop);
+    for (auto& [v, c] : sims) Simulations::cut(c, limit);
+    for (auto& [v, curves] : specimens) {
+        const auto& run = sims.at(v).displacement_mm;
+        const double x0 = run.empty() ? 0.0 : run.front();
+        for (auto& c : curves) {
+            const std::size_t n = static_cast<std::size_t>(std::lower_bound(c.x_mm.begin(), c.x_mm.end(), limit - x0) - c.x_mm.begin());
+            if (n >= 2 && n < c.x_mm.size()) c.x_mm.resize(n), c.force_N.resize(n);
+        }
+    }
+    D.notes.push_back(fmt::format("every run is compared up to {:.3g} mm of travel, of the scenario's {:.3g} mm, {}: the recordings end before "
+                                  "(the longest {:.3g} mm after its onset), and that reach covers them at the fits' scales and the candidates' "
+                                  "largest shifts",
+                                  limit, as_given_end, stop ? "and the runs after the as-given ones stop there" : "and simulated in full (--full-travel)",
+                                  longest));
 }
 
 void Diagnoser::ic(double chi2, std::size_t k, double& bic, double& aicc) const {

@@ -72,7 +72,7 @@ struct Simulator {
     bool fine_structure = false;
     /// It takes Physics {"travel_mm", L}: the run stops once its travel reaches L mm. The diagnosis
     /// passes it to every run after the as-given ones where the recordings end well before the
-    /// simulated travel does (Diagnoser::travel_limit, docs/DIAGNOSE.md "Cost").
+    /// simulated travel does (Options::travel_limit, docs/DIAGNOSE.md "Cost").
     bool travel_limit = false;
 };
 
@@ -115,9 +115,10 @@ struct Options {
     /// winner's magnitude"). false (the default): the fit's value, or the profile's minimum where
     /// that contradicts it.
     bool magnitude_mean = false;
-    /// Where the simulator can stop early (Simulator::travel_limit), the runs after the as-given ones
-    /// stop once they cover the recordings (Diagnoser::set_travel_limit); false: every run simulates
-    /// the scenario's whole travel. The runs are the same up to the limit, so is the diagnosis.
+    /// Where the simulator can stop early (Simulator::travel_limit) and the recordings end well before
+    /// the scenario's travel, every run is compared up to a reach that covers them
+    /// (Diagnoser::set_travel_limit), and with this the runs after the as-given ones stop there;
+    /// false: every run simulates the whole travel. The comparison, and so the diagnosis, is the same.
     bool travel_limit = true;
     /// Where a recording's pre-contact baseline is too short for its noise SD, and the simulation
     /// has no fine structure: the SD is taken again from the second differences of the unaugmented
