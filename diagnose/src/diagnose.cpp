@@ -142,11 +142,19 @@ public:
     /// A curve's samples before `travel_mm` (its first sample at or beyond it dropped too: a run
     /// stopped there has one the whole run lacks).
     static void cut(dem::Curve& c, double travel_mm) {
-        const auto& x = c.displacement_mm;
-        const std::size_t n = static_cast<std::size_t>(std::lower_bound(x.begin(), x.end(), travel_mm) - x.begin());
-        if (n < 2 || n >= x.size()) return;
+        const std::size_t n = samples_before(c.displacement_mm, travel_mm);
         c.time_s.resize(n), c.displacement_mm.resize(n), c.force_N.resize(n);
         for (auto& e : c.extra) e.resize(n);
+    }
+    static void cut(CurveXY& c, double x_mm) {
+        const std::size_t n = samples_before(c.x_mm, x_mm);
+        c.x_mm.resize(n), c.force_N.resize(n);
+    }
+    /// How many of the samples at x (ascending) a cut at `at` keeps: those before it, or all where
+    /// fewer than two lie before it.
+    static std::size_t samples_before(const std::vector<double>& x, double at) {
+        const auto n = static_cast<std::size_t>(std::lower_bound(x.begin(), x.end(), at) - x.begin());
+        return n < 2 ? x.size() : n;
     }
     double reach_mm = 0;
     bool stop_at_reach = false;
@@ -653,7 +661,8 @@ double Diagnoser::pooled_nrmse(const Model& m, const std::vector<double>& th) co
 // of the as-given travel, every run is compared and simulated in full, as before.
 void Diagnoser::set_travel_limit() {
     if (!in.simulator.travel_limit) return;
-    // the tested measurement-chain candidates' largest shift of the crossing past their tail's
+    // the measurement-chain candidates tested: their series elements can move the crossing further
+    // than the tail
     std::vector<const Candidate*> chain;
     for (const auto& c : library)
         if (c.apply && (o.candidates.empty() || std::find(o.candidates.begin(), o.candidates.end(), c.name) != o.candidates.end()))
@@ -700,10 +709,7 @@ void Diagnoser::set_travel_limit() {
     for (auto& [v, curves] : specimens) {
         const auto& run = sims.at(v).displacement_mm;
         const double x0 = run.empty() ? 0.0 : run.front();
-        for (auto& c : curves) {
-            const std::size_t n = static_cast<std::size_t>(std::lower_bound(c.x_mm.begin(), c.x_mm.end(), limit - x0) - c.x_mm.begin());
-            if (n >= 2 && n < c.x_mm.size()) c.x_mm.resize(n), c.force_N.resize(n);
-        }
+        for (auto& c : curves) Simulations::cut(c, limit - x0);  // on the curve's own axis, from its first sample
     }
     D.notes.push_back(fmt::format("every run is compared up to {:.3g} mm of travel, of the scenario's {:.3g} mm, {}: the recordings end before "
                                   "(the longest {:.3g} mm after its onset), and that reach covers them at the fits' scales and the candidates' "
