@@ -134,6 +134,7 @@ template <Pack P> P vabs(P a) {  // clears the sign bit, as std::abs
   return (P)((M)a & (M{} + INT64_MAX));
 }
 template <class R> R vmax(R a, R b) { return sel(a < b, b, a); }  // std::max(a, b)
+template <class R> R vmin(R a, R b) { return sel(b < a, b, a); }  // std::min(a, b)
 template <class R> R splat(double a) {
   if constexpr (Pack<R>) {
     R r;

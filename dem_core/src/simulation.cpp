@@ -94,7 +94,8 @@ struct BondConstants {
   std::vector<int> hci;              // Hertz coefficients of the material pair
   std::vector<double> fi;            // r_i / (r_i + r_j): the bond plane's position along i -> j
   std::vector<double> rsum;          // contact reach: Hertz-Mindlin contact when closer; r_i + r_j, or the
-                                     // centre distance at formation where the spheres overlapped then
+                                     // centre distance at formation where the spheres overlapped then,
+                                     // which grows back to r_i + r_j as a broken pair's fragments part
   std::vector<double> radi, radj;    // r_i, r_j
   std::vector<double> rstar, mstar;  // contact R* and physical m*
   void resize(std::size_t n) {
@@ -159,6 +160,7 @@ struct BondPass {
   Vec3Columns* hist = nullptr;  // Hertz-Mindlin tangential history (zero while apart)
   uint8_t* brk = nullptr;       // kIntact, kNew*, kBroken
   Slot* row = nullptr;          // the two row slots of each bond
+  double* reach = nullptr;      // g->rsum, written where a broken pair's fragments part (below)
   // per particle, per material pair
   const Vec3 *X = nullptr, *V = nullptr, *W = nullptr;
   const laws::HertzCoeffs* hc = nullptr;
@@ -263,9 +265,22 @@ struct BondPass {
     const V3 xi = gather<R>(X, ii), xj = gather<R>(X, jj);
     const V3 d = xj - xi;
     const R d2 = dot(d, d);
-    const R rsum = load<R>(&g->rsum[b]);
-    const M touch = d2 < rsum * rsum;
     const M intact = BondPass::intact<R>(brk + b);
+    R rsum = load<R>(&g->rsum[b]);
+    const R radi = load<R>(&g->radi[b]), radj = load<R>(&g->radj[b]);
+    if (!all(intact)) {
+      // A broken pair's reach grows with the distance its fragments part to, up to r_i + r_j:
+      // min(r_i + r_j, max(reach, distance)). A pair bonded while overlapping starts at its
+      // formation distance (setup_bonds); once apart, its fragments meet again with the full
+      // overlap (before 2026-12-25 they could interpenetrate by the formation overlap, up to 60 um
+      // on the soil, without force). The reach only grows while the spheres are apart at it, so
+      // no contact force or energy jumps; where it is r_i + r_j (an exact lattice, `locked_in`) it
+      // stays bit for bit.
+      const R grown = vmin(radi + radj, vmax(rsum, vsqrt(d2)));
+      rsum = sel(intact, rsum, grown);
+      store<R>(&reach[b], rsum);
+    }
+    const M touch = d2 < rsum * rsum;
     V3 F, Ti, Tj;
     if (any(lor(intact, touch))) {
       const R dist = vsqrt(d2);
@@ -335,7 +350,13 @@ struct BondPass {
       }
       if (any(touch)) {
         V3 h = hist->load<R>(b), Fc, Tci, Tcj;
-        sphere_contact(coeffs<R>(&g->hci[b]), n, rsum - dist, load<R>(&g->radi[b]), load<R>(&g->radj[b]),
+        // The force counts the overlap from the reach; the contact point lies where the spheres'
+        // surfaces meet, at r - (r_i + r_j - dist) / 2 from each centre (sphere_contact's lever
+        // arms r - overlap / 2, given radii reduced by half the reach's shortfall; the same radii
+        // where the reach is r_i + r_j). Before 2026-12-25 the lever arms used the reduced overlap:
+        // up to 30 um too long on the soil.
+        const R shortfall = 0.5 * ((radi + radj) - rsum);
+        sphere_contact(coeffs<R>(&g->hci[b]), n, rsum - dist, radi - shortfall, radj - shortfall,
                        load<R>(&g->rstar[b]), load<R>(&g->mstar[b]), vi, wi, vj, wj, dt, rs, h, Fc, Tci, Tcj);
         F = sel(touch, F + Fc, F);
         Ti = sel(touch, Ti + Tci, Ti);
@@ -792,7 +813,6 @@ struct Simulation::Impl {
   std::vector<uint8_t> broken;
   std::vector<int> boff, bidx;  // per particle: its bonds (bond << 1 | side), in bond order
   BondConstants bg;             // per-bond constants (ends, row slots, lever fraction, contact R*, m*)
-  std::vector<double> breach;   // per bond: its contact reach (bg.rsum), fixed when it is formed
   std::vector<Slot> brow;       // per particle row (boff): force and torque from each bonded pair
   Vec3Columns bxi;              // Hertz-Mindlin tangential history of bonded pairs in contact
   std::size_t nbroken = 0;
@@ -932,30 +952,34 @@ struct Simulation::Impl {
   // Bond arrays, per-particle rows and per-bond constants (after the bond list changed).
   void setup_bonds() {
     const std::size_t nb = bi.size(), n = x.size(), nm = mats.size();
-    // A pair bonded while its spheres overlap (a jittered lattice) is at rest at that distance: its
-    // contact counts the overlap from there, so the bond, formed unloaded, is not pulled by a
-    // repulsion present from the start (examples/soil_aggregate at its calibrated bonds, untouched
-    // by the platens: 137 of 6305 bonds broke in 10 steps). Fixed when the bond is formed; apart at formation, or closer only by round-off
-    // (an exact lattice: 1e-9 of the radii, as the lattice spacing check), the reach is r_i + r_j.
-    // (bonds.initial_overlap = "locked_in" keeps the repulsion: Potyondy & Cundall's locked-in
-    // forces, the engine before 2026-12-24, whose figures examples/rice_straw was measured with.)
-    for (std::size_t b = breach.size(); b < nb; ++b) {
-      const double rs = rad[bi[b]] + rad[bj[b]], d0 = norm(x[bj[b]] - x[bi[b]]);
-      breach.push_back(!bp.locked_in_overlap && d0 < rs * (1 - 1e-9) ? d0 : rs);
-    }
+    const std::size_t formed_before = bg.rsum.size();  // their reach is kept (the bond kernel grows it)
     bs.resize(nb);
     broken.resize(nb, kIntact);
     bxi.resize(nb);
     build_csr(n, bi, &bj, boff, bidx);
     brow.assign(static_cast<std::size_t>(boff[n]), {});
     bg.resize(nb);
+    // A pair bonded in the generated packing while its spheres overlap (a jittered lattice) is at
+    // rest at that distance: its contact counts the overlap from there, so the bond, formed
+    // unloaded, is not pulled by a repulsion present from the start (examples/soil_aggregate at
+    // its calibrated bonds, untouched by the platens: 137 of 6305 bonds broke in 10 steps). Apart
+    // at formation, or closer only by round-off (an exact lattice: 1e-9 of the radii, as the
+    // lattice spacing check), the reach is r_i + r_j. So it is for bonds formed after the first
+    // step (bonds.formation_time_s > 0): the packing has moved, and an overlap then is a contact
+    // carrying load (settled, compacted), which keeps its force. (bonds.initial_overlap =
+    // "locked_in" keeps the generated overlaps' repulsion too: Potyondy & Cundall's locked-in
+    // forces, the engine before 2026-12-24, whose figures examples/rice_straw was measured with.)
+    const bool at_generated_rest = !bp.locked_in_overlap && nstep == 0;
+    for (std::size_t b = formed_before; b < nb; ++b) {
+      const double rs = rad[bi[b]] + rad[bj[b]], d0 = norm(x[bj[b]] - x[bi[b]]);
+      bg.rsum[b] = at_generated_rest && d0 < rs * (1 - 1e-9) ? d0 : rs;
+    }
     for (std::size_t b = 0; b < nb; ++b) {
       const int i = bi[b], j = bj[b];
       bg.i[b] = i;
       bg.j[b] = j;
       bg.radi[b] = rad[i];
       bg.radj[b] = rad[j];
-      bg.rsum[b] = breach[b];
       bg.fi[b] = rad[i] / (rad[i] + rad[j]);
       bg.rstar[b] = rad[i] * rad[j] / (rad[i] + rad[j]);
       bg.mstar[b] = mphys[i] * mphys[j] / (mphys[i] + mphys[j]);
@@ -1270,6 +1294,7 @@ struct Simulation::Impl {
     k.hist = &bxi;
     k.brk = broken.data();
     k.row = brow.data();
+    k.reach = bg.rsum.data();
     k.X = x.data();
     k.V = v.data();
     k.W = w.data();
