@@ -298,6 +298,31 @@ TEST_CASE("pipeline: a dropped factor held outside its screened range is run the
     CHECK(slurp(dir / "run" / "parameters.toml").find("bonds.critical_tangential_stress_Pa = 50000000000000  # tangential_critical_stress, Pa, held") != std::string::npos);
 }
 
+TEST_CASE("pipeline: the steepest path's direction comes from the centre runs where the two-level runs' mean misses the curvature") {
+    // The stand-in's curvature (exp(-0.05 sum ln^2)) puts its centre at 18 N and the Plackett-Burman
+    // runs' mean at 7.9 N. A target of 12 N lies between: the path starts above it and must descend.
+    // The pipeline before 2026-12-25 took the direction from the first-order fit's intercept (the
+    // two-level mean) and climbed away from it (examples/soil_aggregate with the engine of
+    // 2026-12-25: centre 6.0 N, intercept 7.32 N, target 7.31 N, no bracket).
+    const fs::path dir = scratch("direction");
+    const auto s = run_model(dir / "run", model_config({{"value = 35.68", "value = 12.0"}}));
+    const auto& st = s.json["stages"]["steepest"];
+    double two_level_mean = 0;
+    int n = 0;
+    for (const auto& r : s.json["stages"]["screening"]["runs"])
+        if (!r.contains("center")) two_level_mean += r["responses"]["peak_force_N"].get<double>(), ++n;
+    two_level_mean /= n;
+    REQUIRE(two_level_mean < 12.0);  // the premise: the old rule's value is below the target
+    CHECK(st["direction"] == "descent");
+    CHECK(st["start_from"] == "the mean of the screening's 3 centre runs");
+    // the centre's 18 N times the packing noise (cv 0.3 %, so within 2 % at 6 sd)
+    CHECK(st["start_response"].get<double>() == doctest::Approx(18.0).epsilon(0.02));
+    CHECK(st["bracket"]["lower_step"] == 0);
+    CHECK(st["bracket"]["upper_step"] == 1);
+    CHECK(s.json["status"] == "ok");
+    CHECK(std::abs(s.json["verification"]["mean"].get<double>() - 12.0) <= 0.02 * 12.0);  // acceptance_percent = 2
+}
+
 TEST_CASE("pipeline: --jobs does not change results, and a rerun reuses every evaluation") {
     const fs::path dir = scratch("jobs");
     const std::string text = model_config();

@@ -345,6 +345,7 @@ private:
     std::map<std::string, double> hold_;       ///< value of each factor when not varied
     std::vector<std::string> kept_;             ///< factors kept by screening
     std::optional<surrogate::Screening> screening_;
+    std::vector<double> screening_center_;  // the primary response of the screening's centre runs
     Eigen::VectorXd bracket_low_, bracket_high_;///< natural values of the kept factors at the bracket steps
     std::map<std::string, surrogate::Fit> fits_;///< response surface per response
     std::optional<doe::Coding> rsm_coding_;
@@ -483,6 +484,7 @@ void Runner::screening() {
     for (const auto& e : s.effects)
         if (std::find(kept_.begin(), kept_.end(), e.factor) != kept_.end()) smallest_kept = std::min(smallest_kept, std::abs(e.effect));
     stage["noise"] = noise_note("screening", center, smallest_kept);
+    screening_center_ = center;
     summary_["stages"]["screening"] = stage;
     timings_["screening"] = seconds_since(t0);
 }
@@ -493,10 +495,30 @@ void Runner::steepest() {
     const auto& lf = screening_->linear_fit;
     Eigen::VectorXd b(static_cast<Eigen::Index>(kept_.size()));
     for (std::size_t j = 0; j < kept_.size(); ++j) b[static_cast<Eigen::Index>(j)] = lf.coefficients[static_cast<Eigen::Index>(lf.model.term_index(kept_[j]))];
-    // Box & Wilson: climb when the centre is below the target, descend when above.
-    const double center_prediction = lf.coefficients[0];
+    // Box & Wilson: climb when the path's start (the centre of the kept factors, the dropped ones at
+    // their holds) is below the target, descend when above. Where the screening ran centre points
+    // and every dropped factor is held at its centre, they measured the start itself; the
+    // first-order fit's intercept, the mean of the two-level runs, misses the curvature there
+    // (examples/soil_aggregate: centre 6.0 N, intercept 7.32 N, target 7.31 N: the path descended
+    // from 5.7 N and never reached it). Otherwise the fit predicts the start, the dropped factors'
+    // effects at their coded holds included.
+    const doe::Coding all = config_.coding();
+    double start = lf.coefficients[0], dropped_part = 0;
+    bool held_at_centre = true;
+    for (std::size_t j = 0; j < config_.factors.size(); ++j) {
+        const auto& f = config_.factors[j];
+        if (std::find(kept_.begin(), kept_.end(), f.name) != kept_.end()) continue;
+        const double coded_hold = all.factors[j].to_coded(hold_.at(f.name));
+        if (std::abs(coded_hold) > 1e-9) held_at_centre = false;
+        dropped_part += lf.coefficients[static_cast<Eigen::Index>(lf.model.term_index(f.name))] * coded_hold;
+    }
+    const bool measured = !screening_center_.empty() && held_at_centre;
+    if (measured)
+        start = std::accumulate(screening_center_.begin(), screening_center_.end(), 0.0) / static_cast<double>(screening_center_.size());
+    else
+        start += dropped_part;
     doe::SteepestOptions so;
-    so.ascent = center_prediction < primary_.value;
+    so.ascent = start < primary_.value;
     so.base_step = config_.steepest.base_step;
     if (!config_.steepest.base_factor.empty()) {
         const auto it = std::find(kept_.begin(), kept_.end(), config_.steepest.base_factor);
@@ -506,6 +528,9 @@ void Runner::steepest() {
     }
     json stage;
     stage["direction"] = so.ascent ? "ascent" : "descent";
+    stage["start_response"] = start;
+    stage["start_from"] = measured ? fmt::format("the mean of the screening's {} centre runs", screening_center_.size())
+                                   : "the first-order fit at the path's start";
     stage["factors"] = kept_;
     stage["coefficients"] = std::vector<double>(b.data(), b.data() + b.size());
     std::optional<doe::Bracket> bracket;
