@@ -301,9 +301,9 @@ TEST_CASE("pipeline: a dropped factor held outside its screened range is run the
 TEST_CASE("pipeline: the steepest path's direction comes from the centre runs where the two-level runs' mean misses the curvature") {
     // The stand-in's curvature (exp(-0.05 sum ln^2)) puts its centre at 18 N and the Plackett-Burman
     // runs' mean at 7.9 N. A target of 12 N lies between: the path starts above it and must descend.
-    // The pipeline before 2026-12-25 took the direction from the first-order fit's intercept (the
+    // The pipeline before 974ac49 (2026-12-24) took the direction from the first-order fit's intercept (the
     // two-level mean) and climbed away from it (examples/soil_aggregate with the engine of
-    // 2026-12-25: centre 6.0 N, intercept 7.32 N, target 7.31 N, no bracket).
+    // d4ec153: centre 6.0 N, intercept 7.32 N, target 7.31 N, no bracket).
     const fs::path dir = scratch("direction");
     const auto s = run_model(dir / "run", model_config({{"value = 35.68", "value = 12.0"}}));
     const auto& st = s.json["stages"]["steepest"];

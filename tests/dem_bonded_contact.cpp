@@ -77,7 +77,7 @@ TEST_CASE("a broken pair bonded while overlapping meets again with the full over
   move_until(sim, 1e-3, 2 * r + 10e-6);
   REQUIRE(sim.broken_bond_count() == 1);
   // pushed back to half the formation overlap: the fragments press with Hertz's overlap from
-  // r_i + r_j (the engine before 2026-12-25 kept the formation reach: no contact at all here)
+  // r_i + r_j (the engine before d4ec153, 2026-12-24, kept the formation reach: no contact at all here)
   move_until(sim, -1e-3, 2 * r - overlap0 / 2);
   const double d = 2 * r - separation(sim);
   REQUIRE(d > 0.4 * overlap0);
@@ -109,7 +109,7 @@ TEST_CASE("a bonded pair in contact conserves angular momentum: the contact's le
   // free spheres, no damping, no walls: the bond and the contact are internal forces, so the
   // angular momentum about the origin (spins included) is conserved if each force pair's lever
   // arms r_i + r_j equal the centre distance. The contact of a pair bonded while overlapping counts
-  // its overlap from the formation distance; before 2026-12-25 its lever arms came from that
+  // its overlap from the formation distance; before d4ec153 (2026-12-24) its lever arms came from that
   // reduced overlap, r_i + r_j = dist + (r_i + r_j - formation distance): 20 um too long here.
   dem::Simulation sim = two_spheres(2 * r - overlap0, false, 0.0);
   sim.set_velocity(0, {0.01, 0.02, 0});  // approach (the contact presses) and shear (it slides)
@@ -138,7 +138,7 @@ TEST_CASE("bonds formed after the packing has moved keep their pairs' contact fo
   // settled or was compacted) carries a contact load, which the bond forms on top of; under
   // "unloaded" only the generated packing's overlaps, at the first step, are taken as rest.
   // Two spheres clamped at overlap0: Hertz's energy before the bond and after it (the engine
-  // before 2026-12-25 dropped it to 0 when the bond formed).
+  // before d4ec153, 2026-12-24, dropped it to 0 when the bond formed).
   for (const double formation : {0.0, 1e-4}) {
     CAPTURE(formation);
     dem::Simulation sim = two_spheres(2 * r - overlap0, true);

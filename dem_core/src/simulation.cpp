@@ -272,7 +272,7 @@ struct BondPass {
       // A broken pair's reach grows with the distance its fragments part to, up to r_i + r_j:
       // min(r_i + r_j, max(reach, distance)). A pair bonded while overlapping starts at its
       // formation distance (setup_bonds); once apart, its fragments meet again with the full
-      // overlap (before 2026-12-25 they could interpenetrate by the formation overlap, up to 60 um
+      // overlap (before d4ec153, 2026-12-24, they could interpenetrate by the formation overlap, up to 60 um
       // on the soil, without force). The reach only grows while the spheres are apart at it, so
       // no contact force or energy jumps; where it is r_i + r_j (an exact lattice, `locked_in`) it
       // stays bit for bit.
@@ -353,7 +353,7 @@ struct BondPass {
         // The force counts the overlap from the reach; the contact point lies where the spheres'
         // surfaces meet, at r - (r_i + r_j - dist) / 2 from each centre (sphere_contact's lever
         // arms r - overlap / 2, given radii reduced by half the reach's shortfall; the same radii
-        // where the reach is r_i + r_j). Before 2026-12-25 the lever arms used the reduced overlap:
+        // where the reach is r_i + r_j). Before d4ec153 (2026-12-24) the lever arms used the reduced overlap:
         // up to 30 um too long on the soil.
         const R shortfall = 0.5 * ((radi + radj) - rsum);
         sphere_contact(coeffs<R>(&g->hci[b]), n, rsum - dist, radi - shortfall, radj - shortfall,
