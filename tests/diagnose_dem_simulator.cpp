@@ -3,6 +3,7 @@
 #include "diagnose/dem_simulator.hpp"
 
 #include "calibrate/config.hpp"
+#include "calibrate/store.hpp"
 #include "diagnose/recording.hpp"
 
 #include <doctest/doctest.h>
@@ -130,8 +131,9 @@ TEST_CASE("a factor at the config's hold, and a set beside its own run's summary
     cfg.path = cfg_file;
     const fs::path run = fs::path(write("x", "")).parent_path() / "run";
     fs::create_directories(run);
-    auto summary = [&](const std::string& config_path, const std::string& radius) {
-        std::string p = R"({"config": ")" + config_path + R"(", "parameters": {)";
+    auto summary = [&](const std::string& config_path, const std::string& radius, const std::string& fnv = "") {
+        std::string p = R"({"config": ")" + config_path + R"(", )" + (fnv.empty() ? "" : R"("config_fnv1a": ")" + fnv + R"(", )") +
+                        R"("parameters": {)";
         for (const auto& fc : cfg.factors) {
             const std::string v = fc.key == "bonds.radius_mm" ? radius : fc.key.find("stiffness") != std::string::npos ? "4e10" : "1e12";
             p += fmt::format(R"("{}": {{"value": {}, "key": "{}"}},)", fc.name, v, fc.key);
@@ -150,4 +152,14 @@ TEST_CASE("a factor at the config's hold, and a set beside its own run's summary
     CHECK(refusal(run / "parameters.toml", cfg).find("lies more than a decade outside") != std::string::npos);
     summary(fs::absolute(write("other.toml", "")).string(), "9.5");
     CHECK(refusal(run / "parameters.toml", cfg).find("lies more than a decade outside") != std::string::npos);
+    // the run's summary marks the config text it ran (calibrate run writes config_fnv1a): this
+    // text's is read; another's, the config edited since the run, is refused with the reason
+    REQUIRE_FALSE(cfg.text.empty());
+    summary(fs::absolute(cfg_file).string(), "9.5", fmt::format("{:016x}", calibrate::fnv1a64(cfg.text)));
+    CHECK(refusal(run / "parameters.toml", cfg) == "(read)");
+    summary(fs::absolute(cfg_file).string(), "9.5", fmt::format("{:016x}", calibrate::fnv1a64(cfg.text + "# edited\n")));
+    const std::string edited = refusal(run / "parameters.toml", cfg);
+    CHECK(edited.find("lies more than a decade outside") != std::string::npos);
+    CHECK(edited.find("The run beside it (" + (run / "summary.json").string() + ") ran " + cfg.path.string() +
+                      " as it was before an edit") != std::string::npos);
 }

@@ -508,6 +508,7 @@ Config parse_config(const std::string& toml_text_in, const std::filesystem::path
     reject_unknown_tables(root, file);
     Config c;
     c.path = source;
+    c.text = toml_text_in;
     Reader top(root, "", file);
     const toml::table* cal = top.table("calibration");
     if (!cal) top.fail("calibration", "missing table [calibration] (name, scenario, seed)");

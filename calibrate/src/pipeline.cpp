@@ -977,6 +977,8 @@ void Runner::write_parameters() {
 
 PipelineSummary Runner::run() {
     summary_["config"] = std::filesystem::absolute(config_.path).lexically_normal().string();
+    // the text run, so that `calibrate diagnose` tells this run's set from one of an edited config
+    summary_["config_fnv1a"] = fmt::format("{:016x}", fnv1a64(config_.text));
     summary_["name"] = config_.name;
     summary_["seed"] = config_.seed;
     summary_["evaluator"] = evaluator_->engine_version();

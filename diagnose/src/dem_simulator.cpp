@@ -3,6 +3,7 @@
 
 #include "calibrate/config.hpp"
 #include "calibrate/parameter_set.hpp"
+#include "calibrate/store.hpp"
 #include "diagnose/recording.hpp"
 #include "doe/csv.hpp"
 
@@ -72,9 +73,13 @@ bool same_value(const std::string& a, const std::string& b) {
 }
 
 /// The summary.json of the `calibrate run` that wrote the set at `path` (RUN_DIR/parameters.toml),
-/// where it names this config and gives the set's factor values: its path, else empty. A set moved
-/// away from its run, edited, or written by a run of another config file is not recognised.
-std::string this_configs_run(const std::string& path, const calibrate::Config& cfg, const std::map<std::string, std::string>& kv) {
+/// where it names this config, ran its present text (`config_fnv1a`; a summary of an earlier
+/// version, without it, is taken on the path alone) and gives the set's factor values: its
+/// path, else empty. A set moved away from its run, edited, written by a run of another config
+/// file, or by a run of this config before it was edited is not recognised; `why_not` says so for
+/// the last (where given).
+std::string this_configs_run(const std::string& path, const calibrate::Config& cfg, const std::map<std::string, std::string>& kv,
+                             std::string* why_not = nullptr) {
     namespace fs = std::filesystem;
     const fs::path summary = fs::path(path).parent_path() / "summary.json";
     std::error_code ec;
@@ -84,6 +89,12 @@ std::string this_configs_run(const std::string& path, const calibrate::Config& c
         const auto j = nlohmann::json::parse(in);
         const fs::path ran = j.at("config").get<std::string>();
         if (!fs::equivalent(ran, cfg.path, ec) || ec) return {};
+        if (j.contains("config_fnv1a") && j.at("config_fnv1a").get<std::string>() != fmt::format("{:016x}", calibrate::fnv1a64(cfg.text))) {
+            if (why_not)
+                *why_not = fmt::format(" The run beside it ({}) ran {} as it was before an edit: its set is judged as any other.",
+                                       summary.string(), cfg.path.string());
+            return {};
+        }
         for (const auto& f : cfg.factors) {
             const auto it = kv.find(f.key);
             const auto& p = j.at("parameters").at(f.name);
@@ -124,7 +135,8 @@ std::map<std::string, std::string> read_calibrated_parameters(const std::string&
     std::map<std::string, std::string> kv;
     std::map<std::string, long> line;
     for (const auto& p : calibrate::read_parameter_set(path)) kv[p.key] = p.value, line[p.key] = p.line;
-    const std::string own_run = this_configs_run(path, cfg, kv);
+    std::string not_own;
+    const std::string own_run = this_configs_run(path, cfg, kv, &not_own);
     for (const auto& [k, v] : kv) {
         // a [fixed] key at another value than the config's: the set's value would be simulated
         // (the straw's length, the blade's position of another config), not the config's
@@ -171,8 +183,8 @@ std::map<std::string, std::string> read_calibrated_parameters(const std::string&
             if (outside && far && !held && own_run.empty())
                 throw RecordingError(fmt::format("{}:{}: '{}' = {:.6g} lies more than a decade outside the config's range [{:.6g}, {:.6g}] {}: a "
                                                  "parameter set from another material? (A set in the run directory of this config's "
-                                                 "`calibrate run`, beside its summary.json, is read wherever its values lie.)",
-                                                 path, line[k], k, x, fs->low, fs->high, fs->unit));
+                                                 "`calibrate run`, beside its summary.json, is read wherever its values lie.){}",
+                                                 path, line[k], k, x, fs->low, fs->high, fs->unit, not_own));
             if (outside && notes)
                 notes->push_back(fmt::format("{}:{}: '{}' = {:.6g} lies outside the config's range [{:.6g}, {:.6g}] {}, {}: simulated as given",
                                              path, line[k], k, x, fs->low, fs->high, fs->unit,

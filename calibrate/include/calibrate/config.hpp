@@ -151,6 +151,7 @@ struct DiagnoseSpec {
 
 struct Config {
     std::filesystem::path path;          ///< the config file
+    std::string text;                    ///< the TOML text read (its FNV-1a marks a run's summary.json)
     std::string name;
     std::filesystem::path scenario;      ///< absolute (relative paths are taken from the config's directory)
     std::uint64_t seed = 1;
