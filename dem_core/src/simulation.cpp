@@ -268,22 +268,25 @@ struct BondPass {
     const M intact = BondPass::intact<R>(brk + b);
     R rsum = load<R>(&g->rsum[b]);
     const R radi = load<R>(&g->radi[b]), radj = load<R>(&g->radj[b]);
-    if (!all(intact)) {
+    R dist{};  // the centre distance, computed where it is needed (once)
+    const bool some_broken = !all(intact);
+    if (some_broken) {
       // A broken pair's reach grows with the distance its fragments part to, up to r_i + r_j:
       // min(r_i + r_j, max(reach, distance)). A pair bonded while overlapping starts at its
       // formation distance (setup_bonds); once apart, its fragments meet again with the full
-      // overlap (before d4ec153, 2026-12-24, they could interpenetrate by the formation overlap, up to 60 um
-      // on the soil, without force). The reach only grows while the spheres are apart at it, so
+      // overlap (before d4ec153, 2026-12-24, they could interpenetrate by the formation overlap,
+      // up to 60 um on the soil, without force). The reach only grows while the spheres are apart at it, so
       // no contact force or energy jumps; where it is r_i + r_j (an exact lattice, `locked_in`) it
       // stays bit for bit.
-      const R grown = vmin(radi + radj, vmax(rsum, vsqrt(d2)));
+      dist = vsqrt(d2);
+      const R grown = vmin(radi + radj, vmax(rsum, dist));
       rsum = sel(intact, rsum, grown);
       store<R>(&reach[b], rsum);
     }
     const M touch = d2 < rsum * rsum;
     V3 F, Ti, Tj;
     if (any(lor(intact, touch))) {
-      const R dist = vsqrt(d2);
+      if (!some_broken) dist = vsqrt(d2);
       const V3 n = d * (1.0 / dist);
       const V3 vi = gather<R>(V, ii), vj = gather<R>(V, jj), wi = gather<R>(W, ii), wj = gather<R>(W, jj);
       if (any(intact)) {
