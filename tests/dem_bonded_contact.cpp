@@ -73,7 +73,8 @@ TEST_CASE("a broken pair bonded while overlapping meets again with the full over
   REQUIRE(sim.bond_count() == 1);
   // at rest at its formation distance: no contact force, no contact energy (dem_jitter_rest.cpp)
   CHECK(sim.energy().contact_elastic == 0.0);
-  // pulled 10 um past touching: the bond breaks in tension (sigma_c / k_n = 6 um of stretch)
+  // pulled 10 um past touching: the bond breaks in tension after 6 um of stretch from its
+  // formation distance (sigma_c / k_n), still overlapped; the pull goes on so that the reach grows
   move_until(sim, 1e-3, 2 * r + 10e-6);
   REQUIRE(sim.broken_bond_count() == 1);
   // pushed back to half the formation overlap: the fragments press with Hertz's overlap from
@@ -97,12 +98,15 @@ TEST_CASE("a broken pair that never parts keeps its formation distance as its re
   REQUIRE(sim.broken_bond_count() == 1);
   sim.set_velocity(0, {});
   sim.set_velocity(1, {});
+  sim.run(10);  // the kernel sees the bond broken (the spheres are clamped: nothing moves)
   const Vec3 d = sim.position(1) - sim.position(0);
   const double dist = std::sqrt(dot(d, d));
   REQUIRE(dist < 2 * r - 0.9 * overlap0);  // still overlapping by about the formation overlap
-  // the overlap counted from the formation distance: what the shear moved it closer or apart
-  // (under 1 % of the overlap), so less than 1e-4 of the energy at the full overlap
-  CHECK(sim.energy().contact_elastic < 1e-4 * hertz_energy(overlap0));
+  // the shear only moved the centres apart (sqrt(d0^2 + s^2)), and the reach followed: no
+  // overlap, no contact energy, exactly (a reach set to r_i + r_j at the break would give
+  // Hertz's energy at about overlap0, 2.2e-7 J)
+  CHECK(sim.energy().contact_elastic == 0.0);
+  CHECK(sim.contact_count() == 0);  // and no touch of zero force counted
 }
 
 TEST_CASE("a bonded pair in contact conserves angular momentum: the contact's lever arms add up to the centre distance") {

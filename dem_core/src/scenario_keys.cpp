@@ -94,8 +94,9 @@ const std::vector<ScenarioKey>& scenario_keys() {
       {"bonds", "reference_rate_per_s", K::number, "1/s", "1e-3", "> 0: the (physical) rate below which the strength is the static one"},
       {"bonds", "rate_filter_time_s", K::number, "s", "0.005", ">= 0: physical time constant of each bond's rate filter; 0: no filter"},
       {"bonds", "initial_overlap", K::string, "-", "unloaded",
-       "a pair bonded while its spheres overlap: unloaded (at rest, its contact counted from there) or locked_in (the overlap's contact "
-       "force acts from the start, held by the bond)"},
+       "a pair bonded in the generated packing while its spheres overlap: unloaded (at rest, its contact counted from there) or "
+       "locked_in (the overlap's contact force acts from the start, held by the bond); bonds formed after the first step keep their "
+       "pairs' contact force either way"},
 
       {"clamps", "axis", K::string, "-", "z", "x, y or z: the axis along which the ends lie"},
       {"clamps", "length_mm", K::number, "mm", "0",

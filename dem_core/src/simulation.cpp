@@ -160,7 +160,7 @@ struct BondPass {
   Vec3Columns* hist = nullptr;  // Hertz-Mindlin tangential history (zero while apart)
   uint8_t* brk = nullptr;       // kIntact, kNew*, kBroken
   Slot* row = nullptr;          // the two row slots of each bond
-  double* reach = nullptr;      // g->rsum, written where a broken pair's fragments part (below)
+  double* reach = nullptr;      // g->rsum, written for each pack with a broken lane (its reach grows, below)
   // per particle, per material pair
   const Vec3 *X = nullptr, *V = nullptr, *W = nullptr;
   const laws::HertzCoeffs* hc = nullptr;
@@ -270,6 +270,7 @@ struct BondPass {
     const R radi = load<R>(&g->radi[b]), radj = load<R>(&g->radj[b]);
     R dist{};  // the centre distance, computed where it is needed (once)
     const bool some_broken = !all(intact);
+    M grew{};  // broken lanes whose reach grew to their distance this step
     if (some_broken) {
       // A broken pair's reach grows with the distance its fragments part to, up to r_i + r_j:
       // min(r_i + r_j, max(reach, distance)). A pair bonded while overlapping starts at its
@@ -280,10 +281,14 @@ struct BondPass {
       // stays bit for bit.
       dist = vsqrt(d2);
       const R grown = vmin(radi + radj, vmax(rsum, dist));
+      // a lane whose reach has just grown to its distance is apart (overlap 0): d2 < dist^2 may
+      // still hold by the rounding of the square root, which would count a touch of no force
+      // and feed its tangential history (helper-43's read); never where the reach is r_i + r_j
+      grew = land(lnot(intact), land(rsum < dist, dist < radi + radj));
       rsum = sel(intact, rsum, grown);
       store<R>(&reach[b], rsum);
     }
-    const M touch = d2 < rsum * rsum;
+    const M touch = land(d2 < rsum * rsum, lnot(grew));
     V3 F, Ti, Tj;
     if (any(lor(intact, touch))) {
       if (!some_broken) dist = vsqrt(d2);
@@ -971,7 +976,7 @@ struct Simulation::Impl {
     // step (bonds.formation_time_s > 0): the packing has moved, and an overlap then is a contact
     // carrying load (settled, compacted), which keeps its force. (bonds.initial_overlap =
     // "locked_in" keeps the generated overlaps' repulsion too: Potyondy & Cundall's locked-in
-    // forces, the engine before 2026-12-24, whose figures examples/rice_straw was measured with.)
+    // forces, the engine before 6c4112f, whose figures examples/rice_straw was measured with.)
     const bool at_generated_rest = !bp.locked_in_overlap && nstep == 0;
     for (std::size_t b = formed_before; b < nb; ++b) {
       const double rs = rad[bi[b]] + rad[bj[b]], d0 = norm(x[bj[b]] - x[bi[b]]);
@@ -1395,8 +1400,9 @@ struct Simulation::Impl {
 
   // Every interaction of the step, into its slots: Hertz-Mindlin between unbonded particles (the
   // pair slots), the bonded pairs (parallel bond, breakage and contact: the bond slots) and the
-  // walls (the wall-contact slots). The three loops write disjoint slots and read only the
-  // positions and velocities, so one team runs them without a barrier between them. Returns the
+  // walls (the wall-contact slots). The three loops write disjoint slots (and per-bond or
+  // per-contact state: a broken pair's reach, the histories) and read only the positions and
+  // velocities, so one team runs them without a barrier between them. Returns the
   // particle-particle contacts (unbonded, and bonded pairs whose spheres touch).
   //
   // Bonded pairs: the brittle bond runs in SIMD packs of consecutive bonds; the extended kernel
