@@ -296,6 +296,21 @@ TEST_CASE("pipeline: a dropped factor held outside its screened range is run the
     // the one held at its default (the centre) is not named
     CHECK(all.find("'normal_critical_stress' is dropped") == std::string::npos);
     CHECK(slurp(dir / "run" / "parameters.toml").find("bonds.critical_tangential_stress_Pa = 50000000000000  # tangential_critical_stress, Pa, held") != std::string::npos);
+    // the steepest path starts at the hold: the centre runs' mean plus the dropped factor's
+    // first-order effect there, its coefficient times its coded hold, log10(5e13 / 1e12) = 1.699
+    // decades (the screening's effects table and centre runs, recomputed here)
+    double centre = 0, coefficient = NAN;
+    int n = 0;
+    for (const auto& r : j["stages"]["screening"]["runs"])
+        if (r.contains("center")) centre += r["responses"]["peak_force_N"].get<double>(), ++n;
+    for (const auto& e : j["stages"]["screening"]["effects"])
+        if (e["factor"] == "tangential_critical_stress") coefficient = e["coefficient"].get<double>();
+    REQUIRE(n == 3);
+    REQUIRE(std::isfinite(coefficient));
+    const auto& st = j["stages"]["steepest"];
+    CHECK(st["start_from"] == "the mean of the screening's 3 centre runs, and the dropped factors' effects at their holds");
+    // round-off of the sums only (1e-12 relative)
+    CHECK(st["start_response"].get<double>() == doctest::Approx(centre / n + coefficient * std::log10(50.0)).epsilon(1e-12));
 }
 
 TEST_CASE("pipeline: the steepest path's direction comes from the centre runs where the two-level runs' mean misses the curvature") {

@@ -497,26 +497,27 @@ void Runner::steepest() {
     for (std::size_t j = 0; j < kept_.size(); ++j) b[static_cast<Eigen::Index>(j)] = lf.coefficients[static_cast<Eigen::Index>(lf.model.term_index(kept_[j]))];
     // Box & Wilson: climb when the path's start (the centre of the kept factors, the dropped ones at
     // their holds) is below the target, descend when above. Where the screening ran centre points
-    // and every dropped factor is held at its centre, they measured the start itself; the
-    // first-order fit's intercept, the mean of the two-level runs, misses the curvature there
-    // (examples/soil_aggregate: centre 6.0 N, intercept 7.32 N, target 7.31 N: the path descended
-    // from 5.7 N and never reached it). Otherwise the fit predicts the start, the dropped factors'
-    // effects at their coded holds included.
+    // they measured the centre itself; the first-order fit's intercept, the mean of the two-level
+    // runs, misses the curvature there (examples/soil_aggregate: centre 6.0 N, intercept 7.32 N,
+    // target 7.31 N: the path descended from 5.7 N and never reached it). The dropped factors'
+    // effects at their coded holds are added to either (0 where held at their centres). A hold
+    // the coding cannot place (a log factor held at 0: switched off) adds nothing; the screening's
+    // warning names such a hold.
     const doe::Coding all = config_.coding();
-    double start = lf.coefficients[0], dropped_part = 0;
-    bool held_at_centre = true;
+    double dropped_part = 0;
     for (std::size_t j = 0; j < config_.factors.size(); ++j) {
         const auto& f = config_.factors[j];
         if (std::find(kept_.begin(), kept_.end(), f.name) != kept_.end()) continue;
-        const double coded_hold = all.factors[j].to_coded(hold_.at(f.name));
-        if (std::abs(coded_hold) > 1e-9) held_at_centre = false;
-        dropped_part += lf.coefficients[static_cast<Eigen::Index>(lf.model.term_index(f.name))] * coded_hold;
+        const double h = hold_.at(f.name);
+        if (f.scale == doe::Scale::log && !(h > 0)) continue;
+        const double coded = all.factors[j].to_coded(h);
+        if (std::abs(coded) > 1e-9)  // the centre (a log factor's geometric one to round-off) adds nothing
+            dropped_part += lf.coefficients[static_cast<Eigen::Index>(lf.model.term_index(f.name))] * coded;
     }
-    const bool measured = !screening_center_.empty() && held_at_centre;
-    if (measured)
-        start = std::accumulate(screening_center_.begin(), screening_center_.end(), 0.0) / static_cast<double>(screening_center_.size());
-    else
-        start += dropped_part;
+    const bool measured = !screening_center_.empty();
+    const double start = dropped_part + (measured ? std::accumulate(screening_center_.begin(), screening_center_.end(), 0.0) /
+                                                        static_cast<double>(screening_center_.size())
+                                                  : lf.coefficients[0]);
     doe::SteepestOptions so;
     so.ascent = start < primary_.value;
     so.base_step = config_.steepest.base_step;
@@ -529,8 +530,9 @@ void Runner::steepest() {
     json stage;
     stage["direction"] = so.ascent ? "ascent" : "descent";
     stage["start_response"] = start;
-    stage["start_from"] = measured ? fmt::format("the mean of the screening's {} centre runs", screening_center_.size())
-                                   : "the first-order fit at the path's start";
+    stage["start_from"] = fmt::format("{}{}", measured ? fmt::format("the mean of the screening's {} centre runs", screening_center_.size())
+                                                       : std::string("the first-order fit's intercept"),
+                                      dropped_part != 0 ? ", and the dropped factors' effects at their holds" : "");
     stage["factors"] = kept_;
     stage["coefficients"] = std::vector<double>(b.data(), b.data() + b.size());
     std::optional<doe::Bracket> bracket;

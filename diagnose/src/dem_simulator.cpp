@@ -76,8 +76,9 @@ bool same_value(const std::string& a, const std::string& b) {
 /// where it names this config, ran its present text (`config_fnv1a`; a summary of an earlier
 /// version, without it, is taken on the path alone) and gives the set's factor values: its
 /// path, else empty. A set moved away from its run, edited, written by a run of another config
-/// file, or by a run of this config before it was edited is not recognised; `why_not` says so for
-/// the last (where given).
+/// file, or by a run of this config before it was edited (any edit: a comment too) is not
+/// recognised; `why_not` says so for the last (where given). The scenario's text is not compared:
+/// the set's values, not the scenario, are what the decade check is about.
 std::string this_configs_run(const std::string& path, const calibrate::Config& cfg, const std::map<std::string, std::string>& kv,
                              std::string* why_not = nullptr) {
     namespace fs = std::filesystem;
