@@ -2,14 +2,14 @@
 // (a bonded soil aggregate crushed between steel platens, peak about 7.3 N at 0.17 mm), with no
 // code changes and no option of rice straw's. Two synthetic recordings of the model at the
 // parameter set tests/data/soil_aggregate_params.toml (calibrate run's solution; each file's second line gives its
-// recipe, with the engine after its bonded-contact fix, d4ec153): a null and a concealed 0.01 mm/N machine
+// recipe, with the engine after its bonded-contact fixes, d4ec153 and 67f51d7): a null and a concealed 0.01 mm/N machine
 // compliance (0.073 mm of frame deflection at the peak, about 40 % of the travel to it). The measurement-chain candidates that fit a platen test
 // (machine_compliance, seating_offset), without the other specimens, the re-centring, the profile
 // and the full after-run, so that the diagnosis simulates three runs (the model and its two further
 // factors' sensitivities) and the second reads them back: about 40 s of simulation in all. With
-// every default (all six candidates, four other specimens), measured 2026-12-24 with the engine
-// before that fix and the recordings made with it: the null `none` in 91 simulations, the
-// compliance named at 0.01035 mm/N (+3.5 %) in 94 (docs/DIAGNOSE.md, "Another material").
+// every default (the config's five candidates, four other specimens), measured 2026-12-24 with the
+// same engine and recordings: the null `none` in 89 simulations, the compliance named at
+// 0.00990 mm/N (-1.0 %) in 89 (docs/DIAGNOSE.md, "Another material").
 #include "calibrate_support.hpp"
 
 #include <doctest/doctest.h>
@@ -50,14 +50,14 @@ TEST_CASE("diagnose on the soil aggregate: a null is not named, a concealed mach
     REQUIRE(j["verdict"]["missing_physics"] == "machine_compliance");
     const auto& mag = j["verdict"]["parameters"][0];
     CHECK(mag["name"] == "compliance_mm_per_N");
-    // measured 2026-12-24 (engine d4ec153): 0.01013 mm/N (+1.3 %; 0.01021 with the engine before); issue 5's target, recovered magnitudes within 20 %
+    // measured 2026-12-24 (engine 67f51d7): 0.01004 mm/N (+0.4 %; 0.01021 with the engine of 6c4112f); issue 5's target, recovered magnitudes within 20 %
     // of the truth (doctest's Approx would take 20 % of the larger of the two)
     CHECK(std::abs(mag["value"].get<double>() - 0.01) <= 0.20 * 0.01);
     // the located mismatch is the compliance's: the recording below the simulation in the rise
     bool rise = false;
     for (const auto& w : j["mismatch"]) rise |= w["phase"] == "elastic rise" && w["mean_residual_N"].get<double>() < 0;
     CHECK(rise);
-    // NRMSE at least halved (measured 0.089 -> 0.020)
+    // NRMSE at least halved (measured 0.095 -> 0.020)
     const auto& rec = j["recordings"][0];
     CHECK(rec["nrmse_after"].get<double>() <= 0.5 * rec["nrmse_before"].get<double>());
     // the corrected parameter set is the soil config's
@@ -112,7 +112,7 @@ TEST_CASE("diagnose on the soil aggregate: a recording that ends early is diagno
     };
     const double limit = reach(lim, "and the runs after the as-given ones stop there");
     CHECK(reach(full, "and simulated in full (--full-travel)") == limit);
-    // measured 2026-12-24: 2.21 mm of the scenario's 3 mm (the compliance's largest shift included)
+    // measured 2026-12-24: 2.23 mm of the scenario's 3 mm (the compliance's largest shift included)
     CHECK(limit > 0.8);
     CHECK(limit < 0.9 * 3.0);
 
@@ -150,7 +150,7 @@ TEST_CASE("diagnose on the soil aggregate: a recording that ends early is diagno
     CHECK(c == full["verdict"]["parameters"][0]["value"].get<double>());
     CHECK(lim["candidates"][0]["delta_bic"].get<double>() == full["candidates"][0]["delta_bic"].get<double>());
     CHECK(lim["candidates"][0]["nrmse_after"].get<double>() == full["candidates"][0]["nrmse_after"].get<double>());
-    // and right: issue 5's 20 % of the concealed 0.01 mm/N (measured 0.01024 with the engine d4ec153; 0.01077 before)
+    // and right: issue 5's 20 % of the concealed 0.01 mm/N (measured 0.01004 with the engine 67f51d7; 0.01077 with 6c4112f)
     CHECK(std::abs(c - 0.01) <= 0.20 * 0.01);
 }
 #endif
