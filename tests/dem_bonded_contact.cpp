@@ -156,3 +156,55 @@ TEST_CASE("bonds formed after the packing has moved keep their pairs' contact fo
     else CHECK(sim.energy().contact_elastic == doctest::Approx(hertz_energy(overlap0)).epsilon(1e-9));
   }
 }
+
+TEST_CASE("rolling friction between spheres of unequal radii is an internal couple: angular momentum is conserved") {
+  // Two free spheres, r and 0.6 r, spinning about different axes and pressed together, with
+  // rolling friction (mu_r 0.1) and no damping: the rolling torque must be +T on one and -T on the
+  // other. The engine before 2026-12-24 used each sphere's own lever arm, r_i on i and r_j on j,
+  // which left (r_i - r_j) mu_r F_n w_hat unbalanced. Checked on both paths that call the contact
+  // law: a bonded pair (the bond kernel) and a pair without a bond that collides (the Verlet list).
+  const double rj = 0.6 * r;
+  for (const bool bonded : {true, false}) {
+    CAPTURE(bonded);
+    Vec3 w_end[2][2];  // final spins without and with rolling friction: the premise that it acts
+    for (const double mu_r : {0.0, 0.1}) {
+      CAPTURE(mu_r);
+      dem::SimulationOptions o;
+      o.time_step_safety = 0.8;
+      o.threads = 1;  // no local damping: it is an external torque
+      dem::Simulation sim(o);
+      const int soil = sim.add_material({"soil", 1600, G, nu});
+      sim.set_pair(soil, soil, {0.3, 0.3, mu_r});
+      const double dist = r + rj - (bonded ? overlap0 : 1e-6);
+      sim.add_particle({0, 0, 0}, r, 1.2 * r, soil, {0.01, 0.002, 0}, {0, 0, 200});
+      sim.add_particle({dist, 0, 0}, rj, 1.2 * rj, soil, {-0.01, 0, 0.001}, {0, 100, -50});
+      if (bonded) {
+        dem::BondParameters b = soil_bonds();
+        b.radius = 0.2e-3;
+        b.critical_normal_stress = b.critical_tangential_stress = 1e12;  // intact throughout
+        sim.set_bonds(b);
+      }
+      sim.time_step();
+      const Vec3 l0 = sim.angular_momentum();
+      const double scale = std::sqrt(dot(l0, l0));
+      REQUIRE(scale > 0);
+      double pressed = 0;
+      for (int k = 0; k < 3000; ++k) {
+        sim.step();
+        pressed = std::max(pressed, sim.energy().contact_elastic);
+      }
+      REQUIRE(pressed > 0);  // the contact acted
+      const Vec3 dl = sim.angular_momentum() - l0;
+      // tolerance 1e-10 of |L|, far above round-off (measured: 1e-15 bonded, 2e-14 colliding);
+      // the unbalanced rolling torque of the engine before changed it by 2.4e-3 of |L| (bonded)
+      // and 1.1e-2 (colliding), measured on that engine
+      CHECK(std::sqrt(dot(dl, dl)) <= 1e-10 * scale);
+      w_end[mu_r > 0][0] = sim.angular_velocity(0);
+      w_end[mu_r > 0][1] = sim.angular_velocity(1);
+    }
+    for (int i = 0; i < 2; ++i) {
+      const Vec3 d = w_end[1][i] - w_end[0][i];
+      CHECK(std::sqrt(dot(d, d)) > 1.0);  // rad/s: rolling friction changed the spins
+    }
+  }
+}

@@ -111,7 +111,9 @@ inline HertzResultT<R> hertz_mindlin(const HertzCoeffsT<R>& c, const lanes::Vec<
 }
 
 // Rolling friction, EDEM type A (constant directional torque): tau_i = -mu_r F_n R_i w_hat, with
-// w_hat the unit relative angular velocity (w_i - w_j). Returns the torque on i per unit R_i.
+// w_hat the unit relative angular velocity (w_i - w_j). Returns the torque on i per unit lever arm
+// (between two spheres the caller uses the mean of their lever arms on both, so that the torques are
+// equal and opposite; on a wall, the sphere's own).
 template <class R>
 inline lanes::Vec<R> rolling_torque_unit(R mu_r, R fn_elastic, const lanes::Vec<R>& w_rel) {
   const R w2 = dot(w_rel, w_rel);

@@ -134,9 +134,13 @@ template <class R>
   const V nxf = cross(n, h.ft);
   Ti = -ri * nxf;
   Tj = -rj * nxf;
-  const V tu = laws::rolling_torque_unit(c.mu_r, h.fn_elastic, wi - wj);
-  Ti += ri * tu;
-  Tj -= rj * tu;
+  // The rolling torque acts on both spheres with one lever arm, the mean of the two, so that it is
+  // an internal couple: +T on i and -T on j conserve the angular momentum. Lever arms r_i on i and
+  // r_j on j, as before 2026-12-24, left (r_i - r_j) * tu unbalanced wherever the radii differ.
+  // Equal radii give exactly r_i (EDEM's type A magnitude, mu_r F_n R_i): rice and wheat unchanged.
+  const V tu = (0.5 * (ri + rj)) * laws::rolling_torque_unit(c.mu_r, h.fn_elastic, wi - wj);
+  Ti += tu;
+  Tj -= tu;
   F = h.fn * n + h.ft;
 }
 
