@@ -1,5 +1,7 @@
 #include <dem/geometry.hpp>
 
+#include "laws.hpp"  // closest_on_triangle
+
 #include <fmt/format.h>
 
 #include <algorithm>
@@ -222,6 +224,20 @@ bool inside_mesh(const std::vector<Triangle>& mesh, const Vec3& p) {
     if (f * dot(e2, q) > 0) ++hits;
   }
   return hits % 2 == 1;
+}
+
+double distance_to_mesh(const std::vector<Triangle>& mesh, const Vec3& p) {
+  double d2 = INFINITY;
+  for (const auto& t : mesh) {
+    const Vec3 d = p - laws::closest_on_triangle(p, t);
+    d2 = std::min(d2, dot(d, d));
+  }
+  return std::sqrt(d2);
+}
+
+bool sphere_inside_mesh(const std::vector<Triangle>& mesh, const Vec3& p, double radius) {
+  // 1e-9: a site one radius from a face, as the box fill places them, stays in despite the mm -> m rounding
+  return inside_mesh(mesh, p) && distance_to_mesh(mesh, p) >= radius * (1 - 1e-9);
 }
 
 void mesh_bounds(const std::vector<Triangle>& mesh, Vec3& lo, Vec3& hi) {

@@ -68,13 +68,20 @@ std::vector<Vec3> generate(const Scenario& s) {
     Vec3 lo, hi;
     mesh_bounds(mesh, lo, hi);
     region = fmt::format("STL surface {}", p.stl.string());
-    auto inside = [&](const Vec3& q) { return inside_mesh(mesh, q); };
-    if (p.packing == "random")
+    // whole spheres inside the surface, as the box fill keeps them in its box
+    auto inside = [&](const Vec3& q) { return sphere_inside_mesh(mesh, q, r); };
+    if (p.packing == "random") {
       c = random_packing(lo, hi, r, p.count, p.seed, inside);
-    else
-      c = lattice_fill(lo + Vec3{r, r, r}, hi, a, parse_lattice(p.packing), inside);
+    } else {
+      c = lattice_fill(lo + Vec3{r, r, r}, hi - Vec3{r, r, r}, a, parse_lattice(p.packing), inside);
+      const std::vector<Vec3> sites = c;
+      jitter_sites(c, p.jitter_fraction * r, p.seed);
+      if (p.jitter_fraction > 0)
+        for (std::size_t k = 0; k < c.size(); ++k)  // a sphere the jitter pushed through the surface stays on its site
+          if (!inside(c[k])) c[k] = sites[k];
+    }
   }
-  if (p.packing != "random") jitter_sites(c, p.jitter_fraction * r, p.seed);  // 0: the exact lattice
+  if (p.packing != "random" && p.generator != "stl") jitter_sites(c, p.jitter_fraction * r, p.seed);  // 0: the exact lattice
   if (p.generator == "box" && p.packing != "random" && p.jitter_fraction > 0)
     for (auto& q : c) {  // jittered spheres stay in the box (they reached 24 um into a platen at box_min_mm)
       q.x = std::clamp(q.x, p.box_min.x + r, p.box_max.x - r);

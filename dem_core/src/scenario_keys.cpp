@@ -53,7 +53,8 @@ const std::vector<ScenarioKey>& scenario_keys() {
       {"pairs[]", "rolling_friction", K::number, "-", "0", "rolling friction coefficient (constant directional torque), >= 0"},
 
       {"particles", "generator", K::string, "-", "hollow_cylinder",
-       "the region filled: hollow_cylinder (axis z, from z = 0), box or stl"},
+       "the region filled: hollow_cylinder (axis z, from z = 0; the sphere centres lie in it), box or stl (whole spheres "
+       "inside)"},
       {"particles", "packing", K::string, "-", "hcp", "hcp or sc (a lattice), or random (seeded random packing)"},
       {"particles", "material", K::string, "-", "the first material", "name of the particles' `[[materials]]` entry"},
       {"particles", "radius_mm", K::number, "mm", "0.35", "> 0: particle radius (mass, contacts)"},
@@ -66,7 +67,8 @@ const std::vector<ScenarioKey>& scenario_keys() {
       {"particles", "box_min_mm", K::vec3, "mm", "[0, 0, 0]", "box: lower corner (box_max_mm must exceed it on every axis)"},
       {"particles", "box_max_mm", K::vec3, "mm", "[0, 0, 0]", "box: upper corner"},
       {"particles", "stl", K::string, "-", "required for stl",
-       "stl: the closed surface to fill, an STL file in mm (relative to the scenario's folder)"},
+       "stl: the closed surface to fill, an STL file in mm (relative to the scenario's folder); each sphere lies wholly "
+       "inside it, and one that the jitter would push through it keeps its lattice site"},
       {"particles", "count", K::integer, "-", "0", "random: number of spheres; 0: as many as fit"},
       {"particles", "seed", K::integer, "-", "1", "seed of the random packing and of the lattice jitter"},
       {"particles", "jitter_fraction", K::number, "-", "0",

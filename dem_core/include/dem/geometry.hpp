@@ -22,8 +22,8 @@ std::vector<Vec3> hollow_cylinder_lattice(double outer_radius, double inner_radi
 std::vector<Vec3> lattice_fill(const Vec3& lo, const Vec3& hi, double spacing, Lattice lattice,
                                const std::function<bool(const Vec3&)>& inside);
 // Seeded random sequential addition of non-overlapping spheres of one radius whose centres lie
-// inside `inside` and that keep `radius` clear of the boundary (distance_to_boundary(x) >= radius
-// when given). Stops after `count` spheres (0: as many as fit) or after max_failures misses in a row.
+// inside `inside` (which is to keep them clear of the region's boundary: the callers' predicates
+// test the whole sphere). Stops after `count` spheres (0: as many as fit) or after max_failures misses in a row.
 std::vector<Vec3> random_packing(const Vec3& lo, const Vec3& hi, double radius, std::size_t count, std::uint64_t seed,
                                  const std::function<bool(const Vec3&)>& inside, std::size_t max_failures = 20000);
 
@@ -36,6 +36,13 @@ void jitter_sites(std::vector<Vec3>& sites, double amplitude, std::uint64_t seed
 // is unreadable, empty, or not a closed (watertight) surface.
 std::vector<Triangle> read_stl(const std::filesystem::path& path, double scale, bool require_closed);
 bool inside_mesh(const std::vector<Triangle>& mesh, const Vec3& p);  // ray-parity test
+// The distance from p to the nearest point of any triangle (Ericson's closest point, every triangle).
+double distance_to_mesh(const std::vector<Triangle>& mesh, const Vec3& p);
+// Whether a sphere of `radius` centred at p lies wholly inside the closed mesh: its centre inside,
+// no triangle nearer than `radius`. The STL fill keeps its spheres so, as the box fill keeps them in
+// the box (e.g. a 5 mm kernel filled with r = 0.5 mm spheres whose centres only were inside came out
+// up to 1 mm wider).
+bool sphere_inside_mesh(const std::vector<Triangle>& mesh, const Vec3& p, double radius);
 void mesh_bounds(const std::vector<Triangle>& mesh, Vec3& lo, Vec3& hi);
 
 }  // namespace dem
