@@ -53,6 +53,23 @@ dem::Simulation two_spheres(double distance, bool fixed, double local_damping = 
   return sim;
 }
 
+// Runs `steps` steps and returns the change of the angular momentum relative to its start,
+// |L - L0| / |L0|; requires that the contact pressed at some step (the premise that it acted).
+double angular_momentum_drift(dem::Simulation& sim, int steps) {
+  sim.time_step();
+  const Vec3 l0 = sim.angular_momentum();
+  const double scale = std::sqrt(dot(l0, l0));
+  REQUIRE(scale > 0);
+  double pressed = 0;  // the largest contact energy seen
+  for (int k = 0; k < steps; ++k) {
+    sim.step();
+    pressed = std::max(pressed, sim.energy().contact_elastic);
+  }
+  REQUIRE(pressed > 0);
+  const Vec3 dl = sim.angular_momentum() - l0;
+  return std::sqrt(dot(dl, dl)) / scale;
+}
+
 double separation(const dem::Simulation& sim) { return sim.position(1).x - sim.position(0).x; }
 
 // Moves the two fixed spheres apart (speed > 0) or together at `speed` each until their
@@ -121,20 +138,10 @@ TEST_CASE("a bonded pair in contact conserves angular momentum: the contact's le
   dem::BondParameters b = soil_bonds();
   b.critical_normal_stress = b.critical_tangential_stress = 1e12;  // intact throughout
   sim.set_bonds(b);
-  sim.time_step();
-  const Vec3 l0 = sim.angular_momentum();
-  const double scale = std::sqrt(dot(l0, l0));
-  REQUIRE(scale > 0);
-  double pressed = 0;  // the largest contact energy seen: the premise that the contact acts
-  for (int k = 0; k < 4000; ++k) {
-    sim.step();
-    pressed = std::max(pressed, sim.energy().contact_elastic);
-  }
-  REQUIRE(pressed > 0);
-  const Vec3 dl = sim.angular_momentum() - l0;
+  const double drift = angular_momentum_drift(sim, 4000);
   // tolerance 1e-10 of |L|, far above round-off (measured: 5e-15); the old lever arms changed it
   // by 0.24 of |L| in these steps (measured on the engine before the fix)
-  CHECK(std::sqrt(dot(dl, dl)) <= 1e-10 * scale);
+  CHECK(drift <= 1e-10);
 }
 
 TEST_CASE("bonds formed after the packing has moved keep their pairs' contact force") {
@@ -184,21 +191,11 @@ TEST_CASE("rolling friction between spheres of unequal radii is an internal coup
         b.critical_normal_stress = b.critical_tangential_stress = 1e12;  // intact throughout
         sim.set_bonds(b);
       }
-      sim.time_step();
-      const Vec3 l0 = sim.angular_momentum();
-      const double scale = std::sqrt(dot(l0, l0));
-      REQUIRE(scale > 0);
-      double pressed = 0;
-      for (int k = 0; k < 3000; ++k) {
-        sim.step();
-        pressed = std::max(pressed, sim.energy().contact_elastic);
-      }
-      REQUIRE(pressed > 0);  // the contact acted
-      const Vec3 dl = sim.angular_momentum() - l0;
+      const double drift = angular_momentum_drift(sim, 3000);
       // tolerance 1e-10 of |L|, far above round-off (measured: 1e-15 bonded, 2e-14 colliding);
       // the unbalanced rolling torque of the engine before changed it by 2.4e-3 of |L| (bonded)
       // and 1.1e-2 (colliding), measured on that engine
-      CHECK(std::sqrt(dot(dl, dl)) <= 1e-10 * scale);
+      CHECK(drift <= 1e-10);
       w_end[mu_r > 0][0] = sim.angular_velocity(0);
       w_end[mu_r > 0][1] = sim.angular_velocity(1);
     }
