@@ -190,7 +190,8 @@ TEST_CASE("bad config: a factor's hold the scenario refuses is named before any 
     } catch (const doe::InputError& x) {
         e = x.what();
     }
-    CHECK(e.find(cfg.string() + ":55: key 'factor[5].hold': factor 'bond_radius' held at -0.5: ") == 0);
+    // the hold's own line (the key's, 55, before 2026-12-24)
+    CHECK(e.find(cfg.string() + ":59: key 'factor[5].hold': factor 'bond_radius' held at -0.5: ") == 0);
     CHECK(e.find("must be > 0") != std::string::npos);
     CHECK_FALSE(fs::exists(dir / "run"));
 }

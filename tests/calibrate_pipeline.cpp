@@ -206,6 +206,14 @@ TEST_CASE("pipeline: a scenario key the DEM scenario lacks is refused before any
     std::string e = refusal("key = \"bonds.radius_mm\"", "key = \"bonds.radius_m\"");
     CHECK(e.find(cfg + ":55: key 'factor[5].key': factor 'bond_radius': ") == 0);
     CHECK(e.find("unknown key 'bonds.radius_m'") != std::string::npos);
+    // the value the scenario refuses is named at its own line, and the scenario's part says that
+    // the config set it (before 2026-12-24: the key's line 55, and "(--set)", which no one gave)
+    e = refusal("high = 0.70", "high = 700");
+    CHECK(e.find(cfg + ":58: key 'factor[5].high': factor 'bond_radius' at 700: ") == 0);
+    CHECK(e.find("shear.toml (set by the config): key 'bonds.radius_mm': 700 mm is") != std::string::npos);
+    e = refusal("low = 0.35", "low = -0.35");
+    CHECK(e.find(cfg + ":57: key 'factor[5].low': factor 'bond_radius' at -0.35: ") == 0);
+    CHECK(e.find("(--set)") == std::string::npos);
     e = refusal("\"particles.length_mm\" = 16", "\"particles.lenght_mm\" = 16");
     // The [fixed] entry the scenario refuses is named at its line (quick.toml's line 61).
     CHECK(e.find(cfg + ":61: key 'fixed.particles.lenght_mm': ") == 0);

@@ -5,6 +5,7 @@
 
 #include <cstdio>
 #include <exception>
+#include <iostream>
 #include <string>
 
 #ifdef DEMCAL_HAVE_DEM
@@ -77,7 +78,10 @@ int main(int argc, char** argv) {
         fmt::print(stderr, "calibrate: error: {} (see --help)\n", unknown.empty() ? std::string(e.what()) : unknown);
         return e.get_exit_code();
     } catch (const std::exception& e) {
-        // One line naming the file, row, key or option and what is wrong (DEVELOPERS.md, Errors).
+        // One line naming the file, row, key or option and what is wrong (DEVELOPERS.md, Errors),
+        // after what was printed before it: stdout is buffered where it is piped or redirected
+        std::cout.flush();
+        std::fflush(stdout);
         fmt::print(stderr, "calibrate: error: {}\n", e.what());
         return 1;
     }

@@ -252,10 +252,19 @@ FactorSpec read_factor(Reader r) {
     check_unit(r, f.unit, f.key, "give low and high");
     f.low = r.number("low");
     f.high = r.number("high");
+    const auto line_of = [&](const char* k) {
+        const toml::node* n = r.node(k);
+        return n ? fmt::format("{}:{}", r.file(), n->source().begin.line) : std::string();
+    };
+    f.low_where = line_of("low");
+    f.high_where = line_of("high");
     if (!(f.low < f.high)) r.fail("low", fmt::format("must be below high ({:g})", f.high));
     f.scale = r.choice("scale", "linear", {"linear", "log"}) == "log" ? doe::Scale::log : doe::Scale::linear;
     if (f.scale == doe::Scale::log && f.low <= 0) r.fail("low", "must be > 0 for scale = \"log\"");
-    if (r.has("hold")) f.hold = r.number("hold");
+    if (r.has("hold")) {
+        f.hold = r.number("hold");
+        f.hold_where = line_of("hold");
+    }
     r.reject_unknown();
     return f;
 }

@@ -133,7 +133,7 @@ public:
         std::vector<std::string> overrides;
         for (const auto& [k, v] : c.fixed) overrides.push_back(k + "=" + v);
         try {
-            (void)dem::parse_scenario(text_, path_.string(), overrides, path_.parent_path());
+            (void)dem::parse_scenario(text_, path_.string(), overrides, path_.parent_path(), "set by the config");
         } catch (const std::exception& e) {
             throw doe::InputError(e.what());
         }
@@ -145,7 +145,7 @@ public:
     EvaluationResult evaluate(const Evaluation& e) const override {
         std::vector<std::string> overrides;
         for (const auto& [k, v] : e.overrides) overrides.push_back(k + "=" + v);
-        dem::Scenario s = dem::parse_scenario(text_, path_.string(), overrides, path_.parent_path());
+        dem::Scenario s = dem::parse_scenario(text_, path_.string(), overrides, path_.parent_path(), "set by the evaluation");
         s.sim.threads = threads_;
         dem::RunOptions options;
         options.progress = [](const dem::Progress&) {

@@ -1024,7 +1024,9 @@ namespace {
 /// A scenario key the scenario does not have (a misspelt factor key) fails every DEM evaluation
 /// alike, and only after the whole screening has run, its cause inside summary.json. So each key
 /// is put to the scenario once, as an evaluation would give it (the [fixed] keys, then each
-/// factor at its low value, the seed key), before the run directory is made.
+/// factor at its low and high values and its hold, the seed key), before the run directory is
+/// made. A refusal names the config's line of what it refuses: the factor's key where the key
+/// fails at both ends (unknown, or no value of the range is valid), else the value that fails.
 void check_scenario_keys(const Config& c) {
 #ifdef DEMCAL_PIPELINE_HAS_DEM
     if (c.evaluator.kind != "dem") return;
@@ -1034,7 +1036,7 @@ void check_scenario_keys(const Config& c) {
         std::vector<std::string> overrides = fixed;
         if (!override.empty()) overrides.push_back(override);
         try {
-            (void)dem::load_scenario(c.scenario, overrides);
+            (void)dem::load_scenario(c.scenario, overrides, "set by the config");
         } catch (const std::exception& e) {
             return e.what();
         }
@@ -1045,7 +1047,7 @@ void check_scenario_keys(const Config& c) {
         // Name the [fixed] entry the scenario refuses, at its line: the first that is refused alone.
         for (const auto& [key, value] : c.fixed) {
             try {
-                (void)dem::load_scenario(c.scenario, {key + "=" + value});
+                (void)dem::load_scenario(c.scenario, {key + "=" + value}, "set by the config");
             } catch (const std::exception& alone) {
                 const auto at = c.fixed_where.find(key);
                 throw InputError(fmt::format("{}: key 'fixed.{}': {}", at != c.fixed_where.end() ? at->second : file, key,
@@ -1056,18 +1058,22 @@ void check_scenario_keys(const Config& c) {
     }
     for (std::size_t i = 0; i < c.factors.size(); ++i) {
         const FactorSpec& f = c.factors[i];
-        if (const auto e = refusal(f.key + "=" + exact_text(f.low)))
-            throw InputError(fmt::format("{}: key 'factor[{}].key': factor '{}': {}", f.where.empty() ? file : f.where,
-                                         i + 1, f.name, *e));
+        const auto at = [&](const std::string& w) { return w.empty() ? (f.where.empty() ? file : f.where) : w; };
         // the high end and the value a dropped factor is held at reach the scenario too, the hold
         // only after the screening has run
-        if (const auto e = refusal(f.key + "=" + exact_text(f.high)))
-            throw InputError(fmt::format("{}: key 'factor[{}].high': factor '{}' at {}: {}", f.where.empty() ? file : f.where,
-                                         i + 1, f.name, exact_text(f.high), *e));
+        const auto low = refusal(f.key + "=" + exact_text(f.low)), high = refusal(f.key + "=" + exact_text(f.high));
+        if (low && high)
+            throw InputError(fmt::format("{}: key 'factor[{}].key': factor '{}': {}", at(f.where), i + 1, f.name, *low));
+        if (low)
+            throw InputError(fmt::format("{}: key 'factor[{}].low': factor '{}' at {}: {}", at(f.low_where), i + 1, f.name,
+                                         exact_text(f.low), *low));
+        if (high)
+            throw InputError(fmt::format("{}: key 'factor[{}].high': factor '{}' at {}: {}", at(f.high_where), i + 1, f.name,
+                                         exact_text(f.high), *high));
         if (f.hold)
             if (const auto e = refusal(f.key + "=" + exact_text(*f.hold)))
-                throw InputError(fmt::format("{}: key 'factor[{}].hold': factor '{}' held at {}: {}", f.where.empty() ? file : f.where,
-                                             i + 1, f.name, exact_text(*f.hold), *e));
+                throw InputError(fmt::format("{}: key 'factor[{}].hold': factor '{}' held at {}: {}", at(f.hold_where), i + 1,
+                                             f.name, exact_text(*f.hold), *e));
     }
     if (!c.noise.seed_key.empty())
         if (const auto e = refusal(c.noise.seed_key + "=1"))

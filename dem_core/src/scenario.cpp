@@ -18,17 +18,20 @@
 namespace dem {
 namespace {
 
-std::string where(const std::string& src, const toml::node* n) {
+// A value given over the file has no line: it is named by who gave it (`by`: "--set" for the
+// command line, "set by the config" where a calibration config's factor or [fixed] value is tried).
+std::string where(const std::string& src, const toml::node* n, const std::string& by) {
   if (n && n->source().begin.line > 0) return fmt::format("{}:{}", src, n->source().begin.line);
-  return fmt::format("{} (--set)", src);
+  return fmt::format("{} ({})", src, by);
 }
 
 class Reader {
  public:
-  Reader(const toml::table& t, std::string path, const std::string& src) : t_(t), path_(std::move(path)), src_(src) {}
+  Reader(const toml::table& t, std::string path, const std::string& src, const std::string& by)
+      : t_(t), path_(std::move(path)), src_(src), by_(by) {}
 
   [[noreturn]] void fail(const std::string& key, const std::string& msg) const {
-    throw InputError(fmt::format("{}: key '{}': {}", where(src_, t_.get(key) ? t_.get(key) : &t_), full(key), msg));
+    throw InputError(fmt::format("{}: key '{}': {}", where(src_, t_.get(key) ? t_.get(key) : &t_, by_), full(key), msg));
   }
   std::string full(const std::string& key) const { return path_.empty() ? key : path_ + "." + key; }
   const toml::node* get(const std::string& key, KeyKind kind) {
@@ -102,7 +105,7 @@ class Reader {
     for (auto&& [k, v] : t_) {
       const std::string key(k.str());
       if (!used_.count(key))
-        throw InputError(fmt::format("{}: unknown key '{}'", where(src_, &v), full(key)));
+        throw InputError(fmt::format("{}: unknown key '{}'", where(src_, &v, by_), full(key)));
     }
   }
   const std::string& src() const { return src_; }
@@ -125,12 +128,13 @@ class Reader {
   const toml::table& t_;
   std::string path_;
   const std::string& src_;
+  const std::string& by_;
   std::set<std::string> used_;
 };
 
-void apply_override(toml::table& root, const std::string& ov) {
+void apply_override(toml::table& root, const std::string& ov, const std::string& by) {
   const auto eq = ov.find('=');
-  if (eq == std::string::npos || eq == 0) throw InputError(fmt::format("--set '{}': expected key=value", ov));
+  if (eq == std::string::npos || eq == 0) throw InputError(fmt::format("'{}' ({}): expected key=value", ov, by));
   const std::string key = ov.substr(0, eq), value = ov.substr(eq + 1);
   toml::table parsed;
   try {
@@ -158,10 +162,10 @@ void apply_override(toml::table& root, const std::string& ov) {
       if (digits && std::stoul(p) < a->size()) next = a->get(std::stoul(p));
       for (auto& e : *a)
         if (!next && e.as_table() && e.as_table()->get("name") && e.as_table()->get("name")->value<std::string>() == p) next = &e;
-      if (!next || last) throw InputError(fmt::format("--set '{}': no entry '{}' in that array", ov, p));
+      if (!next || last) throw InputError(fmt::format("'{}' ({}): no entry '{}' in that array", ov, by, p));
       cur = next;
     } else {
-      throw InputError(fmt::format("--set '{}': '{}' is not a table", ov, p));
+      throw InputError(fmt::format("'{}' ({}): '{}' is not a table", ov, by, p));
     }
   }
 }
@@ -177,14 +181,14 @@ int axis_of(Reader& r, const std::string& key, const std::string& def) {
 }  // namespace
 
 Scenario parse_scenario(const std::string& text, const std::string& src, const std::vector<std::string>& overrides,
-                        const std::filesystem::path& base_dir) {
+                        const std::filesystem::path& base_dir, const std::string& by) {
   toml::table root;
   try {
     root = toml::parse(text, src);
   } catch (const toml::parse_error& e) {
     throw InputError(fmt::format("{}:{}: TOML syntax error: {}", src, e.source().begin.line, e.description()));
   }
-  for (const auto& ov : overrides) apply_override(root, ov);
+  for (const auto& ov : overrides) apply_override(root, ov, by);
   auto path_of = [&](const std::string& p) {
     std::filesystem::path q(p);
     return q.is_absolute() || base_dir.empty() ? q : base_dir / q;
@@ -208,17 +212,17 @@ Scenario parse_scenario(const std::string& text, const std::string& src, const s
     for (auto&& [k, v] : root) {
       const std::string key(k.str());
       if (!find_scenario_key("", key))
-        throw InputError(fmt::format("{}: unknown {} '{}' (known: {})", where(src, &v), v.is_table() || v.is_array() ? "table" : "key",
+        throw InputError(fmt::format("{}: unknown {} '{}' (known: {})", where(src, &v, by), v.is_table() || v.is_array() ? "table" : "key",
                                      key, list));
     }
   }
-  Reader top(root, "", src);
+  Reader top(root, "", src, by);
   if (const toml::table* t = top.table("simulation")) {
-    Reader r(*t, "simulation", src);
+    Reader r(*t, "simulation", src, by);
     s.sim.time_step = r.positive("time_step_s", 0.0, true);
     // the stable limit is only known once the model is built (dem::run), whose refusal of an
     // override above it must still name the key and where its value came from
-    if (r.has("time_step_s")) s.time_step_origin = where(src, t->get("time_step_s"));
+    if (r.has("time_step_s")) s.time_step_origin = where(src, t->get("time_step_s"), by);
     s.sim.time_step_safety = r.num("time_step_safety", s.sim.time_step_safety);
     if (!(s.sim.time_step_safety > 0 && s.sim.time_step_safety <= 1)) r.fail("time_step_safety", "must be in (0, 1]");
     s.sim.allow_unstable_time_step = r.boolean("allow_unstable_time_step", false);
@@ -234,7 +238,7 @@ Scenario parse_scenario(const std::string& text, const std::string& src, const s
   }
   if (const toml::array* a = top.array_of_tables("materials")) {
     for (std::size_t k = 0; k < a->size(); ++k) {
-      Reader r(*a->get(k)->as_table(), fmt::format("materials[{}]", k), src);
+      Reader r(*a->get(k)->as_table(), fmt::format("materials[{}]", k), src, by);
       Material m;
       m.name = r.str("name", "");
       if (m.name.empty()) r.fail("name", "every material needs a name");
@@ -254,7 +258,7 @@ Scenario parse_scenario(const std::string& text, const std::string& src, const s
   };
   if (const toml::array* a = top.array_of_tables("pairs")) {
     for (std::size_t k = 0; k < a->size(); ++k) {
-      Reader r(*a->get(k)->as_table(), fmt::format("pairs[{}]", k), src);
+      Reader r(*a->get(k)->as_table(), fmt::format("pairs[{}]", k), src, by);
       PairSpec p;
       const toml::node* mn = r.get("materials", KeyKind::string_pair);
       const toml::array* ma = mn ? mn->as_array() : nullptr;
@@ -272,7 +276,7 @@ Scenario parse_scenario(const std::string& text, const std::string& src, const s
     }
   }
   if (const toml::table* t = top.table("particles")) {
-    Reader r(*t, "particles", src);
+    Reader r(*t, "particles", src, by);
     ParticleSpec& p = s.particles;
     p.generator = r.str("generator", p.generator);
     if (p.generator != "hollow_cylinder" && p.generator != "box" && p.generator != "stl")
@@ -314,7 +318,7 @@ Scenario parse_scenario(const std::string& text, const std::string& src, const s
     throw InputError(fmt::format("{}: no [particles] table", src));
   }
   if (const toml::table* t = top.table("bonds")) {
-    Reader r(*t, "bonds", src);
+    Reader r(*t, "bonds", src, by);
     BondSpec& b = s.bonds;
     b.enabled = r.boolean("enabled", true);
     b.formation_time = r.positive("formation_time_s", 0.0, true);
@@ -348,14 +352,14 @@ Scenario parse_scenario(const std::string& text, const std::string& src, const s
     r.finish();
   }
   if (const toml::table* t = top.table("clamps")) {
-    Reader r(*t, "clamps", src);
+    Reader r(*t, "clamps", src, by);
     s.clamps.axis = axis_of(r, "axis", "z");
     s.clamps.length = r.positive("length_mm", 0.0, true) * 1e-3;
     r.finish();
   }
   if (const toml::array* a = top.array_of_tables("walls")) {
     for (std::size_t k = 0; k < a->size(); ++k) {
-      Reader r(*a->get(k)->as_table(), fmt::format("walls[{}]", k), src);
+      Reader r(*a->get(k)->as_table(), fmt::format("walls[{}]", k), src, by);
       WallEntry w;
       w.spec.name = r.str("name", fmt::format("wall{}", k));
       const std::string type = r.str("type", "plane");
@@ -388,7 +392,7 @@ Scenario parse_scenario(const std::string& text, const std::string& src, const s
     }
   }
   if (const toml::table* t = top.table("stop")) {
-    Reader r(*t, "stop", src);
+    Reader r(*t, "stop", src, by);
     s.stop.travel = r.positive("travel_mm", 0.0, true) * 1e-3;
     s.stop.force_drop_fraction = r.num("force_drop_fraction", 0.0);
     if (!(s.stop.force_drop_fraction >= 0 && s.stop.force_drop_fraction < 1)) r.fail("force_drop_fraction", "must be in [0, 1)");
@@ -400,7 +404,7 @@ Scenario parse_scenario(const std::string& text, const std::string& src, const s
   if (s.stop.travel <= 0 && s.stop.force_drop_fraction <= 0 && s.stop.max_steps <= 0)
     throw InputError(fmt::format("{}: [stop] needs travel_mm, force_drop_fraction or max_steps", src));
   if (const toml::table* t = top.table("output")) {
-    Reader r(*t, "output", src);
+    Reader r(*t, "output", src, by);
     s.output.curve_every = r.integer("curve_every_steps", s.output.curve_every);
     if (s.output.curve_every < 1) r.fail("curve_every_steps", "must be >= 1");
     s.output.vtk_every = r.integer("vtk_every_steps", 0);
@@ -408,7 +412,7 @@ Scenario parse_scenario(const std::string& text, const std::string& src, const s
     r.finish();
   }
   if (const toml::table* t = top.table("quasi_static")) {
-    Reader r(*t, "quasi_static", src);
+    Reader r(*t, "quasi_static", src, by);
     s.quasi_static.max_kinetic_to_elastic = r.positive("max_kinetic_to_elastic", s.quasi_static.max_kinetic_to_elastic);
     s.quasi_static.check_speed_factor = r.positive("check_speed_factor", s.quasi_static.check_speed_factor);
     if (s.quasi_static.check_speed_factor >= 1) r.fail("check_speed_factor", "must be < 1 (a lower speed)");
@@ -422,12 +426,12 @@ Scenario parse_scenario(const std::string& text, const std::string& src, const s
   return s;
 }
 
-Scenario load_scenario(const std::filesystem::path& path, const std::vector<std::string>& overrides) {
+Scenario load_scenario(const std::filesystem::path& path, const std::vector<std::string>& overrides, const std::string& by) {
   std::ifstream f(path);
   if (!f) throw InputError(fmt::format("{}: cannot open scenario file", path.string()));
   std::stringstream ss;
   ss << f.rdbuf();
-  return parse_scenario(ss.str(), path.string(), overrides, path.parent_path());
+  return parse_scenario(ss.str(), path.string(), overrides, path.parent_path(), by);
 }
 
 }  // namespace dem

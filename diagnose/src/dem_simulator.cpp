@@ -224,7 +224,7 @@ DemSimulator dem_simulator(const calibrate::Config& cfg, const std::map<std::str
     DemSimulator out;
     std::vector<std::string> base;
     for (const auto& [k, v] : cfg.fixed) base.push_back(k + "=" + v);
-    const dem::Scenario s0 = dem::load_scenario(cfg.scenario, base);
+    const dem::Scenario s0 = dem::load_scenario(cfg.scenario, base, "set by the config");
     // the test's speed is the driving wall's: the measured one, or the crosshead where the load
     // cell sits under a fixed support, or the first moving wall where none is marked (dem::travel_wall,
     // as dem_core's curve follows it)

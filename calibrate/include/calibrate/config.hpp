@@ -37,6 +37,7 @@ struct FactorSpec {
     doe::Scale scale = doe::Scale::linear;
     std::optional<double> hold;  ///< value kept when screening drops the factor (default: centre)
     std::string where;           ///< "FILE:LINE" of its key, for messages about the key
+    std::string low_where, high_where, hold_where;  ///< "FILE:LINE" of those values (empty: not given)
 };
 
 /// Where the command evaluator reads one response (command_evaluator.hpp): a CSV column (its last

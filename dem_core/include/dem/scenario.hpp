@@ -91,10 +91,12 @@ struct Scenario {
 // Reads a scenario; overrides are "dotted.key=value" (value in TOML syntax; bare words are
 // strings; arrays of tables by index or by name: walls.blade.velocity_mm_min=[0,0,-240]).
 // Throws InputError naming file, line and key for a syntax error, an unknown key, a wrong type or
-// an invalid value.
-Scenario load_scenario(const std::filesystem::path& path, const std::vector<std::string>& overrides = {});
+// an invalid value; an override's error is named by `by`, who gave it ("--set", or e.g. "set by
+// the config").
+Scenario load_scenario(const std::filesystem::path& path, const std::vector<std::string>& overrides = {},
+                       const std::string& by = "--set");
 Scenario parse_scenario(const std::string& toml_text, const std::string& source_name,
                         const std::vector<std::string>& overrides = {},
-                        const std::filesystem::path& base_dir = {});
+                        const std::filesystem::path& base_dir = {}, const std::string& by = "--set");
 
 }  // namespace dem
