@@ -336,3 +336,42 @@ TEST_CASE("a test estimated to need more steps than stop.max_estimated_steps is 
   capped.push_back("stop.max_steps=40");
   CHECK(error_of(kBase, capped) == "");
 }
+
+TEST_CASE("particles that start inside a wall are named in the run's warnings, with their count and depth") {
+  // A platen whose face is at z = 0 under the hollow cylinder, whose first layer of sphere centres
+  // lies on z = 0: half of each of those spheres starts inside it (helper-44's pith cylinder
+  // carried 25 N before the test began, and nothing said why)
+  const auto platen = [](const std::string& top_mm) {
+    return dem_test::short_straw("1", "0.01") + fmt::format(R"(
+[[walls]]
+name = "platen"
+type = "box"
+material = "steel"
+center_mm = [0.0, 0.0, {}]
+half_extents_mm = [5.0, 5.0, 1.0]
+)",
+                                                               std::stod(top_mm) - 1.0);
+  };
+  const dem::Scenario s = dem::parse_scenario(platen("0.0"), "test.toml");
+  std::vector<std::string> warnings;
+  const dem::Simulation sim = dem::build_simulation(s, nullptr, &warnings);
+  std::size_t first_layer = 0;  // counted from the positions, independently of the check
+  for (std::size_t i = 0; i < sim.particle_count(); ++i) first_layer += std::abs(sim.position(static_cast<int>(i)).z) < 1e-12;
+  REQUIRE(first_layer > 0);
+  REQUIRE(warnings.size() == 1);
+  // depth: the radius, 0.35 mm (the centres on the face)
+  CHECK(warnings[0] == fmt::format("test.toml: wall 'platen': {} particles start inside it, by up to 0.35 mm (100 % of radius_mm), "
+                                   "and push it before the test begins: the hollow_cylinder's sphere centres lie on its nominal "
+                                   "surfaces (z = 0 and length_mm, the diameters), so move the wall a radius clear of them",
+                                   first_layer));
+  // run() carries them into summary.json
+  const dem::Result r = dem::run(s);
+  CHECK(r.summary.warnings == warnings);
+  CHECK(r.summary.to_json().find("\"warnings\"") != std::string::npos);
+  // a radius clear: none; nor for the straw as it is (its blade placed by touch_particles)
+  warnings.clear();
+  (void)dem::build_simulation(dem::parse_scenario(platen("-0.35"), "test.toml"), nullptr, &warnings);
+  CHECK(warnings.empty());
+  (void)dem::build_simulation(dem::parse_scenario(dem_test::short_straw("1", "0.01"), "test.toml"), nullptr, &warnings);
+  CHECK(warnings.empty());
+}

@@ -97,6 +97,7 @@ void register_simulate(CLI::App& app) {
       };
     const dem::Result r = dem::run(s, ro);  // throws (and writes nothing) on bad input or a blow-up
     if (tty) fmt::print(stderr, "\n");
+    for (const auto& w : r.summary.warnings) fmt::print(stderr, "warning: {}\n", w);
     dem::write_result(r, o->out);
     const auto& m = r.summary;
     // Without --check-quasi-static only the energy ratio is known: "passed/FAILED" there was read

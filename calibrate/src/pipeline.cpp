@@ -13,6 +13,7 @@
 
 #if __has_include(<dem/scenario.hpp>)
 #include <dem/scenario.hpp>
+#include <dem/simulation.hpp>
 #define DEMCAL_PIPELINE_HAS_DEM 1
 #endif
 #include <fmt/format.h>
@@ -130,6 +131,9 @@ public:
     }
 
     PipelineSummary run();
+    void warn(const std::vector<std::string>& texts) {
+        for (const auto& t : texts) warn(t);
+    }
 
 private:
     // ---- evaluations ---------------------------------------------------------------------------
@@ -1027,9 +1031,9 @@ namespace {
 /// factor at its low and high values and its hold, the seed key), before the run directory is
 /// made. A refusal names the config's line of what it refuses: the factor's key where the key
 /// fails at both ends (unknown, or no value of the range is valid), else the value that fails.
-void check_scenario_keys(const Config& c) {
+std::vector<std::string> check_scenario_keys(const Config& c) {
 #ifdef DEMCAL_PIPELINE_HAS_DEM
-    if (c.evaluator.kind != "dem") return;
+    if (c.evaluator.kind != "dem") return {};
     std::vector<std::string> fixed;
     for (const auto& [k, v] : c.fixed) fixed.push_back(k + "=" + v);
     const auto refusal = [&](const std::string& override) -> std::optional<std::string> {
@@ -1078,8 +1082,16 @@ void check_scenario_keys(const Config& c) {
     if (!c.noise.seed_key.empty())
         if (const auto e = refusal(c.noise.seed_key + "=1"))
             throw InputError(fmt::format("{}: key 'noise.seed_key': {}", file, *e));
+    // The scenario's own warnings (particles that start inside a wall), built at the design centre:
+    // every evaluation would carry them, and the report should say so once
+    std::vector<std::string> centre = fixed, warnings;
+    for (const auto& f : c.factors)
+        centre.push_back(f.key + "=" + exact_text(doe::Factor{f.name, "", "", f.low, f.high, f.scale}.center()));
+    (void)dem::build_simulation(dem::load_scenario(c.scenario, centre, "set by the config"), nullptr, &warnings);
+    return warnings;
 #else
     (void)c;
+    return {};
 #endif
 }
 
@@ -1087,8 +1099,9 @@ void check_scenario_keys(const Config& c) {
 
 PipelineSummary run_pipeline(const Config& config, const RunOptions& options) {
     options.validate();
-    check_scenario_keys(config);
+    const std::vector<std::string> scenario_warnings = check_scenario_keys(config);
     Runner runner(config, options);
+    runner.warn(scenario_warnings);
     return runner.run();
 }
 

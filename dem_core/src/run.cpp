@@ -111,7 +111,7 @@ const char* mode_name(BreakMode m) { return m == BreakMode::tensile ? "tensile" 
 
 }  // namespace
 
-Simulation build_simulation(const Scenario& s, int* measured) {
+Simulation build_simulation(const Scenario& s, int* measured, std::vector<std::string>* warnings) {
   SimulationOptions o = s.sim;
   Simulation sim(o);
   std::vector<Material> mats = s.materials;
@@ -172,6 +172,28 @@ Simulation build_simulation(const Scenario& s, int* measured) {
         else
           for (auto& t : w.triangles) { t.a += gap * d; t.b += gap * d; t.c += gap * d; }
       }
+    }
+    if (warnings) {
+      // Particles generated inside a wall push it with a force at the first step that is no part
+      // of the test: a platen at z = 0 under a hollow cylinder, whose sphere centres lie on z = 0,
+      // carried 25 N before it moved (helper-44's pith cylinder). 1 % of the radius: the generators
+      // and touch_particles leave round-off (1e-15 m) where a wall is meant to touch.
+      std::size_t inside = 0;
+      double deepest = 0;
+      for (const auto& q : c) {
+        const double o = laws::wall_hit(w, q, r).overlap;
+        if (o > 0.01 * r) ++inside, deepest = std::max(deepest, o);
+      }
+      if (inside > 0)
+        warnings->push_back(fmt::format(
+            "{}: wall '{}': {} particle{} start inside it, by up to {:.3g} mm ({:.0f} % of radius_mm), and push it before the "
+            "test begins{}{}",
+            s.source, w.name, inside, inside == 1 ? "" : "s", deepest * 1e3, 100 * deepest / r,
+            s.particles.generator == "hollow_cylinder"
+                ? ": the hollow_cylinder's sphere centres lie on its nominal surfaces (z = 0 and length_mm, the diameters), so "
+                  "move the wall a radius clear of them"
+                : ": move it clear of them",
+            norm(w.velocity) > 0 ? ", or set touch_particles = true" : ""));
     }
     const int id = sim.add_wall(w);
     if (s.walls[k].measure) {
@@ -245,7 +267,8 @@ CurveAxes curve_axes(const Scenario& s, const Simulation& sim, int meas) {
 Result run_once(const Scenario& s, const RunOptions& ro) {
   const auto t0 = std::chrono::steady_clock::now();
   int meas = -1;
-  Simulation sim = build_simulation(s, &meas);
+  std::vector<std::string> warnings;
+  Simulation sim = build_simulation(s, &meas, &warnings);
   TimeStepInfo ts;
   try {
     ts = sim.time_step();  // throws for an override above the stable limit
@@ -349,6 +372,7 @@ Result run_once(const Scenario& s, const RunOptions& ro) {
   }
   if (vtk && vtk_last_step != sim.steps()) snapshot(sim.steps());
   Summary& sm = res.summary;
+  sm.warnings = warnings;
   sm.peak_force_N = cv.peak_force_N();
   sm.displacement_at_peak_mm = cv.displacement_at_peak_mm();
   sm.energy_to_peak_J = cv.energy_to_peak_J();
@@ -427,6 +451,7 @@ std::string Summary::to_json() const {
   j["shear_breaks"] = shear_breaks;
   j["particles"] = particles;
   j["fixed_particles"] = fixed_particles;
+  j["warnings"] = warnings;
   j["steps"] = steps;
   j["neighbour_rebuilds"] = neighbour_rebuilds;
   j["dt_s"] = dt_s;

@@ -151,6 +151,7 @@ struct Summary {
   std::string stop_reason;
   QuasiStaticResult quasi_static;
   std::vector<BondBreak> breaks;
+  std::vector<std::string> warnings;  // the scenario's (build_simulation), one line each
   std::string to_json() const;  // summary.json
 };
 
@@ -175,8 +176,9 @@ struct RunOptions {
 };
 
 // The simulation a scenario describes, ready to step; `measured` receives the index of the
-// force-sensing wall (-1 if none).
-Simulation build_simulation(const Scenario& s, int* measured = nullptr);
+// force-sensing wall (-1 if none), `warnings` one line per wall that particles start inside
+// (deeper than 1 % of their radius), naming the scenario and the wall.
+Simulation build_simulation(const Scenario& s, int* measured = nullptr, std::vector<std::string>* warnings = nullptr);
 // The wall whose travel is the curve's displacement and whose speed is the test's: the measured
 // wall where it moves, else the first moving wall (the crosshead, where the load cell sits under
 // a fixed support); -1 where no wall moves. Example: `s.walls[travel_wall(s)].spec.velocity`.
