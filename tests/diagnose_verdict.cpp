@@ -1011,3 +1011,27 @@ TEST_CASE("a compliance beyond rice straw's range is recovered within the user's
               return n.find("machine_compliance.compliance_mm_per_N fitted within [0, 0.2] mm/N (--range)") != std::string::npos;
           }) != d.notes.end());
 }
+
+TEST_CASE("a `none` that rests on a refit far from the calibrated parameters says so") {
+    // A specimen whose bonds break at 1.6 times the model's travel, its stiffness / 1.6 (the
+    // displacement scale b = 1.6 exactly: bundle_simulator's scales act so), nothing concealed: no
+    // physics is missing, so `none`, but the refit had to move the calibrated set by log 1.6 / 0.2 =
+    // 2.35 prior SDs, which the verdict must not hide (helper-44's pith recording: `none` with the
+    // displacement scale at 1.66, unsaid). The model's own recording says nothing of it.
+    Options o;
+    o.starts = 2;
+    o.max_evaluations = 600;
+    o.rerun = false;
+    BundleParams longer;
+    longer.break_mm *= 1.6;
+    longer.stiffness_N_mm /= 1.6;
+    const Diagnosis d = diagnose::diagnose(o, stand_in(longer, 240));
+    REQUIRE(d.verdict == "none");
+    CHECK_MESSAGE(d.evidence.find("but the refit moved the calibrated parameters beyond two prior SDs (scale_displacement 1.") !=
+                      std::string::npos,
+                  d.evidence);
+    CHECK(d.evidence.find("the corrected parameters.toml is a recalibration") != std::string::npos);
+    const Diagnosis own = diagnose::diagnose(o, stand_in(BundleParams{}, 240));
+    REQUIRE(own.verdict == "none");
+    CHECK(own.evidence.find("beyond two prior SDs") == std::string::npos);
+}

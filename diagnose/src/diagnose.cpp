@@ -239,6 +239,24 @@ std::vector<FittedParameter> absolute_scales(std::vector<FittedParameter> ps, do
     return ps;
 }
 
+/// The calibrated parameters a refit moved beyond two SDs of their prior (Options::calibrated_sd,
+/// on the logarithm of the scale or of 1 + the relative change, as prior_chi2 counts them), e.g.
+/// "scale_displacement 1.665 (+66 %, 2.5 SD)"; empty where none did or there is no prior.
+std::string far_moves(const std::vector<FittedParameter>& ps, double sd) {
+    std::string out;
+    if (!(sd > 0)) return out;
+    for (const auto& p : ps) {
+        const bool scale = p.name.rfind("scale_", 0) == 0, relative = p.name.rfind("relative_change:", 0) == 0;
+        if (!scale && !relative) continue;
+        const double factor = scale ? p.value : 1 + p.value;
+        if (!(factor > 0)) continue;
+        const double z = std::abs(std::log(factor)) / sd;
+        if (z > 2)
+            out += fmt::format("{}{} {:.4g} ({:+.0f} %, {:.1f} SD)", out.empty() ? "" : ", ", p.name, p.value, 100 * (factor - 1), z);
+    }
+    return out;
+}
+
 /// The winner's magnitude from the profile on simulated curves (Diagnoser::profile_interval).
 struct ProfileInterval {
     double low = 0, high = 0, threshold = 3.84, curvature_low = 0, curvature_high = 0;
@@ -1740,6 +1758,17 @@ std::string Diagnoser::decide() {
         D.evidence = fmt::format("no significant residual window after refitting the calibrated parameters ({} window(s) against the "
                                  "as-given simulation); {}{}",
                                  mismatch_windows, apart.empty() ? "" : apart + " — ", why);
+        // `none` says no physics is missing, not that the calibrated set fits: a refit that had to
+        // move it beyond two prior SDs (outside what the prior holds likely for a calibration) is a
+        // recalibration, and it may have absorbed a missing effect (a compliance and a softer
+        // specimen give nearly the same curve, Known limits 1). helper-44's pith recording with a
+        // concealed 0.012 mm/N, stopped at a 50 % drop: `none`, the displacement scale at 1.66.
+        const std::string moves = far_moves(D.base_parameters, o.calibrated_sd);
+        if (!moves.empty())
+            D.evidence += fmt::format("; but the refit moved the calibrated parameters beyond two prior SDs ({}): the calibrated set does "
+                                      "not reproduce these recordings as given, and the refit may have absorbed a missing effect — the "
+                                      "corrected parameters.toml is a recalibration, to be checked against the calibration's own test",
+                                      moves);
     }
     return winner;
 }
