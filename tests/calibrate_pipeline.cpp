@@ -275,6 +275,8 @@ TEST_CASE("pipeline: screening keeps X1, X2, X5 and verification meets 35.68 N")
     CHECK(v["ci95"][1].get<double>() < 35.68 * 1.05);
     CHECK(v["cv_percent"].get<double>() < 1.0);  // noise_cv = 0.3 % -> CV of a few tenths
     CHECK(s.accepted);
+    // its solution lies within 0.2 coded of the centre: no edge warning (the multi-target case has one)
+    for (const auto& w : j["warnings"]) CHECK(w.get<std::string>().find("edge of the response-surface") == std::string::npos);
     CHECK(j["identifiability"]["solution_set_dimension"] == 2);  // one target, three factors
     const int total = j["evaluations"]["total"];
     CHECK(total >= 35);  // the issue's "at least 35 evaluations"
@@ -367,6 +369,21 @@ TEST_CASE("pipeline: two targets use the multi-response solve") {
     const auto s = run_model(dir / "run", model_config({{"[[factor]]", "[[target]]\nresponse = \"initial_slope_N_per_mm\"\nvalue = 80.0\nunit = \"N/mm\"\n\n[[factor]]"}}));
     CHECK(s.json["stages"]["solve"]["message"].get<std::string>().find("2 targets, 3 factors") == 0);
     CHECK(s.json["identifiability"]["solution_set_dimension"] == 1);
+    // the best compromise lies on the region's edge (coded +1.00 for two factors): a warning names
+    // them, which the chosen solution's coordinates bear out (the single-target run's solution lies
+    // inside and carries none: "screening keeps X1, X2, X5")
+    const auto& coded = s.json["stages"]["solve"]["solutions"][0]["coded"];
+    std::vector<std::string> edge;
+    for (const auto& [name, c] : coded.items())
+        if (std::abs(c.get<double>()) >= 0.98) edge.push_back(fmt::format("{} at coded {:+.2f}", name, c.get<double>()));
+    REQUIRE(!edge.empty());
+    std::string warnings;
+    for (const auto& w : s.json["warnings"]) warnings += w.get<std::string>() + "\n";
+    CHECK_MESSAGE(warnings.find("solve: the chosen solution lies on the edge of the response-surface region (") != std::string::npos,
+                  warnings);
+    for (const auto& e : edge) CHECK_MESSAGE(warnings.find(e) != std::string::npos, e);
+    CHECK(warnings.find("no solution nearer its centre meets the target") != std::string::npos);
+
 }
 
 TEST_CASE("pipeline: a target the region cannot reach stops with a clear message and keeps the runs") {
@@ -376,10 +393,34 @@ TEST_CASE("pipeline: a target the region cannot reach stops with a clear message
         FAIL("an unreachable target must stop the run");
     } catch (const doe::InputError& e) {
         CHECK(std::string(e.what()).find("the target 900 N cannot be reached") != std::string::npos);
+        CHECK(std::string(e.what()).find("Widen the factor ranges or check the target") != std::string::npos);
     }
     const auto j = nlohmann::json::parse(slurp(dir / "run" / "summary.json"));
     CHECK(j["status"] == "failed");
     CHECK(stored_evaluations(dir / "run") == 12 + 3 + 4);  // PB + centre points + steps 1..4 (step 0 = centre)
+}
+
+TEST_CASE("pipeline: a path along which the response hardly moves is named as such, not as short of range") {
+    // every exponent 0 and no curvature: the stand-in gives its base, 18 N, times the packing noise
+    // (cv 0.3 %) wherever the factors are, as a stress in MPa where the key is in Pa gave the DEM's
+    // contact floor (helper-44: 0.02117 to 0.02123 N against 30 N, and the advice was to widen)
+    const fs::path dir = scratch("flat_path");
+    std::string e = "(no error)";
+    try {
+        run_model(dir / "run", model_config({{"curvature = 0.05", "curvature = 0"},
+                                             {"normal_bond_stiffness = 0.8", "normal_bond_stiffness = 0"},
+                                             {"tangential_bond_stiffness = 0.4", "tangential_bond_stiffness = 0"},
+                                             {"normal_critical_stress = 0.02", "normal_critical_stress = 0"},
+                                             {"bond_radius = 1.5", "bond_radius = 0"},
+                                             {"steps = 4", "steps = 4\non_no_bracket = \"stop\""}}));
+    } catch (const doe::InputError& x) {
+        e = x.what();
+    }
+    CHECK(e.find("the target 35.68 N cannot be reached") != std::string::npos);
+    CHECK_MESSAGE(e.find("It hardly changes along the path (by less than 1 % of the target): the factors do not act on it in these "
+                         "ranges. Check their units and values") != std::string::npos,
+                  e);
+    CHECK(e.find("Widen the factor ranges") == std::string::npos);
 }
 
 TEST_CASE("pipeline: failing evaluations are recorded with their reason, excluded or stop the run") {

@@ -588,11 +588,18 @@ void Runner::steepest() {
     timings_["steepest"] = seconds_since(t0);
     if (!bracket) {
         const auto [lo, hi] = std::minmax_element(means.begin(), means.end());
+        // A path along which the response hardly moves is not short of range: its factors do not act
+        // there (helper-44's stresses given in MPa in a Pa key: 0.02117 to 0.02123 N against 30 N,
+        // and the advice was to widen the ranges)
+        const bool flat = std::abs(*hi - *lo) < 0.01 * std::abs(primary_.value);
         fail(fmt::format("the target {} {} cannot be reached: along the steepest-{} path ({} steps) the {} goes from {:.4g} "
-                         "to {:.4g}; no pair of steps brackets it (steepest.on_no_bracket = \"{}\"). Widen the factor ranges or "
-                         "check the target{}",
+                         "to {:.4g}; no pair of steps brackets it (steepest.on_no_bracket = \"{}\"). {}{}",
                          primary_.value, primary_.unit, so.ascent ? "ascent" : "descent", points.size() - 1, primary_.response,
-                         *lo, *hi, config_.steepest.on_no_bracket, first_failure("steepest")));
+                         *lo, *hi, config_.steepest.on_no_bracket,
+                         flat ? "It hardly changes along the path (by less than 1 % of the target): the factors do not act on it in "
+                                "these ranges. Check their units and values (a stress in MPa where the key is in Pa?) before widening them"
+                              : "Widen the factor ranges or check the target",
+                         first_failure("steepest")));
     }
     summary_["stages"]["steepest"]["bracket"] = {{"lower_step", bracket->lower_index}, {"upper_step", bracket->upper_index},
                                                  {"lower_response", bracket->lower_response}, {"upper_response", bracket->upper_response}};
@@ -776,6 +783,20 @@ void Runner::solve() {
     }
     if (!s.reachable) warn("solve: " + s.message);
     const Solution& best = s.solutions.front();
+    {
+        // The ranking's choice can still lie on the region's edge: no solution nearer its centre meets
+        // the target, and the fit is supported least there (helper-44's pith cylinder: coded 1.00 and
+        // 0.994, reported as "nearest the design centre, where the fit has the most support").
+        std::vector<std::string> edge;
+        for (std::size_t j = 0; j < kept_.size(); ++j)
+            if (std::abs(best.coded[static_cast<Eigen::Index>(j)]) >= 0.98 * o.bound)
+                edge.push_back(fmt::format("{} at coded {:+.2f}", kept_[j], best.coded[static_cast<Eigen::Index>(j)]));
+        if (!edge.empty())
+            warn(fmt::format("solve: the chosen solution lies on the edge of the response-surface region ({}): no solution nearer "
+                             "its centre meets the target, and the fit's support is thinnest there; the verification decides, and a "
+                             "surface centred nearer the solution (ranges moved towards it) would support it better",
+                             fmt::join(edge, ", ")));
+    }
     for (std::size_t j = 0; j < kept_.size(); ++j) chosen_[kept_[j]] = (*best.natural)[static_cast<Eigen::Index>(j)];
     summary_["stages"]["solve"]["chosen"] = {
         {"rank", 1},
