@@ -323,6 +323,32 @@ TEST_CASE("pipeline: a dropped factor held outside its screened range is run the
     CHECK(st["start_response"].get<double>() == doctest::Approx(centre / n + coefficient * std::log10(50.0)).epsilon(1e-12));
 }
 
+TEST_CASE("pipeline: a dropped log factor held at 0 (switched off) adds nothing to the steepest path's start") {
+    // A log factor's coding cannot place 0 (its coded value is -inf): the start must leave it out,
+    // not throw, as the pipeline before 5ef5cc3 (2026-12-24) did, nor add coef x -inf. The stand-in
+    // takes a log factor at exactly 0 as off. The tangential strength has no effect (exponent 0),
+    // so screening drops it; the other dropped factor is held at its centre.
+    const fs::path dir = scratch("hold_zero");
+    const auto s = run_model(dir / "run", model_config({{"high = 1e13\nscale = \"log\"", "high = 1e13\nscale = \"log\"\nhold = 0"}}));
+    const auto& j = s.json;
+    CHECK(j["status"] == "ok");
+    bool held = false;
+    for (const auto& d : j["stages"]["screening"]["dropped"])
+        if (d["factor"] == "tangential_critical_stress") held = d["held_at"].get<double>() == 0.0;
+    REQUIRE(held);
+    double centre = 0;
+    int n = 0;
+    for (const auto& r : j["stages"]["screening"]["runs"])
+        if (r.contains("center")) centre += r["responses"]["peak_force_N"].get<double>(), ++n;
+    REQUIRE(n == 3);
+    const auto& st = j["stages"]["steepest"];
+    CHECK(st["start_from"] == "the mean of the screening's 3 centre runs");
+    // the centre runs' mean alone (round-off of the sum, 1e-12 relative)
+    CHECK(st["start_response"].get<double>() == doctest::Approx(centre / n).epsilon(1e-12));
+    CHECK(slurp(dir / "run" / "parameters.toml").find("bonds.critical_tangential_stress_Pa = 0  # tangential_critical_stress, Pa, held") !=
+          std::string::npos);
+}
+
 TEST_CASE("pipeline: the steepest path's direction comes from the centre runs where the two-level runs' mean misses the curvature") {
     // The stand-in's curvature (exp(-0.05 sum ln^2)) puts its centre at 18 N and the Plackett-Burman
     // runs' mean at 7.9 N. A target of 12 N lies between: the path starts above it and must descend.

@@ -56,8 +56,8 @@ std::string exact_text(double value) {
 namespace {
 
 /// Closed-form stand-in for a bonded-particle test: F = base * prod (x_i/ref_i)^p_i *
-/// exp(-c * sum ln^2(x_i/ref_i)), each factor's reference its centre (geometric for log scale);
-/// packing noise is a multiplicative N(1, cv) factor drawn from the seed alone, so evaluations with
+/// exp(-c * sum ln^2(x_i/ref_i)), each factor's reference its centre (geometric for log scale; a
+/// log factor at exactly 0 is off and left out of both); packing noise is a multiplicative N(1, cv) factor drawn from the seed alone, so evaluations with
 /// the same seed (common random numbers) share it. The curve is a quarter sine to the peak at
 /// d_p = 1 mm * ref_1 / x_1, then a drop, so the initial slope (pi F / 2 d_p) and the energy
 /// (2 F d_p / pi) carry information the peak does not.
@@ -82,6 +82,9 @@ public:
             if (it == e.overrides.end()) throw std::runtime_error("model evaluator: no value for " + f.key);
             const double x = std::stod(it->second);
             const double ref = f.scale == doe::Scale::log ? std::sqrt(f.low * f.high) : 0.5 * (f.low + f.high);
+            // a log factor at exactly 0 is switched off (a hold of 0, as the pipeline's steepest start
+            // reads it): it acts on nothing
+            if (x == 0 && f.scale == doe::Scale::log) continue;
             if (x <= 0) throw std::runtime_error(fmt::format("model evaluator: {} = {} is not positive", f.key, x));
             const double l = std::log(x / ref);
             if (i == 0) first_ratio = x / ref;
