@@ -372,6 +372,20 @@ half_extents_mm = [5.0, 5.0, 1.0]
   warnings.clear();
   (void)dem::build_simulation(dem::parse_scenario(platen("-0.35"), "test.toml"), nullptr, &warnings);
   CHECK(warnings.empty());
+  // a lattice jittered by 5 % of the radius (as the rice example's calibration packs it) meets a
+  // wall a radius clear by up to sqrt(3) x 5 %: packing scatter, not a misplaced wall; the platen
+  // at z = 0 is still named
+  const std::vector<std::string> jitter = {"particles.jitter_fraction=0.05", "particles.seed=3"};
+  (void)dem::build_simulation(dem::parse_scenario(platen("-0.35"), "test.toml", jitter), nullptr, &warnings);
+  CHECK(warnings.empty());
+  (void)dem::build_simulation(dem::parse_scenario(platen("-0.35"), "test.toml", {"particles.jitter_fraction=0.05", "particles.seed=3",
+                                                                                 "walls.platen.center_mm=[0.0, 0.0, -0.96]"}),
+                              nullptr, &warnings);
+  CHECK(warnings.size() == 1);  // 0.04 mm in: 11 % of the radius, beyond the jitter's 8.7 %
+  warnings.clear();
+  (void)dem::build_simulation(dem::parse_scenario(platen("0.0"), "test.toml", jitter), nullptr, &warnings);
+  CHECK(warnings.size() == 1);
+  warnings.clear();
   (void)dem::build_simulation(dem::parse_scenario(dem_test::short_straw("1", "0.01"), "test.toml"), nullptr, &warnings);
   CHECK(warnings.empty());
 }

@@ -176,19 +176,24 @@ Simulation build_simulation(const Scenario& s, int* measured, std::vector<std::s
     if (warnings) {
       // Particles generated inside a wall push it with a force at the first step that is no part
       // of the test: a platen at z = 0 under a hollow cylinder, whose sphere centres lie on z = 0,
-      // carried 25 N before it moved (helper-44's pith cylinder). 1 % of the radius: the generators
-      // and touch_particles leave round-off (1e-15 m) where a wall is meant to touch.
+      // carried 25 N before it moved (helper-44's pith cylinder). Deeper than 1 % of the radius
+      // (the generators and touch_particles leave round-off, 1e-15 m, where a wall is meant to
+      // touch) plus the farthest a lattice's jitter moves a sphere (sqrt(3) x jitter_fraction x
+      // radius): the rice example's supports, a radius clear of the lattice, meet its jittered
+      // spheres by up to 7 um (2 % of the radius), which is packing scatter, not a misplaced wall.
+      const double allowed =
+          r * (0.01 + (s.particles.packing == "random" ? 0.0 : std::sqrt(3.0) * std::max(0.0, s.particles.jitter_fraction)));
       std::size_t inside = 0;
       double deepest = 0;
       for (const auto& q : c) {
         const double o = laws::wall_hit(w, q, r).overlap;
-        if (o > 0.01 * r) ++inside, deepest = std::max(deepest, o);
+        if (o > allowed) ++inside, deepest = std::max(deepest, o);
       }
       if (inside > 0)
         warnings->push_back(fmt::format(
-            "{}: wall '{}': {} particle{} start inside it, by up to {:.3g} mm ({:.0f} % of radius_mm), and push it before the "
+            "{}: wall '{}': {} particle{} inside it, by up to {:.3g} mm ({:.0f} % of radius_mm), and push it before the "
             "test begins{}{}",
-            s.source, w.name, inside, inside == 1 ? "" : "s", deepest * 1e3, 100 * deepest / r,
+            s.source, w.name, inside, inside == 1 ? " starts" : "s start", deepest * 1e3, 100 * deepest / r,
             s.particles.generator == "hollow_cylinder"
                 ? ": the hollow_cylinder's sphere centres lie on its nominal surfaces (z = 0 and length_mm, the diameters), so "
                   "move the wall a radius clear of them"
