@@ -214,6 +214,9 @@ TEST_CASE("pipeline: a scenario key the DEM scenario lacks is refused before any
     e = refusal("low = 0.35", "low = -0.35");
     CHECK(e.find(cfg + ":57: key 'factor[5].low': factor 'bond_radius' at -0.35: ") == 0);
     CHECK(e.find("(--set)") == std::string::npos);
+    // both ends refused, the key known: the low value is named, not the key (helper-45)
+    e = refusal("low = 0.35\nhigh = 0.70", "low = -2\nhigh = -1");
+    CHECK(e.find(cfg + ":57: key 'factor[5].low': factor 'bond_radius' at -2: ") == 0);
     e = refusal("\"particles.length_mm\" = 16", "\"particles.lenght_mm\" = 16");
     // The [fixed] entry the scenario refuses is named at its line (quick.toml's line 61).
     CHECK(e.find(cfg + ":61: key 'fixed.particles.lenght_mm': ") == 0);
@@ -405,10 +408,13 @@ TEST_CASE("pipeline: two targets use the multi-response solve") {
     REQUIRE(!edge.empty());
     std::string warnings;
     for (const auto& w : s.json["warnings"]) warnings += w.get<std::string>() + "\n";
-    CHECK_MESSAGE(warnings.find("solve: the chosen solution lies on the edge of the response-surface region (") != std::string::npos,
+    CHECK_MESSAGE(warnings.find("solve: the chosen solution lies on the edge of the region the solve searches (coded ±1: ") !=
+                      std::string::npos,
                   warnings);
     for (const auto& e : edge) CHECK_MESSAGE(warnings.find(e) != std::string::npos, e);
-    CHECK(warnings.find("no solution nearer its centre meets the target") != std::string::npos);
+    // a compromise between two targets: solutions nearer the centre may meet one of them, so the
+    // warning does not say that none does (the single-target ranking's reading, helper-45)
+    CHECK(warnings.find("no solution nearer its centre meets the target") == std::string::npos);
 
 }
 
@@ -447,6 +453,24 @@ TEST_CASE("pipeline: a path along which the response hardly moves is named as su
                          "ranges. Check their units and values") != std::string::npos,
                   e);
     CHECK(e.find("Widen the factor ranges") == std::string::npos);
+    // a path cut short at its first step has seen one point: too little to call the response flat
+    // (helper-45). The bond radius's exponent -0.001 points the ascent down it, and a step of 50
+    // coded units would make it negative: the path ends at step 0
+    e = "(no error)";
+    try {
+        run_model(dir / "cut", model_config({{"curvature = 0.05", "curvature = 0"},
+                                             {"normal_bond_stiffness = 0.8", "normal_bond_stiffness = 0"},
+                                             {"tangential_bond_stiffness = 0.4", "tangential_bond_stiffness = 0"},
+                                             {"normal_critical_stress = 0.02", "normal_critical_stress = 0"},
+                                             {"bond_radius = 1.5", "bond_radius = -0.001"},
+                                             {"base_step = 0.5", "base_step = 50"},
+                                             {"steps = 4", "steps = 4\non_no_bracket = \"stop\""}}));
+    } catch (const doe::InputError& x) {
+        e = x.what();
+    }
+    CHECK_MESSAGE(e.find("path (0 steps)") != std::string::npos, e);
+    CHECK(e.find("It hardly changes") == std::string::npos);
+    CHECK(e.find("Widen the factor ranges or check the target") != std::string::npos);
 }
 
 TEST_CASE("pipeline: failing evaluations are recorded with their reason, excluded or stop the run") {

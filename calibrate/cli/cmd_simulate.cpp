@@ -68,14 +68,14 @@ void register_simulate(CLI::App& app) {
     if (!o->params.empty()) {
       const std::vector<calibrate::ParameterEntry> ps = calibrate::read_parameter_set(o->params);
       for (const auto& p : ps) sets.push_back(p.key + "=" + p.value);
-      // the scenario reader names the scenario and "(--set)" for a bad override; a parameter set's
-      // key must be named by its own file and line, so find the one that fails (only when one does)
+      // the scenario reader names the scenario and who gave a bad override; a parameter set's key
+      // must be named by its own file and line, so find the one that fails (only when one does)
       try {
-        (void)dem::load_scenario(o->scenario, sets);
+        (void)dem::load_scenario(o->scenario, sets, "--params");
       } catch (const dem::InputError& all) {
         (void)dem::load_scenario(o->scenario);  // the scenario's own error, if it has one
         for (const auto& p : ps) try {
-            (void)dem::load_scenario(o->scenario, {p.key + "=" + p.value});
+            (void)dem::load_scenario(o->scenario, {p.key + "=" + p.value}, "--params");
           } catch (const dem::InputError& e) {
             throw dem::InputError(fmt::format("{}:{}: parameter '{}' (--params): {}", o->params, p.line, p.key, e.what()));
           }

@@ -587,15 +587,23 @@ void Runner::steepest() {
     summary_["stages"]["steepest"] = stage;
     timings_["steepest"] = seconds_since(t0);
     if (!bracket) {
-        const auto [lo, hi] = std::minmax_element(means.begin(), means.end());
-        // A path along which the response hardly moves is not short of range: its factors do not act
-        // there (helper-44's stresses given in MPa in a Pa key: 0.02117 to 0.02123 N against 30 N,
-        // and the advice was to widen the ranges)
-        const bool flat = std::abs(*hi - *lo) < 0.01 * std::abs(primary_.value);
+        // the steps that gave a response (a failed step's mean is NaN, which min/max would skip
+        // only where it is not the first)
+        std::vector<double> finite;
+        for (double m : means)
+            if (std::isfinite(m)) finite.push_back(m);
+        const double lo = finite.empty() ? NAN : *std::min_element(finite.begin(), finite.end());
+        const double hi = finite.empty() ? NAN : *std::max_element(finite.begin(), finite.end());
+        // A whole path along which the response hardly moves is not short of range: its factors do
+        // not act there (helper-44's stresses given in MPa in a Pa key: 0.02117 to 0.02123 N against
+        // 30 N, and the advice was to widen the ranges). Not where steps failed or the path was cut
+        // short (a factor about to turn negative): too little was seen to say so (helper-45).
+        const bool flat = finite.size() == points.size() && static_cast<int>(points.size()) == n_steps + 1 &&
+                          finite.size() >= 2 && hi - lo < 0.01 * std::abs(primary_.value);
         fail(fmt::format("the target {} {} cannot be reached: along the steepest-{} path ({} steps) the {} goes from {:.4g} "
                          "to {:.4g}; no pair of steps brackets it (steepest.on_no_bracket = \"{}\"). {}{}",
                          primary_.value, primary_.unit, so.ascent ? "ascent" : "descent", points.size() - 1, primary_.response,
-                         *lo, *hi, config_.steepest.on_no_bracket,
+                         lo, hi, config_.steepest.on_no_bracket,
                          flat ? "It hardly changes along the path (by less than 1 % of the target): the factors do not act on it in "
                                 "these ranges. Check their units and values (a stress in MPa where the key is in Pa?) before widening them"
                               : "Widen the factor ranges or check the target",
@@ -787,15 +795,20 @@ void Runner::solve() {
         // The ranking's choice can still lie on the region's edge: no solution nearer its centre meets
         // the target, and the fit is supported least there (helper-44's pith cylinder: coded 1.00 and
         // 0.994, reported as "nearest the design centre, where the fit has the most support").
+        // The solve searches the coded box [-bound, bound] whatever the design (a rotatable CCD's axial
+        // runs reach past it); the nearest-the-centre ranking's choice on its edge means no solution
+        // nearer the centre met the target.
         std::vector<std::string> edge;
         for (std::size_t j = 0; j < kept_.size(); ++j)
             if (std::abs(best.coded[static_cast<Eigen::Index>(j)]) >= 0.98 * o.bound)
                 edge.push_back(fmt::format("{} at coded {:+.2f}", kept_[j], best.coded[static_cast<Eigen::Index>(j)]));
         if (!edge.empty())
-            warn(fmt::format("solve: the chosen solution lies on the edge of the response-surface region ({}): no solution nearer "
-                             "its centre meets the target, and the fit's support is thinnest there; the verification decides, and a "
-                             "surface centred nearer the solution (ranges moved towards it) would support it better",
-                             fmt::join(edge, ", ")));
+            warn(fmt::format("solve: the chosen solution lies on the edge of the region the solve searches (coded ±{:g}: {}){}, "
+                             "where the fit is supported least; the verification decides, and a surface centred nearer the solution "
+                             "(ranges moved towards it) would support it better",
+                             o.bound, fmt::join(edge, ", "),
+                             config_.targets.size() == 1 && o.ranking == Ranking::center ? ": no solution nearer its centre meets the target"
+                                                                                         : ""));
     }
     for (std::size_t j = 0; j < kept_.size(); ++j) chosen_[kept_[j]] = (*best.natural)[static_cast<Eigen::Index>(j)];
     summary_["stages"]["solve"]["chosen"] = {
@@ -1050,8 +1063,8 @@ namespace {
 /// alike, and only after the whole screening has run, its cause inside summary.json. So each key
 /// is put to the scenario once, as an evaluation would give it (the [fixed] keys, then each
 /// factor at its low and high values and its hold, the seed key), before the run directory is
-/// made. A refusal names the config's line of what it refuses: the factor's key where the key
-/// fails at both ends (unknown, or no value of the range is valid), else the value that fails.
+/// made. A refusal names the config's line of what it refuses: the factor's key where the scenario
+/// does not know it, else the value that fails (the low first).
 std::vector<std::string> check_scenario_keys(const Config& c) {
 #ifdef DEMCAL_PIPELINE_HAS_DEM
     if (c.evaluator.kind != "dem") return {};
@@ -1087,7 +1100,14 @@ std::vector<std::string> check_scenario_keys(const Config& c) {
         // the high end and the value a dropped factor is held at reach the scenario too, the hold
         // only after the screening has run
         const auto low = refusal(f.key + "=" + exact_text(f.low)), high = refusal(f.key + "=" + exact_text(f.high));
-        if (low && high)
+        // the key itself is at fault where the scenario does not know it (whatever the value); a
+        // known key refused at both ends is its low value's fault first (helper-45: low = -2,
+        // high = -1 named the key's line)
+        const auto key_fault = [](const std::string& e) {
+            return e.find("unknown key") != std::string::npos || e.find("unknown table") != std::string::npos ||
+                   e.find("in that array") != std::string::npos || e.find("is not a table") != std::string::npos;
+        };
+        if (low && key_fault(*low))
             throw InputError(fmt::format("{}: key 'factor[{}].key': factor '{}': {}", at(f.where), i + 1, f.name, *low));
         if (low)
             throw InputError(fmt::format("{}: key 'factor[{}].low': factor '{}' at {}: {}", at(f.low_where), i + 1, f.name,
@@ -1108,7 +1128,12 @@ std::vector<std::string> check_scenario_keys(const Config& c) {
     std::vector<std::string> centre = fixed, warnings;
     for (const auto& f : c.factors)
         centre.push_back(f.key + "=" + exact_text(doe::Factor{f.name, "", "", f.low, f.high, f.scale}.center()));
-    (void)dem::build_simulation(dem::load_scenario(c.scenario, centre, "set by the config"), nullptr, &warnings);
+    try {
+        (void)dem::build_simulation(dem::load_scenario(c.scenario, centre, "set by the config"), nullptr, &warnings);
+    } catch (const std::exception&) {
+        // a centre the scenario cannot build (an integer key between its ends, spheres that do not
+        // fit) is the evaluations' to report, each with its reason, as before this check
+    }
     return warnings;
 #else
     (void)c;

@@ -236,8 +236,15 @@ double distance_to_mesh(const std::vector<Triangle>& mesh, const Vec3& p) {
 }
 
 bool sphere_inside_mesh(const std::vector<Triangle>& mesh, const Vec3& p, double radius) {
-  // 1e-9: a site one radius from a face, as the box fill places them, stays in despite the mm -> m rounding
-  return inside_mesh(mesh, p) && distance_to_mesh(mesh, p) >= radius * (1 - 1e-9);
+  // 1e-9: a site one radius from a face, as the box fill places them, stays in despite the mm -> m
+  // rounding. The first triangle nearer than that settles it (most sites of a fill are tried near
+  // the surface), and the ray parity is counted only for a sphere clear of every triangle.
+  const double r = radius * (1 - 1e-9), r2 = r * r;
+  for (const auto& t : mesh) {
+    const Vec3 d = p - laws::closest_on_triangle(p, t);
+    if (dot(d, d) < r2) return false;
+  }
+  return inside_mesh(mesh, p);
 }
 
 void mesh_bounds(const std::vector<Triangle>& mesh, Vec3& lo, Vec3& hi) {

@@ -194,7 +194,7 @@ Simulation build_simulation(const Scenario& s, int* measured, std::vector<std::s
             "{}: wall '{}': {} particle{} inside it, by up to {:.3g} mm ({:.0f} % of radius_mm), and push it before the "
             "test begins{}{}",
             s.source, w.name, inside, inside == 1 ? " starts" : "s start", deepest * 1e3, 100 * deepest / r,
-            s.particles.generator == "hollow_cylinder"
+            s.particles.generator == "hollow_cylinder" && s.particles.packing != "random"
                 ? ": the hollow_cylinder's sphere centres lie on its nominal surfaces (z = 0 and length_mm, the diameters), so "
                   "move the wall a radius clear of them"
                 : ": move it clear of them",

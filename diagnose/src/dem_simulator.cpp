@@ -320,7 +320,7 @@ DemSimulator dem_simulator(const calibrate::Config& cfg, const std::map<std::str
         // compared too
         ov.push_back("stop.force_drop_fraction=0");
         if (threads > 0) ov.push_back(fmt::format("simulation.threads={}", threads));
-        return dem::run(dem::load_scenario(cfg.scenario, ov)).curve;
+        return dem::run(dem::load_scenario(cfg.scenario, ov, "set by the diagnosis")).curve;
     };
     sim.corrected_parameters = [=](double a, double b, const Physics& physics) {
         std::string t = fmt::format("# Corrected parameters: {} — calibrate diagnose (force scale {:.5g}, displacement scale {:.5g}: stiffnesses x a/b, "
