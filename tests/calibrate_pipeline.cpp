@@ -433,21 +433,26 @@ TEST_CASE("pipeline: a target the region cannot reach stops with a clear message
 }
 
 TEST_CASE("pipeline: a path along which the response hardly moves is named as such, not as short of range") {
-    // every exponent 0 and no curvature: the stand-in gives its base, 18 N, times the packing noise
-    // (cv 0.3 %) wherever the factors are, as a stress in MPa where the key is in Pa gave the DEM's
-    // contact floor (helper-44: 0.02117 to 0.02123 N against 30 N, and the advice was to widen)
+    // every exponent 0 (the bond radius's given) and no curvature: the stand-in gives its base,
+    // 18 N, times the packing noise (cv 0.3 %) wherever the factors are, as a stress in MPa where
+    // the key is in Pa gave the DEM's contact floor (helper-44: 0.02117 to 0.02123 N against 30 N,
+    // and the advice was to widen); the run's error message
     const fs::path dir = scratch("flat_path");
-    std::string e = "(no error)";
-    try {
-        run_model(dir / "run", model_config({{"curvature = 0.05", "curvature = 0"},
-                                             {"normal_bond_stiffness = 0.8", "normal_bond_stiffness = 0"},
-                                             {"tangential_bond_stiffness = 0.4", "tangential_bond_stiffness = 0"},
-                                             {"normal_critical_stress = 0.02", "normal_critical_stress = 0"},
-                                             {"bond_radius = 1.5", "bond_radius = 0"},
-                                             {"steps = 4", "steps = 4\non_no_bracket = \"stop\""}}));
-    } catch (const doe::InputError& x) {
-        e = x.what();
-    }
+    const auto refusal = [&](const std::string& run, const std::string& radius_exponent, const std::string& base_step) {
+        try {
+            run_model(dir / run, model_config({{"curvature = 0.05", "curvature = 0"},
+                                               {"normal_bond_stiffness = 0.8", "normal_bond_stiffness = 0"},
+                                               {"tangential_bond_stiffness = 0.4", "tangential_bond_stiffness = 0"},
+                                               {"normal_critical_stress = 0.02", "normal_critical_stress = 0"},
+                                               {"bond_radius = 1.5", "bond_radius = " + radius_exponent},
+                                               {"base_step = 0.5", "base_step = " + base_step},
+                                               {"steps = 4", "steps = 4\non_no_bracket = \"stop\""}}));
+        } catch (const doe::InputError& x) {
+            return std::string(x.what());
+        }
+        return std::string("(no error)");
+    };
+    std::string e = refusal("run", "0", "0.5");
     CHECK(e.find("the target 35.68 N cannot be reached") != std::string::npos);
     CHECK_MESSAGE(e.find("It hardly changes along the path (by less than 1 % of the target): the factors do not act on it in these "
                          "ranges. Check their units and values") != std::string::npos,
@@ -456,18 +461,7 @@ TEST_CASE("pipeline: a path along which the response hardly moves is named as su
     // a path cut short at its first step has seen one point: too little to call the response flat
     // (helper-45). The bond radius's exponent -0.001 points the ascent down it, and a step of 50
     // coded units would make it negative: the path ends at step 0
-    e = "(no error)";
-    try {
-        run_model(dir / "cut", model_config({{"curvature = 0.05", "curvature = 0"},
-                                             {"normal_bond_stiffness = 0.8", "normal_bond_stiffness = 0"},
-                                             {"tangential_bond_stiffness = 0.4", "tangential_bond_stiffness = 0"},
-                                             {"normal_critical_stress = 0.02", "normal_critical_stress = 0"},
-                                             {"bond_radius = 1.5", "bond_radius = -0.001"},
-                                             {"base_step = 0.5", "base_step = 50"},
-                                             {"steps = 4", "steps = 4\non_no_bracket = \"stop\""}}));
-    } catch (const doe::InputError& x) {
-        e = x.what();
-    }
+    e = refusal("cut", "-0.001", "50");
     CHECK_MESSAGE(e.find("path (0 steps)") != std::string::npos, e);
     CHECK(e.find("It hardly changes") == std::string::npos);
     CHECK(e.find("Widen the factor ranges or check the target") != std::string::npos);
