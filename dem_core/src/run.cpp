@@ -36,6 +36,8 @@ std::vector<Vec3> generate(const Scenario& s) {
                                  s.source, a * 1e3));
   std::vector<Vec3> c;
   std::string region;
+  std::vector<Triangle> mesh;  // the STL fill's surface: whole spheres inside it, as the box fill keeps them in its box
+  const auto inside_stl = [&](const Vec3& q) { return sphere_inside_mesh(mesh, q, r); };
   if (p.generator == "hollow_cylinder") {
     const double ro = p.outer_diameter / 2, ri = p.inner_diameter / 2;
     region = fmt::format("hollow cylinder (OD {} mm, ID {} mm, L {} mm)", p.outer_diameter * 1e3, p.inner_diameter * 1e3,
@@ -64,30 +66,31 @@ std::vector<Vec3> generate(const Scenario& s) {
       c = lattice_fill(lo + off, hi - off, a, parse_lattice(p.packing), [](const Vec3&) { return true; });
     }
   } else {  // stl
-    const std::vector<Triangle> mesh = read_stl(p.stl, 1e-3, true);
+    mesh = read_stl(p.stl, 1e-3, true);
     Vec3 lo, hi;
     mesh_bounds(mesh, lo, hi);
     region = fmt::format("STL surface {}", p.stl.string());
-    // whole spheres inside the surface, as the box fill keeps them in its box
-    auto inside = [&](const Vec3& q) { return sphere_inside_mesh(mesh, q, r); };
-    if (p.packing == "random") {
-      c = random_packing(lo, hi, r, p.count, p.seed, inside);
-    } else {
-      c = lattice_fill(lo + Vec3{r, r, r}, hi - Vec3{r, r, r}, a, parse_lattice(p.packing), inside);
-      const std::vector<Vec3> sites = c;
-      jitter_sites(c, p.jitter_fraction * r, p.seed);
-      if (p.jitter_fraction > 0)
-        for (std::size_t k = 0; k < c.size(); ++k)  // a sphere the jitter pushed through the surface stays on its site
-          if (!inside(c[k])) c[k] = sites[k];
-    }
+    if (p.packing == "random")
+      c = random_packing(lo, hi, r, p.count, p.seed, inside_stl);
+    else
+      c = lattice_fill(lo + Vec3{r, r, r}, hi - Vec3{r, r, r}, a, parse_lattice(p.packing), inside_stl);
   }
-  if (p.packing != "random" && p.generator != "stl") jitter_sites(c, p.jitter_fraction * r, p.seed);  // 0: the exact lattice
-  if (p.generator == "box" && p.packing != "random" && p.jitter_fraction > 0)
-    for (auto& q : c) {  // jittered spheres stay in the box (they reached 24 um into a platen at box_min_mm)
-      q.x = std::clamp(q.x, p.box_min.x + r, p.box_max.x - r);
-      q.y = std::clamp(q.y, p.box_min.y + r, p.box_max.y - r);
-      q.z = std::clamp(q.z, p.box_min.z + r, p.box_max.z - r);
-    }
+  if (p.packing != "random" && p.jitter_fraction > 0) {  // 0: the exact lattice
+    const std::vector<Vec3> sites = c;
+    jitter_sites(c, p.jitter_fraction * r, p.seed);
+    // A jittered sphere stays in its region as the fill placed it: in the box clamped (they reached
+    // 24 um into a platen at box_min_mm), in an STL surface back on its site where the jitter pushed
+    // it through. The hollow cylinder's surfaces are those of the sphere centres (scenario keys).
+    if (p.generator == "box")
+      for (auto& q : c) {
+        q.x = std::clamp(q.x, p.box_min.x + r, p.box_max.x - r);
+        q.y = std::clamp(q.y, p.box_min.y + r, p.box_max.y - r);
+        q.z = std::clamp(q.z, p.box_min.z + r, p.box_max.z - r);
+      }
+    else if (p.generator == "stl")
+      for (std::size_t k = 0; k < c.size(); ++k)
+        if (!inside_stl(c[k])) c[k] = sites[k];
+  }
   if (c.empty())
     throw InputError(fmt::format("{}: particles do not fit: the {} holds no sphere of radius {} mm", s.source, region, r * 1e3));
   if (p.packing == "random" && p.count > 0 && c.size() < p.count)

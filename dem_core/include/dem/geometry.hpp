@@ -40,8 +40,8 @@ bool inside_mesh(const std::vector<Triangle>& mesh, const Vec3& p);  // ray-pari
 double distance_to_mesh(const std::vector<Triangle>& mesh, const Vec3& p);
 // Whether a sphere of `radius` centred at p lies wholly inside the closed mesh: its centre inside,
 // no triangle nearer than `radius`. The STL fill keeps its spheres so, as the box fill keeps them in
-// the box (e.g. a 5 mm kernel filled with r = 0.5 mm spheres whose centres only were inside came out
-// up to 1 mm wider).
+// the box (with the centre alone inside, tests/dem_geometry.cpp's octahedron took 63 spheres for 26,
+// the worst reaching 0.33 mm out of the surface).
 bool sphere_inside_mesh(const std::vector<Triangle>& mesh, const Vec3& p, double radius);
 void mesh_bounds(const std::vector<Triangle>& mesh, Vec3& lo, Vec3& hi);
 
