@@ -33,9 +33,12 @@ TEST_CASE("bench report: magnitudes within 20 %, split by whether their interval
     BenchCase held = named(1.0, 1.67, 1.63, 1.675);  // narrow, but another parameter on its bound: +67 %
     held.parameter_at_range_end = "scale_displacement";
     r.cases.push_back(held);
+    BenchCase contradicted = named(1.0, 1.22, 1.18, 1.26);  // narrow, but its profile contradicted in full: +22 %
+    contradicted.profile_contradicted = true;
+    r.cases.push_back(contradicted);
     const std::string rep = r.report();
-    CHECK(rep.find("magnitude within 20 % (where named right): 3/7") != std::string::npos);
-    CHECK(rep.find("(the recordings determine it to 20 %): 2/3; where it is wider: 1/4") != std::string::npos);
+    CHECK(rep.find("magnitude within 20 % (where named right): 3/8") != std::string::npos);
+    CHECK(rep.find("(the recordings determine it to 20 %): 2/3; where it is wider or contradicted: 1/5 (1 contradicted)") != std::string::npos);
 }
 
 TEST_CASE("parameter_at_range_end: a fit's other parameter on its bound") {

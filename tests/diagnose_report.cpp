@@ -49,6 +49,29 @@ TEST_CASE("determination: the doc comment's example, then each rule in its order
     FittedParameter at_end = inside;
     at_end.ci_high = 0.05;
     CHECK(determination({at_end, toe_force}) == "it reaches an end of the parameter's range, so the recordings do not determine it");
+    // a profile the full simulation contradicts comes first of all, however narrow its interval
+    FittedParameter contradicted = at_end;
+    contradicted.contradicted = "the full simulation contradicts the profile (its minimum, 6 below the fit's value on the profile, fits worse in full)";
+    CHECK(determination({contradicted, toe_force}) ==
+          "the full simulation contradicts the profile (its minimum, 6 below the fit's value on the profile, fits worse in full), so the recordings "
+          "do not determine it");
+}
+
+TEST_CASE("magnitude_determined: the doc comment's example, and each rule that makes it false") {
+    const FittedParameter inside{"compliance_mm_per_N", "mm/N", 0.030, 0.026, 0.036, "profile", 0, 0.05};
+    CHECK(magnitude_determined({inside}));
+    CHECK(!magnitude_determined({}));
+    FittedParameter wide = inside;
+    wide.ci_high = 0.040;  // beyond 0.030 / 0.8 = 0.0375
+    CHECK(!magnitude_determined({wide}));
+    CHECK(magnitude_determined({wide}, 0.4));
+    const FittedParameter toe_force_on_bound{"toe_force_N", "N", 10.32, 10.29, 10.36, "curvature", 0.05, 10.32};
+    CHECK(!magnitude_determined({inside, toe_force_on_bound}));
+    FittedParameter contradicted = inside;
+    contradicted.contradicted = "the full simulation contradicts the profile";
+    CHECK(!magnitude_determined({contradicted}));
+    // the phrase follows the same rule
+    CHECK(determination({inside}) == "the recordings determine it to 20 %");
 }
 
 TEST_CASE("report: a named winner's own parameters under the verdict, the magnitude with how well it is determined") {

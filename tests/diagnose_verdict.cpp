@@ -287,6 +287,9 @@ TEST_CASE("a profile move that the full simulation does not confirm is not kept 
     CHECK(c.magnitude_found == doctest::Approx(0.2320).epsilon(0.002).scale(0));  // the fit's value, not the profile's 0.2413
     CHECK(c.magnitude_ci_low <= c.magnitude_found);  // the interval still holds the estimate
     CHECK(c.magnitude_ci_high >= 0.2413);            // and the profile's minimum
+    // the profile put its minimum beyond the threshold below the fit's value, the full simulations
+    // put it above: the interval does not determine the magnitude (FittedParameter::contradicted)
+    CHECK(c.profile_contradicted);
 }
 
 // Case 4 of the benchmark's seed 21: a compliance of 0.02351 mm/N, one recording at 117 Hz with

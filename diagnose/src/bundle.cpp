@@ -306,6 +306,7 @@ BenchResult run_bench(const BenchOptions& o) {
                 bc.magnitude_range_low = c.parameters[0].range_low;
                 bc.magnitude_range_high = c.parameters[0].range_high;
                 bc.parameter_at_range_end = parameter_at_range_end(c.parameters);
+                bc.profile_contradicted = !c.parameters[0].contradicted.empty();
             }
         for (const auto& rr : d.recordings) {
             bc.nrmse_before += rr.nrmse_before / d.recordings.size();
@@ -346,6 +347,7 @@ std::string BenchResult::report() const {
     int conc = 0, right = 0, wrong = 0, null = 0, null_ok = 0, null_named = 0, out = 0, out_ok = 0, halved = 0, mags = 0, mag_ok = 0, in_ci = 0;
     int halved_tentative = 0;  // halved by a tentative correction (the candidates not told apart)
     int determined = 0, determined_ok = 0;  // magnitudes whose 95 % interval pins them to 20 %
+    int contradicted = 0;                    // profiles the full simulation contradicts
     int apart = 0, apart_truth = 0, apart_other = 0;  // not named for want of a margin (concealed; the truth among them; null or out-of-library)
     s += "\ncase  truth                   verdict                 noise%   Hz  rec  NRMSE before  after   magnitude true  found  error%\n";
     int i = 0;
@@ -368,9 +370,11 @@ std::string BenchResult::report() const {
                 mag_ok += std::abs(err) <= 20;
                 in_ci += c.magnitude_true >= c.magnitude_ci_low && c.magnitude_true <= c.magnitude_ci_high;
                 // where its interval lies within [found / 1.2, found / 0.8], short of the range's
-                // ends, and no other parameter of the fit sits on its bound, the recordings determine
-                // the magnitude to 20 %: the estimate is within 20 % of any truth inside it
-                if (c.parameter_at_range_end.empty() &&
+                // ends, no other parameter of the fit sits on its bound and the full simulation does
+                // not contradict the profile, the recordings determine the magnitude to 20 %: the
+                // estimate is within 20 % of any truth inside it (magnitude_determined, diagnose.hpp)
+                contradicted += c.profile_contradicted;
+                if (c.parameter_at_range_end.empty() && !c.profile_contradicted &&
                     interval_determines(c.magnitude_found, c.magnitude_ci_low, c.magnitude_ci_high, 0.2, c.magnitude_range_low,
                                         c.magnitude_range_high)) {
                     ++determined;
@@ -401,9 +405,10 @@ std::string BenchResult::report() const {
                      "not told apart)\n",
                      halved, conc, halved_tentative);
     s += fmt::format("magnitude within 20 % (where named right): {}/{}\n", mag_ok, mags);
-    s += fmt::format("  of them, where the 95 % interval lies within -17 %/+25 % of the estimate, short of the range's ends, with no other parameter on its bound (the recordings determine it to 20 %): {}/{}; "
-                     "where it is wider: {}/{}\n",
-                     determined_ok, determined, mag_ok - determined_ok, mags - determined);
+    s += fmt::format("  of them, where the 95 % interval lies within -17 %/+25 % of the estimate, short of the range's ends, with no other parameter on its bound, "
+                     "the profile not contradicted by the full simulation (the recordings determine it to 20 %): {}/{}; "
+                     "where it is wider or contradicted: {}/{} ({} contradicted)\n",
+                     determined_ok, determined, mag_ok - determined_ok, mags - determined, contradicted);
     s += fmt::format("true magnitude inside the fit's 95 % interval (where named right): {}/{}\n", in_ci, mags);
     {
         // the noise SD the diagnosis used against the one added, by sampling rate: an SD too high

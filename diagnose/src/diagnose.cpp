@@ -1951,6 +1951,7 @@ void Diagnoser::profile_winner(const std::string& winner) {
     };
     bool moved = iv.hat_chi2 - iv.best_chi2 > iv.threshold;
     std::vector<double> moved_th = iv.best_th;
+    std::string contradicted;  // FittedParameter::contradicted
     bool to_mean = false;
     if (o.magnitude_mean && !iv.mean_th.empty() && iv.mean_th != fits[wi].th) {
         // The profile likelihood's mean (Options::magnitude_mean), verified by the full simulation
@@ -1984,6 +1985,14 @@ void Diagnoser::profile_winner(const std::string& winner) {
                                       D.parameters.front().name, chi2_moved, chi2_fit));
         if (!(chi2_moved < chi2_fit)) {
             moved = false;
+            // The profile put its minimum more than the threshold below the fit's value, the full
+            // simulations put it above: the chi-square differences the interval is read from are
+            // off by more than the threshold that defines it, so its width says nothing (helper-44's
+            // 50 Hz maize pith: [0.01454, 0.0161] mm/N "determined", its minimum at chi-square 5944
+            // in full against the fit's 1229, the truth 0.012 outside).
+            contradicted = fmt::format("the full simulation contradicts the profile (its minimum, {:.3g} below the fit's value on the profile, "
+                                       "fits worse in full: chi-square {:.1f} against {:.1f})",
+                                       iv.hat_chi2 - iv.best_chi2, chi2_moved, chi2_fit);
             D.notes.push_back(fmt::format("{}: the profile's minimum {:.4g} was not kept: its full simulation fits worse (chi-square {:.1f}) than "
                                           "the fit's value {:.4g} (chi-square {:.1f})",
                                           D.parameters.front().name, iv.best_th[m.off()], chi2_moved, fits[wi].th[m.off()], chi2_fit));
@@ -2002,6 +2011,7 @@ void Diagnoser::profile_winner(const std::string& winner) {
         FittedParameter& p = ps->front();
         p.value = fits[wi].th[m.off()];
         p.ci_low = std::min(iv.low, p.value), p.ci_high = std::max(iv.high, p.value), p.interval = "profile";
+        p.contradicted = contradicted;
     }
     if (moved && !to_mean)
         D.notes.push_back(fmt::format("{}: the profile has its minimum at {:.4g} (chi-square {:.1f}), beyond the threshold below the fit's {:.4g} "
@@ -2196,15 +2206,22 @@ std::string interval_text(double low, double high, int digits) {
     return fmt::format("[{:.{}g}, {:.{}g}]", low, digits, high, digits);
 }
 
+bool magnitude_determined(const std::vector<FittedParameter>& ps, double fraction) {
+    if (ps.empty()) return false;
+    const FittedParameter& m = ps.front();
+    return m.contradicted.empty() && parameter_at_range_end(ps).empty() &&
+           interval_determines(m.value, m.ci_low, m.ci_high, fraction, m.range_low, m.range_high);
+}
+
 std::string determination(const std::vector<FittedParameter>& ps, double fraction) {
     if (ps.empty()) return {};
     const FittedParameter& m = ps.front();
+    if (!m.contradicted.empty()) return m.contradicted + ", so the recordings do not determine it";
     if (interval_at_range_end(m.ci_low, m.ci_high, m.range_low, m.range_high))
         return "it reaches an end of the parameter's range, so the recordings do not determine it";
     if (const std::string bound = parameter_at_range_end(ps); !bound.empty())
         return fmt::format("{} sits at an end of its range, which holds the fit, so the recordings do not determine it", bound);
-    return fmt::format("the recordings {} it to {:.0f} %", interval_determines(m.value, m.ci_low, m.ci_high, fraction, m.range_low, m.range_high) ? "determine" : "do not determine",
-                       100 * fraction);
+    return fmt::format("the recordings {} it to {:.0f} %", magnitude_determined(ps, fraction) ? "determine" : "do not determine", 100 * fraction);
 }
 
 Diagnosis diagnose(const Options& o, const Inputs& in) {

@@ -76,6 +76,7 @@ struct BenchCase {
     double magnitude_range_low = -std::numeric_limits<double>::infinity();  ///< the range it was fitted within
     double magnitude_range_high = std::numeric_limits<double>::infinity();
     std::string parameter_at_range_end;  ///< of the fit's other parameters, one on its bound (parameter_at_range_end)
+    bool profile_contradicted = false;   ///< the magnitude's profile contradicted by the full simulation (FittedParameter::contradicted)
     double nrmse_before = 0, nrmse_after = 0;
     double noise_percent = 0, sampling_hz = 0;
     double noise_sd_ratio = 0;  ///< the diagnosis's noise SD over the one added, mean over the recordings

@@ -179,6 +179,10 @@ struct FittedParameter {
                                                  ///< "profile+specimens" (widened by the other specimens' refits)
     double range_low = -std::numeric_limits<double>::infinity();  ///< the bounds it was fitted within
     double range_high = std::numeric_limits<double>::infinity();
+    /// Non-empty where the full simulation contradicts the profile this interval comes from (its
+    /// minimum, beyond the threshold below the fit's value on the profile, fits worse in full than
+    /// the fit's value): why the interval does not determine the magnitude, however narrow it is.
+    std::string contradicted;
 };
 
 /// Whether the interval [low, high] determines the estimate `value` to `fraction` (0.2: 20 %): it
@@ -214,9 +218,17 @@ std::string parameter_at_range_end(const std::vector<FittedParameter>& ps);
 ///     interval_text(0.01806, 0.02337)     // "[0.01806, 0.02337]"
 ///     interval_text(NAN, NAN, 3)          // "[none: the chi-square is not curved upward there]"
 std::string interval_text(double low, double high, int digits = 4);
+/// Whether the recordings determine a fit's magnitude (ps.front()) to `fraction`: its interval does
+/// (interval_determines), no other parameter of the fit sits on its bound (parameter_at_range_end),
+/// and the full simulation does not contradict the profile the interval comes from
+/// (FittedParameter::contradicted). `calibrate bench diagnose` splits its magnitudes by this.
+///
+///     magnitude_determined({{"compliance_mm_per_N", "mm/N", 0.030, 0.026, 0.036, "profile", 0, 0.05}})  // true
+bool magnitude_determined(const std::vector<FittedParameter>& ps, double fraction = 0.2);
 /// How well the recordings determine a fit's magnitude (ps.front()) to `fraction`, as a phrase for
-/// the notes and the report, by the rules of interval_at_range_end, parameter_at_range_end and
-/// interval_determines, in that order; empty where ps is.
+/// the notes and the report, by the rules of FittedParameter::contradicted, interval_at_range_end,
+/// parameter_at_range_end and interval_determines, in that order (magnitude_determined); empty
+/// where ps is.
 ///
 ///     determination({{"compliance_mm_per_N", "mm/N", 0.030, 0.026, 0.036, "profile", 0, 0.05}})
 ///         // "the recordings determine it to 20 %"
