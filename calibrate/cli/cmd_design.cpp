@@ -22,7 +22,7 @@ void add_kind(CLI::App& design, const std::shared_ptr<DesignArgs>& args, const s
               const std::string& description) {
     auto* sub = design.add_subcommand(kind, description);
     sub->add_option("--factors", args->factors, "Factor names, comma-separated (X1,X2,...), or a count")->required();
-    sub->add_option("--levels", args->request.levels_path, "CSV of factor levels: code, low, high [, name, unit, scale]")
+    sub->add_option("--levels", args->request.levels_path, "CSV of factor levels: code, low, high [, center, name, unit, scale]")
         ->check(CLI::ExistingFile);
     sub->add_option("--seed", args->seed, "Randomise the run order with this seed (standard order without)")->check(seed_value());
     sub->add_option("--out", args->out, "Output CSV")->required();
