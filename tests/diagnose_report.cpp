@@ -155,5 +155,24 @@ TEST_CASE("report and write: a parameter with no curvature interval") {
     CHECK(scale.at("ci95").at(0).is_null());
     CHECK(scale.at("ci95_method") == "none: the chi-square is not curved upward there");
     CHECK(j.at("verdict").at("parameters").at(0).at("ci95_method") == "profile+specimens");  // the others as they were
+    CHECK(!j.at("verdict").at("parameters").at(0).contains("ci95_contradicted"));
+    fs::remove_all(dir);
+}
+
+TEST_CASE("diagnosis.json and the printout: a magnitude whose profile the full simulation contradicts says so") {
+    Diagnosis d = named_compliance();
+    d.parameters[0].ci_low = 0.0290, d.parameters[0].ci_high = 0.0310;  // narrow: it would determine the magnitude
+    CHECK(d.report().find("the recordings determine it to 20 %") != std::string::npos);
+    d.parameters[0].contradicted = "the full simulation contradicts the profile (its minimum, 6.1 below the fit's value on the profile, fits worse "
+                                   "in full: chi-square 294.0 against 293.3)";
+    const std::string r = d.report();
+    CHECK(r.find("the recordings determine it") == std::string::npos);
+    CHECK(r.find("fits worse in full: chi-square 294.0 against 293.3), so the recordings do not determine it") != std::string::npos);
+    const fs::path dir = fs::temp_directory_path() / ("demcal_test_diagnose_report_contradicted_" + std::to_string(::getpid()));
+    fs::remove_all(dir);
+    d.write(dir);
+    const auto j = nlohmann::json::parse(doe::read_file_text(dir / "diagnosis.json"));
+    CHECK(j.at("verdict").at("parameters").at(0).at("ci95_contradicted") == d.parameters[0].contradicted);
+    CHECK(!j.at("verdict").at("parameters").at(1).contains("ci95_contradicted"));
     fs::remove_all(dir);
 }

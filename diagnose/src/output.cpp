@@ -31,9 +31,12 @@ std::string gnuplot_quoted(const std::string& text) {
 
 json params_json(const std::vector<FittedParameter>& ps) {
     json a = json::array();
-    for (const auto& p : ps) a.push_back({{"name", p.name}, {"unit", p.unit}, {"value", p.value}, {"ci95", {p.ci_low, p.ci_high}},
+    for (const auto& p : ps) {
+        a.push_back({{"name", p.name}, {"unit", p.unit}, {"value", p.value}, {"ci95", {p.ci_low, p.ci_high}},
                      // NaN bounds are null in the file; the method says why
                      {"ci95_method", std::isfinite(p.ci_low) && std::isfinite(p.ci_high) ? p.interval : "none: the chi-square is not curved upward there"}});
+        if (!p.contradicted.empty()) a.back()["ci95_contradicted"] = p.contradicted;  // the interval does not determine it, however narrow
+    }
     return a;
 }
 void write_atomic(const fs::path& f, const std::string& text) {
