@@ -39,6 +39,10 @@ TEST_CASE("bench report: magnitudes within 20 %, split by whether their interval
     const std::string rep = r.report();
     CHECK(rep.find("magnitude within 20 % (where named right): 3/8") != std::string::npos);
     CHECK(rep.find("(the recordings determine it to 20 %): 2/3; where it is wider or contradicted: 1/5 (1 contradicted)") != std::string::npos);
+    // each right name's row says which: the first determined, the fourth wider, the last contradicted
+    CHECK(rep.find("    1.1    10.0  determined\n") != std::string::npos);
+    CHECK(rep.find("   1.15    15.0  wider\n") != std::string::npos);
+    CHECK(rep.find("   1.22    22.0  contradicted\n") != std::string::npos);
 }
 
 TEST_CASE("parameter_at_range_end: a fit's other parameter on its bound") {

@@ -349,11 +349,12 @@ std::string BenchResult::report() const {
     int determined = 0, determined_ok = 0;  // magnitudes whose 95 % interval pins them to 20 %
     int contradicted = 0;                    // profiles the full simulation contradicts
     int apart = 0, apart_truth = 0, apart_other = 0;  // not named for want of a margin (concealed; the truth among them; null or out-of-library)
-    s += "\ncase  truth                   verdict                 noise%   Hz  rec  NRMSE before  after   magnitude true  found  error%\n";
+    s += "\ncase  truth                   verdict                 noise%   Hz  rec  NRMSE before  after   magnitude true  found  error%  interval\n";
     int i = 0;
     for (const auto& c : cases) {
         const bool is_out = c.truth.rfind("out:", 0) == 0;
         double err = 0;
+        std::string determination;  // of a right name's magnitude: determined to 20 %, its interval wider, or its profile contradicted
         if (c.truth != "none" && !is_out) {
             ++conc;
             right += c.verdict == c.truth;
@@ -374,9 +375,11 @@ std::string BenchResult::report() const {
                 // not contradict the profile, the recordings determine the magnitude to 20 %: the
                 // estimate is within 20 % of any truth inside it (magnitude_determined, diagnose.hpp)
                 contradicted += c.profile_contradicted;
+                determination = c.profile_contradicted ? "contradicted" : "wider";
                 if (c.parameter_at_range_end.empty() && !c.profile_contradicted &&
                     interval_determines(c.magnitude_found, c.magnitude_ci_low, c.magnitude_ci_high, 0.2, c.magnitude_range_low,
                                         c.magnitude_range_high)) {
+                    determination = "determined";
                     ++determined;
                     determined_ok += std::abs(err) <= 20;
                 }
@@ -391,8 +394,9 @@ std::string BenchResult::report() const {
             ++out;
             out_ok += c.verdict == "unexplained" || c.verdict == "none";
         }
-        s += fmt::format("{:>4}  {:<23} {:<23} {:>5.2f} {:>5.0f} {:>3}  {:>10.4f}  {:>7.4f}  {:>12.4g}  {:>7.4g}  {:>6.1f}\n", ++i, c.truth, c.verdict,
-                         c.noise_percent, c.sampling_hz, c.recordings, c.nrmse_before, c.nrmse_after, c.magnitude_true, c.magnitude_found, err);
+        s += fmt::format("{:>4}  {:<23} {:<23} {:>5.2f} {:>5.0f} {:>3}  {:>10.4f}  {:>7.4f}  {:>12.4g}  {:>7.4g}  {:>6.1f}{}\n", ++i, c.truth, c.verdict,
+                         c.noise_percent, c.sampling_hz, c.recordings, c.nrmse_before, c.nrmse_after, c.magnitude_true, c.magnitude_found, err,
+                         determination.empty() ? "" : "  " + determination);
     }
     s += fmt::format("\nright name on concealed cases: {}/{} (target >= 90 %)\n", right, conc);
     s += fmt::format("wrong name on concealed cases: {}/{} (a wrong name is worse than none)\n", wrong, conc);
