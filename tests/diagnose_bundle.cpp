@@ -43,6 +43,8 @@ TEST_CASE("bench report: magnitudes within 20 %, split by whether their interval
     CHECK(rep.find("    1.1    10.0  determined\n") != std::string::npos);
     CHECK(rep.find("   1.15    15.0  wider\n") != std::string::npos);
     CHECK(rep.find("   1.22    22.0  contradicted\n") != std::string::npos);
+    CHECK(rep.find("   1.25    25.0  at a range end\n") != std::string::npos);  // at_end
+    CHECK(rep.find("   1.67    67.0  at a range end\n") != std::string::npos);  // held: another parameter on its bound
 }
 
 TEST_CASE("parameter_at_range_end: a fit's other parameter on its bound") {

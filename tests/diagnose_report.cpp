@@ -51,9 +51,9 @@ TEST_CASE("determination: the doc comment's example, then each rule in its order
     CHECK(determination({at_end, toe_force}) == "it reaches an end of the parameter's range, so the recordings do not determine it");
     // a profile the full simulation contradicts comes first of all, however narrow its interval
     FittedParameter contradicted = at_end;
-    contradicted.contradicted = "the full simulation contradicts the profile (its minimum, 6 below the fit's value on the profile, fits worse in full)";
+    contradicted.contradicted = "the full simulation contradicts the profile (its minimum, chi-square 6 below the fit's value's on the profile, fits worse in full)";
     CHECK(determination({contradicted, toe_force}) ==
-          "the full simulation contradicts the profile (its minimum, 6 below the fit's value on the profile, fits worse in full), so the recordings "
+          "the full simulation contradicts the profile (its minimum, chi-square 6 below the fit's value's on the profile, fits worse in full), so the recordings "
           "do not determine it");
 }
 
@@ -163,7 +163,7 @@ TEST_CASE("diagnosis.json and the printout: a magnitude whose profile the full s
     Diagnosis d = named_compliance();
     d.parameters[0].ci_low = 0.0290, d.parameters[0].ci_high = 0.0310;  // narrow: it would determine the magnitude
     CHECK(d.report().find("the recordings determine it to 20 %") != std::string::npos);
-    d.parameters[0].contradicted = "the full simulation contradicts the profile (its minimum, 6.1 below the fit's value on the profile, fits worse "
+    d.parameters[0].contradicted = "the full simulation contradicts the profile (its minimum, chi-square 6.1 below the fit's value's on the profile, fits worse "
                                    "in full: chi-square 294.0 against 293.3)";
     const std::string r = d.report();
     CHECK(r.find("the recordings determine it") == std::string::npos);

@@ -278,8 +278,16 @@ static BenchCase bench_case(std::uint64_t seed, int only_case) { return run_benc
 // (the default; docs/DIAGNOSE.md, Fitting) the fit ends at 0.2379, inside its profile's interval
 // [0.2332, 0.2435], and there is no move to check.
 TEST_CASE("a profile move that the full simulation does not confirm is not kept (benchmark seed 3, case 13)") {
+    namespace fs = std::filesystem;
+    const auto text = [](const fs::path& f) {
+        std::ifstream in(f);
+        return std::string(std::istreambuf_iterator<char>(in), {});
+    };
     BenchOptions o = one_case(3, 13);
     o.pre_contact_span = 0;
+    const fs::path dir = fs::temp_directory_path() / ("demcal_test_profile_not_kept_" + std::to_string(::getpid()));
+    fs::remove_all(dir);
+    o.out_dir = dir.string();
     const BenchCase c = run_bench(o).cases.at(0);
     REQUIRE(c.truth == "blade_friction");
     CHECK(c.verdict == "blade_friction");
@@ -290,6 +298,14 @@ TEST_CASE("a profile move that the full simulation does not confirm is not kept 
     // the profile put its minimum beyond the threshold below the fit's value, the full simulations
     // put it above: the interval does not determine the magnitude (FittedParameter::contradicted)
     CHECK(c.profile_contradicted);
+    // the verdict's own parameters say so too, as diagnosis.json and parameters.toml give them
+    const auto j = nlohmann::json::parse(text(dir / "case13" / "diagnosis.json"));
+    const auto& magnitude = j.at("verdict").at("parameters").at(0);
+    REQUIRE(magnitude.at("name") == "friction_coefficient");
+    CHECK(magnitude.at("ci95_contradicted").get<std::string>().rfind("the full simulation contradicts the profile", 0) == 0);
+    CHECK(text(dir / "case13" / "parameters.toml").find("(not determined: the full simulation contradicts the profile") !=
+          std::string::npos);
+    fs::remove_all(dir);
 }
 
 // Case 4 of the benchmark's seed 21: a compliance of 0.02351 mm/N, one recording at 117 Hz with

@@ -375,10 +375,16 @@ std::string BenchResult::report() const {
                 // not contradict the profile, the recordings determine the magnitude to 20 %: the
                 // estimate is within 20 % of any truth inside it (magnitude_determined, diagnose.hpp)
                 contradicted += c.profile_contradicted;
-                determination = c.profile_contradicted ? "contradicted" : "wider";
-                if (c.parameter_at_range_end.empty() && !c.profile_contradicted &&
-                    interval_determines(c.magnitude_found, c.magnitude_ci_low, c.magnitude_ci_high, 0.2, c.magnitude_range_low,
-                                        c.magnitude_range_high)) {
+                FittedParameter magnitude;
+                magnitude.value = c.magnitude_found, magnitude.ci_low = c.magnitude_ci_low, magnitude.ci_high = c.magnitude_ci_high;
+                magnitude.range_low = c.magnitude_range_low, magnitude.range_high = c.magnitude_range_high;
+                if (c.profile_contradicted) magnitude.contradicted = "contradicted";
+                determination = c.profile_contradicted ? "contradicted"
+                                : !c.parameter_at_range_end.empty() || interval_at_range_end(c.magnitude_ci_low, c.magnitude_ci_high, c.magnitude_range_low,
+                                                                                           c.magnitude_range_high)
+                                    ? "at a range end"
+                                    : "wider";
+                if (magnitude_determined(magnitude, c.parameter_at_range_end)) {
                     determination = "determined";
                     ++determined;
                     determined_ok += std::abs(err) <= 20;

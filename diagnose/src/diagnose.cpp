@@ -1986,12 +1986,14 @@ void Diagnoser::profile_winner(const std::string& winner) {
         if (!(chi2_moved < chi2_fit)) {
             moved = false;
             // The profile put its minimum more than the threshold below the fit's value, the full
-            // simulations put it above: the chi-square differences the interval is read from are
-            // off by more than the threshold that defines it, so its width says nothing (helper-44's
+            // simulations put it above: the profile's minimum, which every rise is measured from,
+            // is too low by more than the threshold that defines the interval (its value at the
+            // fit's magnitude starts from the fit, so it is no higher than the fit's full chi-square),
+            // and the interval is too narrow by an unknown amount (helper-44's
             // 50 Hz maize pith: [0.01454, 0.0161] mm/N "determined", its minimum at chi-square 5944
             // in full against the fit's 1229, the truth 0.012 outside).
-            contradicted = fmt::format("the full simulation contradicts the profile (its minimum, {:.3g} below the fit's value on the profile, "
-                                       "fits worse in full: chi-square {:.1f} against {:.1f})",
+            contradicted = fmt::format("the full simulation contradicts the profile (its minimum, chi-square {:.3g} below the fit's value's on the "
+                                       "profile, fits worse in full: chi-square {:.1f} against {:.1f})",
                                        iv.hat_chi2 - iv.best_chi2, chi2_moved, chi2_fit);
             D.notes.push_back(fmt::format("{}: the profile's minimum {:.4g} was not kept: its full simulation fits worse (chi-square {:.1f}) than "
                                           "the fit's value {:.4g} (chi-square {:.1f})",
@@ -2099,7 +2101,8 @@ void Diagnoser::after_curves(const std::string& winner) {
         D.corrected_parameters = in.simulator.corrected_parameters(ca * th[0], cb * th[1], physics);
         D.corrected_parameters += fmt::format("# diagnose: missing physics = {}\n", D.verdict);
         for (const auto& p : D.parameters)
-            D.corrected_parameters += fmt::format("# diagnose.{} = {:.6g}  # {}, 95 % CI {}\n", p.name, p.value, p.unit, interval_text(p.ci_low, p.ci_high));
+            D.corrected_parameters += fmt::format("# diagnose.{} = {:.6g}  # {}, 95 % CI {}{}\n", p.name, p.value, p.unit, interval_text(p.ci_low, p.ci_high),
+                                                  p.contradicted.empty() ? "" : " (not determined: " + p.contradicted + ")");
     }
 }
 
@@ -2206,11 +2209,12 @@ std::string interval_text(double low, double high, int digits) {
     return fmt::format("[{:.{}g}, {:.{}g}]", low, digits, high, digits);
 }
 
+bool magnitude_determined(const FittedParameter& m, const std::string& other_on_bound, double fraction) {
+    return m.contradicted.empty() && other_on_bound.empty() && interval_determines(m.value, m.ci_low, m.ci_high, fraction, m.range_low, m.range_high);
+}
+
 bool magnitude_determined(const std::vector<FittedParameter>& ps, double fraction) {
-    if (ps.empty()) return false;
-    const FittedParameter& m = ps.front();
-    return m.contradicted.empty() && parameter_at_range_end(ps).empty() &&
-           interval_determines(m.value, m.ci_low, m.ci_high, fraction, m.range_low, m.range_high);
+    return !ps.empty() && magnitude_determined(ps.front(), parameter_at_range_end(ps), fraction);
 }
 
 std::string determination(const std::vector<FittedParameter>& ps, double fraction) {

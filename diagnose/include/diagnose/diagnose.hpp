@@ -225,6 +225,9 @@ std::string interval_text(double low, double high, int digits = 4);
 ///
 ///     magnitude_determined({{"compliance_mm_per_N", "mm/N", 0.030, 0.026, 0.036, "profile", 0, 0.05}})  // true
 bool magnitude_determined(const std::vector<FittedParameter>& ps, double fraction = 0.2);
+/// The same rule given the magnitude and the name of another parameter of the fit on its bound
+/// (parameter_at_range_end; empty where none is), as the benchmark keeps them.
+bool magnitude_determined(const FittedParameter& magnitude, const std::string& other_on_bound, double fraction = 0.2);
 /// How well the recordings determine a fit's magnitude (ps.front()) to `fraction`, as a phrase for
 /// the notes and the report, by the rules of FittedParameter::contradicted, interval_at_range_end,
 /// parameter_at_range_end and interval_determines, in that order (magnitude_determined); empty
