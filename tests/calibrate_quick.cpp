@@ -45,5 +45,35 @@ TEST_CASE("quick.toml: the rice straw workflow with the DEM ends in a verified p
         CHECK(std::abs(error) < 5.0);
     }
     CHECK(j["evaluations"]["failed"] == 0);
+    // its runs break the straw before the travel ends: none is named as stopped at its peak
+    for (const auto& w : j["warnings"]) CHECK(w.get<std::string>().find("with the force still at its peak") == std::string::npos);
+}
+
+TEST_CASE("quick.toml with the travel cut to 0.3 mm: the screening's runs are named as stopped at their peak, not failed") {
+    // helper-48's alfalfa stem: screening runs that stopped at the travel with the force rising were
+    // taken for failure loads without a word
+    const fs::path dir = scratch("quick_short_travel");
+    std::string config = slurp(fs::path(DEMCAL_SOURCE_DIR) / "examples/rice_straw/quick.toml");
+    const std::string fixed = "[fixed]                           # the reduced resolution\n";
+    const auto at = config.find(fixed);
+    REQUIRE(at != std::string::npos);
+    config.replace(at, fixed.size(), fixed + "\"stop.travel_mm\" = 0.3\n");
+    const auto scen = config.find("scenario = \"shear.toml\"");
+    REQUIRE(scen != std::string::npos);
+    config.replace(scen, 23, "scenario = \"" + std::string(DEMCAL_SOURCE_DIR) + "/examples/rice_straw/shear.toml\"");
+    std::ofstream(dir / "short.toml") << config;
+    (void)cli("run " + (dir / "short.toml").string() + " --out " + (dir / "run").string() + " --jobs 2 --quiet --no-report");
+    // whatever the run made of such forces, its summary names the runs
+    const auto j = nlohmann::json::parse(slurp(dir / "run" / "summary.json"));
+    std::vector<std::string> named;
+    for (const auto& w : j["warnings"])
+        if (w.get<std::string>().rfind("screening: ", 0) == 0 && w.get<std::string>().find("with the force still at its peak") != std::string::npos)
+            named.push_back(w.get<std::string>());
+    REQUIRE_MESSAGE(named.size() == 1, j["warnings"].dump());  // one line for the stage, its design and its centre replicates
+    // the 12 Plackett-Burman runs and the 3 centre replicates, measured: every one short of its break
+    CHECK(named[0].find("screening: 15 of 15 evaluations stopped at the scenario's stop.travel_mm with the force still at its peak (point 1 "
+                        "replicate 1, point 2 replicate 1,") != std::string::npos);
+    CHECK(named[0].find(" and 9 more): the specimen had not failed") != std::string::npos);
+    CHECK(named[0].find("raise stop.travel_mm in the scenario") != std::string::npos);
 }
 #endif

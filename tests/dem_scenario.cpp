@@ -364,9 +364,10 @@ half_extents_mm = [5.0, 5.0, 1.0]
                                    "and push it before the test begins: the hollow_cylinder's sphere centres lie on its nominal "
                                    "surfaces (z = 0 and length_mm, the diameters), so move the wall a radius clear of them",
                                    first_layer));
-  // run() carries them into summary.json
+  // run() carries them into summary.json, before the run's own (this 0.01 mm run stops at its peak)
   const dem::Result r = dem::run(s);
-  CHECK(r.summary.warnings == warnings);
+  REQUIRE(r.summary.warnings.size() >= warnings.size());
+  CHECK(std::equal(warnings.begin(), warnings.end(), r.summary.warnings.begin()));
   CHECK(r.summary.to_json().find("\"warnings\"") != std::string::npos);
   // a radius clear: none; nor for the straw as it is (its blade placed by touch_particles)
   warnings.clear();
@@ -388,4 +389,50 @@ half_extents_mm = [5.0, 5.0, 1.0]
   warnings.clear();
   (void)dem::build_simulation(dem::parse_scenario(dem_test::short_straw("1", "0.01"), "test.toml"), nullptr, &warnings);
   CHECK(warnings.empty());
+}
+
+TEST_CASE("a run whose peak is no failure says so: stopped at the peak, a wall that never met the particles, a drop before any break") {
+  // helper-48's alfalfa stem: screening runs stopped at the travel with the force still rising, a
+  // nose that moved away from the stem (peak -0.000 N), and a force_drop stop on the start-up
+  // transient (0.55 N at 0.034 mm), each taken for a failure load without a word
+  const auto has = [](const dem::Summary& m, const std::string& text) {
+    return std::any_of(m.warnings.begin(), m.warnings.end(), [&](const std::string& w) { return w.find(text) != std::string::npos; });
+  };
+  // 0.01 mm: the blade has only begun to load the straw, no bond breaks
+  const dem::Result rising = dem::run(dem::parse_scenario(dem_test::short_straw("1", "0.01"), "test.toml"));
+  REQUIRE(rising.summary.stop_reason == "travel");
+  CHECK(rising.summary.broken_bonds == 0);
+  CHECK(rising.summary.peak_at_stop);
+  CHECK(has(rising.summary, "test.toml: the force was still at its peak when the travel stopped the test"));
+  CHECK(has(rising.summary, "of stop.travel_mm = 0.01; 0 bonds broken): the specimen had not failed"));
+  CHECK(rising.summary.to_json().find("\"peak_at_stop\": true") != std::string::npos);
+  // 2 mm: the straw is cut through and the force falls long before the travel ends
+  const dem::Result cut = dem::run(dem::parse_scenario(dem_test::short_straw("1", "2.0"), "test.toml"));
+  CHECK(cut.summary.broken_bonds > 0);
+  CHECK_FALSE(cut.summary.peak_at_stop);
+  CHECK(cut.summary.warnings.empty());
+  // the blade placed 5.65 mm clear of the straw, not moved up to it: it carries nothing over 0.01 mm
+  const dem::Result away = dem::run(dem::parse_scenario(dem_test::short_straw("1", "0.01"), "test.toml",
+                                                        {"walls.blade.touch_particles=false", "walls.blade.center_mm=[10.0, 0.0, 3.0]"}));
+  CHECK_FALSE(away.summary.peak_force_N > 0);
+  CHECK(has(away.summary, "test.toml: wall 'blade' carried no force in the direction of its motion"));
+  CHECK(has(away.summary, "it never met the particles; check the sign of its velocity_mm_min"));
+  CHECK_FALSE(away.summary.peak_at_stop);
+  // bonds that cannot break, loaded 5000 times faster than the test: the force falls by a tenth as
+  // the straw gives way dynamically, and force_drop stops the run with no bond broken (measured:
+  // 3.54 N at 0.80 mm, stopped at 0.91 mm)
+  const dem::Result dip = dem::run(dem::parse_scenario(
+      dem_test::short_straw("1", "2.0"), "test.toml",
+      {"stop.force_drop_fraction=0.9", "stop.min_peak_force_N=1e-9", "simulation.speed_scale=5000", "bonds.critical_normal_stress_Pa=1e12",
+       "bonds.critical_tangential_stress_Pa=1e12"}));
+  REQUIRE(dip.summary.stop_reason == "force_drop");
+  REQUIRE(dip.summary.broken_bonds == 0);
+  CHECK(has(dip.summary, "test.toml: stop.force_drop_fraction ended the test at"));
+  CHECK(has(dip.summary, "with no bond broken"));
+  // the same stop after bonds broke (the straw as it is, 99.99 % of the peak): no such warning
+  const dem::Result broke = dem::run(dem::parse_scenario(dem_test::short_straw("1", "2.0"), "test.toml",
+                                                         {"stop.force_drop_fraction=0.9999", "stop.min_peak_force_N=1e-9"}));
+  REQUIRE(broke.summary.stop_reason == "force_drop");
+  CHECK(broke.summary.broken_bonds > 0);  // measured: 26
+  CHECK_FALSE(has(broke.summary, "stop.force_drop_fraction ended the test at"));
 }

@@ -109,9 +109,14 @@ void register_simulate(CLI::App& app) {
                                   m.quasi_static.kinetic_to_elastic > m.quasi_static.threshold
                                       ? fmt::format(": NOT, above {:.3g}", m.quasi_static.threshold)
                                       : "");
-    fmt::print("peak force {:.3f} N at {:.3f} mm; {} particles, {} bonds ({} broken); {} steps of {:.3g} s ({}); "
+    // the stop's reason beside the peak: a force_drop stop at a peak with no bond broken, or a travel
+    // stop at the peak, is not a failure load (the warnings above say so)
+    const std::string stopped = m.stop_reason == "travel" ? "stopped at stop.travel_mm"
+                                : m.stop_reason == "force_drop" ? "stopped by stop.force_drop_fraction"
+                                                                : "stopped at stop.max_steps";
+    fmt::print("peak force {:.3f} N at {:.3f} mm; {} particles, {} bonds ({} broken); {}; {} steps of {:.3g} s ({}); "
                "{}; {:.2f} s wall\n",
-               m.peak_force_N, m.displacement_at_peak_mm, m.particles, m.bonds, m.broken_bonds, m.steps, m.dt_s, m.dt_mode,
+               m.peak_force_N, m.displacement_at_peak_mm, m.particles, m.bonds, m.broken_bonds, stopped, m.steps, m.dt_s, m.dt_mode,
                qs, m.wall_time_s);
     // the check was asked for: its failure is the answer, and a script must see it in the exit
     // status (the results stay written, for a look at why)

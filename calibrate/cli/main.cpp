@@ -48,6 +48,10 @@ std::string unknown_word(const CLI::App& app, int argc, char** argv) {
 }  // namespace
 
 int main(int argc, char** argv) {
+    // Line-buffered even into a pipe or a file: a diagnosis's progress lines ("read FILE: …", the
+    // windows, each candidate) came out only at its end, 18 minutes later (helper-48), where a
+    // terminal showed them as they came.
+    std::setvbuf(stdout, nullptr, _IOLBF, 0);
     CLI::App app{"calibrate: DEM calibration against laboratory tests (designs, DEM runs, response "
                  "surfaces with ANOVA, solve for a target)"};
     app.require_subcommand(1);

@@ -220,7 +220,36 @@ private:
             throw Interrupted(fmt::format("interrupted during {}: {} evaluations are stored in {}; run the same "
                                           "command again to resume", stage, computed_ + reused_, store_.dir().string()));
         record_failures(stage, batch, results);
+        record_unfailed(stage, batch, results);
         return results;
+    }
+
+    /// Evaluations the engine stopped at the travel with the force still at its peak (its summary's
+    /// peak_at_stop): their peak_force_N is the force at the stop, not a failure load, and the
+    /// stage's fits take it for one (helper-48's alfalfa stem: a screening run at 70 N, 5.0002 mm,
+    /// no bond broken). One warning per stage, over all of its batches, naming the first of them.
+    void record_unfailed(const std::string& stage, const std::vector<Evaluation>& batch, const std::vector<EvaluationResult>& results) {
+        Unfailed& u = unfailed_[stage];
+        for (std::size_t i = 0; i < batch.size(); ++i) {
+            if (!results[i].ok || results[i].summary_json.empty() || !u.evaluations.insert(batch[i].key).second) continue;
+            const json j = json::parse(results[i].summary_json, nullptr, false);
+            if (j.is_object() && j.value("peak_at_stop", false))
+                u.runs.push_back(fmt::format("point {} replicate {}", batch[i].point + 1, batch[i].replicate + 1));
+        }
+        if (u.runs.empty()) return;
+        constexpr std::size_t listed = 6;
+        const std::vector<std::string> first(u.runs.begin(), u.runs.begin() + static_cast<std::ptrdiff_t>(std::min(listed, u.runs.size())));
+        const std::string text =
+            fmt::format("{}: {} of {} evaluations stopped at the scenario's stop.travel_mm with the force still at its peak ({}{}): the "
+                        "specimen had not failed, so their peak_force_N is the force at the stop; raise stop.travel_mm in the scenario",
+                        stage, u.runs.size(), u.evaluations.size(), fmt::join(first, ", "),
+                        u.runs.size() > listed ? fmt::format(" and {} more", u.runs.size() - listed) : "");
+        if (u.warning < 0) {
+            u.warning = static_cast<int>(warnings_.size());
+            warn(text);
+        } else {
+            warnings_[static_cast<std::size_t>(u.warning)] = text;
+        }
     }
 
     void record_failures(const std::string& stage, const std::vector<Evaluation>& batch, const std::vector<EvaluationResult>& results) {
@@ -355,6 +384,12 @@ private:
     std::optional<doe::Coding> rsm_coding_;
     std::map<std::string, double> chosen_;      ///< the solution, natural, kept factors
     json summary_ = json::object(), timings_ = json::object(), warnings_ = json::array(), failures_ = json::array();
+    struct Unfailed {                      // record_unfailed, per stage
+        std::set<std::string> evaluations;  // the keys seen
+        std::vector<std::string> runs;      // those stopped at their peak
+        int warning = -1;                   // its line in warnings_
+    };
+    std::map<std::string, Unfailed> unfailed_;
     std::size_t total_ = 0, computed_ = 0, reused_ = 0, failed_ = 0;
     std::set<std::string> attempted_;  ///< keys this run evaluated (a stored failure of theirs is not retried again)
     bool accepted_ = false;

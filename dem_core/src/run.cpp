@@ -401,6 +401,28 @@ Result run_once(const Scenario& s, const RunOptions& ro) {
   sm.mass_scale = s.sim.mass_scale;
   sm.threads = s.sim.threads > 0 ? s.sim.threads : omp_get_max_threads();
   sm.stop_reason = reason;
+  // What the curve says about the test as set up, where a result would otherwise be taken as a
+  // failure load: helper-48's alfalfa stem, whose screening runs stopped at the travel with the
+  // force still rising ("peak" 70 N at 5.0002 mm, no bond broken), whose nose moved away from the
+  // stem (peak -0.000 N, no warning), and whose force_drop stop ended the run on the start-up
+  // transient (0.55 N at 0.034 mm).
+  const double travelled_mm = cv.size() > 0 ? cv.displacement_mm.back() : 0.0;
+  sm.peak_at_stop = reason == "travel" && sm.peak_force_N > 0 && sm.displacement_at_peak_mm >= 0.98 * travelled_mm;
+  const std::string measured = meas >= 0 ? s.walls[static_cast<std::size_t>(meas)].spec.name : std::string("(none)");
+  if (!(sm.peak_force_N > 0))
+    sm.warnings.push_back(fmt::format("{}: wall '{}' carried no force in the direction of its motion (peak {:.3g} N over {:.3g} mm): it never "
+                                      "met the particles; check the sign of its velocity_mm_min and where it starts",
+                                      s.source, measured, sm.peak_force_N, travelled_mm));
+  else if (sm.peak_at_stop)
+    sm.warnings.push_back(fmt::format("{}: the force was still at its peak when the travel stopped the test ({:.3g} N at {:.4g} mm of "
+                                      "stop.travel_mm = {:.4g}; {} bonds broken): the specimen had not failed, so peak_force_N is the force at "
+                                      "the stop; raise stop.travel_mm",
+                                      s.source, sm.peak_force_N, sm.displacement_at_peak_mm, s.stop.travel * 1e3, sm.broken_bonds));
+  if (reason == "force_drop" && sm.broken_bonds == 0)
+    sm.warnings.push_back(fmt::format("{}: stop.force_drop_fraction ended the test at {:.4g} mm with no bond broken (peak {:.3g} N): the drop "
+                                      "is no failure (the start-up transient or the specimen settling); raise stop.min_peak_force_N above "
+                                      "{:.3g} N",
+                                      s.source, travelled_mm, sm.peak_force_N, sm.peak_force_N));
   // quasi-static: kinetic against stored elastic energy while loading up to the peak
   const std::size_t ip = cv.peak_index();
   double ke = 0, el = 0;
@@ -471,6 +493,7 @@ std::string Summary::to_json() const {
   j["mass_scale"] = mass_scale;
   j["threads"] = threads;
   j["stop_reason"] = stop_reason;
+  j["peak_at_stop"] = peak_at_stop;
   nlohmann::json q;
   q["passed"] = quasi_static.passed;
   q["kinetic_to_elastic"] = std::isfinite(quasi_static.kinetic_to_elastic) ? nlohmann::json(quasi_static.kinetic_to_elastic) : nlohmann::json(nullptr);

@@ -149,9 +149,12 @@ struct Summary {
   double speed_scale = 1, mass_scale = 1;
   int threads = 1;
   std::string stop_reason;
+  // stopped by the travel with the peak in its last 2 %: the specimen had not failed, and
+  // peak_force_N is the force when the test stopped (a warning says so)
+  bool peak_at_stop = false;
   QuasiStaticResult quasi_static;
   std::vector<BondBreak> breaks;
-  std::vector<std::string> warnings;  // the scenario's (build_simulation), one line each
+  std::vector<std::string> warnings;  // the scenario's (build_simulation), then the run's own, one line each
   std::string to_json() const;  // summary.json
 };
 
