@@ -573,3 +573,45 @@ TEST_CASE("pipeline: the noise warning does not advise common random numbers whe
     const std::string off = noisy("off", "common_random_numbers = false");
     CHECK_MESSAGE(off.find("use common random numbers (noise.common_random_numbers = true) or replicate the design") != std::string::npos, off);
 }
+
+// helper-48's alfalfa stem: a factor whose key the model does not use, kept by screening.keep, was
+// warned of only as "the packing scatter is comparable to the smallest kept effect (1.2e-15 N):
+// replicate the design". The stand-in with the bond radius its only exponent, no curvature and no
+// noise: the other four factors' Plackett-Burman contrasts are 0 to round-off (the design's columns
+// are orthogonal), and screening.keep = 3 keeps two of them.
+TEST_CASE("screening: a kept factor with no effect is named as such, not as a scatter to replicate against") {
+    const fs::path dir = scratch("inert_factor");
+    const std::string text = model_config({{"noise_cv = 0.003", "noise_cv = 0"},
+                                           {"curvature = 0.05", "curvature = 0"},
+                                           {"normal_bond_stiffness = 0.8", "normal_bond_stiffness = 0"},
+                                           {"tangential_bond_stiffness = 0.4", "tangential_bond_stiffness = 0"},
+                                           {"normal_critical_stress = 0.02", "normal_critical_stress = 0"}});
+    try {
+        (void)run_model(dir / "run", text);
+    } catch (const std::exception&) {
+        // the run may end on the flat factors later; its summary holds what the screening said
+    }
+    const auto j = nlohmann::json::parse(slurp(dir / "run" / "summary.json"));
+    const auto& inert = j["stages"]["screening"]["inert"];
+    REQUIRE(inert.size() == 2);
+    for (const auto& f : inert) CHECK(f != "bond_radius");
+    int named = 0;
+    for (const auto& w : j["warnings"]) {
+        const std::string t = w.get<std::string>();
+        CHECK(t.find("is comparable to the smallest kept effect") == std::string::npos);
+        if (t.find("has no effect on peak_force_N") == std::string::npos) continue;
+        ++named;
+        const bool names_an_inert_factor = t.rfind("screening: factor '" + inert[0].get<std::string>() + "'", 0) == 0 ||
+                                           t.rfind("screening: factor '" + inert[1].get<std::string>() + "'", 0) == 0;
+        CHECK(names_an_inert_factor);
+        CHECK(t.find("for 'bond_radius', round-off") != std::string::npos);
+        CHECK(t.find("kept by the 3 largest |effects| (screening.keep)") != std::string::npos);
+    }
+    CHECK(named == 2);
+    // the stand-in as it is (power laws, curvature, packing noise): no effect is round-off
+    try {
+        (void)run_model(dir / "noisy", model_config({{"keep = 3", "keep = 5"}}));
+    } catch (const std::exception&) {
+    }
+    CHECK(nlohmann::json::parse(slurp(dir / "noisy" / "summary.json"))["stages"]["screening"]["inert"].empty());
+}

@@ -411,7 +411,8 @@ json Runner::noise_note(const std::string& stage, const std::vector<double>& cen
         warn(fmt::format("{}: the packing scatter (sd {:.3g} {} over {} replicated centre points) is comparable to the "
                          "acceptance band (±{:.3g} {}): replicate design points (noise.design_replicates) and verification runs",
                          stage, sd, primary_.unit, center.size(), band, primary_.unit));
-    if (effect_scale > 0 && 2.0 * sd > effect_scale)
+    // an effect at round-off is no effect (the screening's inert-factor warning): no replicates resolve it
+    if (effect_scale > 0 && 2.0 * sd > effect_scale && effect_scale > 1e-9 * std::abs(mean))
         warn(fmt::format("{}: the packing scatter (sd {:.3g} {}) is comparable to the smallest kept effect ({:.3g} {}): {}", stage, sd,
                          primary_.unit, effect_scale, primary_.unit,
                          config_.noise.common_random_numbers
@@ -519,6 +520,27 @@ void Runner::screening() {
                                  f.name, h, f.unit, f.low, f.high, f.unit));
         }
     stage["dropped"] = dropped;
+    // A kept factor whose effect is round-off beside the largest: the scenario's model does not use
+    // its key as set (helper-48's tangential critical stress, its runs identical to the digit, was
+    // kept by screening.keep = 3 at an effect of 1.2e-15 N; the run then advised replicating the
+    // design against the packing scatter, which cannot help, and its natural equation carried
+    // coefficients of 1e5).
+    double largest = 0;
+    std::string largest_name;
+    for (const auto& e : s.effects)
+        if (std::abs(e.effect) > largest) largest = std::abs(e.effect), largest_name = e.factor;
+    json inert = json::array();
+    for (const auto& e : s.effects) {
+        if (std::find(kept_.begin(), kept_.end(), e.factor) == kept_.end() || !(std::abs(e.effect) <= 1e-9 * largest)) continue;
+        const auto f = std::find_if(config_.factors.begin(), config_.factors.end(), [&](const FactorSpec& x) { return x.name == e.factor; });
+        inert.push_back(e.factor);
+        warn(fmt::format("screening: factor '{}' ({}) has no effect on {}: {:.3g} {} against {:.3g} {} for '{}', round-off; the scenario "
+                         "does not use that key as set (a parameter of another bond or contact law?). It is kept by {}, and the response "
+                         "surface cannot resolve it: fix its key, or remove the factor",
+                         e.factor, f != config_.factors.end() ? f->key : std::string("?"), primary_.response, e.effect, primary_.unit, largest,
+                         primary_.unit, largest_name, rule));
+    }
+    stage["inert"] = inert;
     double smallest_kept = INFINITY;
     for (const auto& e : s.effects)
         if (std::find(kept_.begin(), kept_.end(), e.factor) != kept_.end()) smallest_kept = std::min(smallest_kept, std::abs(e.effect));
