@@ -534,9 +534,9 @@ void Runner::screening() {
         if (std::find(kept_.begin(), kept_.end(), e.factor) == kept_.end() || !(std::abs(e.effect) <= 1e-9 * largest)) continue;
         const auto f = std::find_if(config_.factors.begin(), config_.factors.end(), [&](const FactorSpec& x) { return x.name == e.factor; });
         inert.push_back(e.factor);
-        warn(fmt::format("screening: factor '{}' ({}) has no effect on {}: {:.3g} {} against {:.3g} {} for '{}', round-off; the scenario "
-                         "does not use that key as set (a parameter of another bond or contact law?). It is kept by {}, and the response "
-                         "surface cannot resolve it: fix its key, or remove the factor",
+        warn(fmt::format("screening: factor '{}' ({}) has no effect on {}: {:.3g} {} against {:.3g} {} for '{}', round-off: the scenario "
+                         "does not use that key as set, or no run reaches what it governs (a shear strength where every bond breaks in "
+                         "tension). It is kept by {}, and the response surface cannot resolve it: fix its key, or remove the factor",
                          e.factor, f != config_.factors.end() ? f->key : std::string("?"), primary_.response, e.effect, primary_.unit, largest,
                          primary_.unit, largest_name, rule));
     }
