@@ -406,6 +406,14 @@ TEST_CASE("a run whose peak is no failure says so: stopped at the peak, a wall t
   CHECK(has(rising.summary, "test.toml: the force was still at its peak when the travel stopped the test"));
   CHECK(has(rising.summary, "of stop.travel_mm = 0.01; 0 bonds broken): the specimen had not failed"));
   CHECK(rising.summary.to_json().find("\"peak_at_stop\": true") != std::string::npos);
+  // the specimen's extent, sphere surfaces, from the simple cubic lattice of spacing a = 0.7 mm: its
+  // centres at (i + 1/2) a within the nominal 3.98 mm diameter (the outermost at 1.75 mm, so 2.10 mm
+  // with the radius) and its layers at k a, k = 0 .. lround(6 / 0.7) = 9 (6.30 mm, so 6.65 mm)
+  CHECK(rising.summary.specimen_lo_mm.x == doctest::Approx(-2.10).epsilon(1e-9));
+  CHECK(rising.summary.specimen_hi_mm.x == doctest::Approx(2.10).epsilon(1e-9));
+  CHECK(rising.summary.specimen_lo_mm.z == doctest::Approx(-0.35).epsilon(1e-9));
+  CHECK(rising.summary.specimen_hi_mm.z == doctest::Approx(6.65).epsilon(1e-9));
+  CHECK(rising.summary.to_json().find("\"specimen_extent_mm\"") != std::string::npos);
   // 2 mm: the straw is cut through and the force falls long before the travel ends
   const dem::Result cut = dem::run(dem::parse_scenario(dem_test::short_straw("1", "2.0"), "test.toml"));
   CHECK(cut.summary.broken_bonds > 0);

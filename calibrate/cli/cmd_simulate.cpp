@@ -114,6 +114,10 @@ void register_simulate(CLI::App& app) {
     const std::string stopped = m.stop_reason == "travel" ? "stopped at stop.travel_mm"
                                 : m.stop_reason == "force_drop" ? "stopped by stop.force_drop_fraction"
                                                                 : "stopped at stop.max_steps";
+    // where the specimen is, as generated: the walls are placed against it (helper-48's supports
+    // stood 0.11 mm clear of an alfalfa stem whose hollow cylinder was narrower than its nominal size)
+    fmt::print("specimen (sphere surfaces) x [{:.3f}, {:.3f}] y [{:.3f}, {:.3f}] z [{:.3f}, {:.3f}] mm\n", m.specimen_lo_mm.x, m.specimen_hi_mm.x,
+               m.specimen_lo_mm.y, m.specimen_hi_mm.y, m.specimen_lo_mm.z, m.specimen_hi_mm.z);
     fmt::print("peak force {:.3f} N at {:.3f} mm; {} particles, {} bonds ({} broken); {}; {} steps of {:.3g} s ({}); "
                "{}; {:.2f} s wall\n",
                m.peak_force_N, m.displacement_at_peak_mm, m.particles, m.bonds, m.broken_bonds, stopped, m.steps, m.dt_s, m.dt_mode,

@@ -861,8 +861,9 @@ void Runner::solve() {
                 edge.push_back(fmt::format("{} at coded {:+.2f}", kept_[j], best.coded[static_cast<Eigen::Index>(j)]));
         if (!edge.empty())
             warn(fmt::format("solve: the chosen solution lies on the edge of the region the solve searches (coded ±{:g}: {}){}, "
-                             "where the fit is supported least; the verification decides, and a surface centred nearer the solution "
-                             "(ranges moved towards it) would support it better",
+                             "where the fit is supported least; the verification decides. The region spans the two steepest-path steps "
+                             "that bracket the target (stages.steepest; a factor the path does not move keeps its low and high): a smaller "
+                             "steepest.base_step brackets the target more closely, a surface centred nearer the solution supports it better",
                              o.bound, fmt::join(edge, ", "),
                              config_.targets.size() == 1 && o.ranking == Ranking::center ? ": no solution nearer its centre meets the target"
                                                                                          : ""));

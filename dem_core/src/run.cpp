@@ -343,6 +343,16 @@ Result run_once(const Scenario& s, const RunOptions& ro) {
     return std::pair{d, f};
   };
   sample();
+  if (sim.particle_count() > 0) {
+    Vec3 lo{INFINITY, INFINITY, INFINITY}, hi{-INFINITY, -INFINITY, -INFINITY};
+    for (std::size_t i = 0; i < sim.particle_count(); ++i) {
+      const Vec3 q = sim.position(static_cast<int>(i));
+      const double r = sim.radius(static_cast<int>(i));
+      lo = {std::min(lo.x, q.x - r), std::min(lo.y, q.y - r), std::min(lo.z, q.z - r)};
+      hi = {std::max(hi.x, q.x + r), std::max(hi.y, q.y + r), std::max(hi.z, q.z + r)};
+    }
+    res.summary.specimen_lo_mm = lo * 1e3, res.summary.specimen_hi_mm = hi * 1e3;
+  }
   auto last_progress = std::chrono::steady_clock::now();
   for (long n = 1;; ++n) {
     sim.step();
@@ -494,6 +504,8 @@ std::string Summary::to_json() const {
   j["threads"] = threads;
   j["stop_reason"] = stop_reason;
   j["peak_at_stop"] = peak_at_stop;
+  j["specimen_extent_mm"] = {{"x", {specimen_lo_mm.x, specimen_hi_mm.x}}, {"y", {specimen_lo_mm.y, specimen_hi_mm.y}},
+                             {"z", {specimen_lo_mm.z, specimen_hi_mm.z}}};
   nlohmann::json q;
   q["passed"] = quasi_static.passed;
   q["kinetic_to_elastic"] = std::isfinite(quasi_static.kinetic_to_elastic) ? nlohmann::json(quasi_static.kinetic_to_elastic) : nlohmann::json(nullptr);

@@ -152,6 +152,9 @@ struct Summary {
   // stopped by the travel with the peak in its last 2 %: the specimen had not failed, and
   // peak_force_N is the force when the test stopped (a warning says so)
   bool peak_at_stop = false;
+  // the particles' extent at the start, sphere surfaces, mm: the specimen as generated (a hollow
+  // cylinder's nominal diameters are those of its sphere centres; a jittered lattice is not centred)
+  Vec3 specimen_lo_mm{}, specimen_hi_mm{};
   QuasiStaticResult quasi_static;
   std::vector<BondBreak> breaks;
   std::vector<std::string> warnings;  // the scenario's (build_simulation), then the run's own, one line each
