@@ -189,6 +189,14 @@ TEST_CASE("curve responses follow their definitions") {
   CHECK(c.energy_to_peak_J() == doctest::Approx(5e-3).epsilon(1e-9).scale(0));
 }
 
+TEST_CASE("curve.csv writes a negative zero as 0 (a wall just out of contact), other values as they are") {
+  dem::Curve c;
+  c.extra_names = {"force_x_N"};
+  c.add(0.0, -0.0, -0.0, {-0.0});
+  c.add(0.5, 0.25, -1.5e-3, {1.5e-3});
+  CHECK(c.to_csv() == "time_s,displacement_mm,force_N,force_x_N\n0,0,0,0\n0.5,0.25,-0.0015,0.0015\n");
+}
+
 TEST_CASE("particles.jitter_fraction: a seeded perturbation of the lattice, 0 = the exact lattice") {
   // The lattice sites must stay put at jitter 0 whatever the seed (bit-identical to the unperturbed
   // scenario), move by at most jitter x radius per axis otherwise, reproducibly per seed.

@@ -52,8 +52,9 @@ std::string Curve::to_csv() const {
   for (const auto& nm : extra_names) s += "," + nm;
   s += "\n";
   for (std::size_t k = 0; k < size(); ++k) {
-    s += fmt::format("{:.9g},{:.9g},{:.9g}", time_s[k], displacement_mm[k], force_N[k]);
-    for (const auto& col : extra) s += fmt::format(",{:.9g}", k < col.size() ? col[k] : 0.0);
+    // + 0.0: a negative zero (a wall just out of contact) is written 0, not -0
+    s += fmt::format("{:.9g},{:.9g},{:.9g}", time_s[k] + 0.0, displacement_mm[k] + 0.0, force_N[k] + 0.0);
+    for (const auto& col : extra) s += fmt::format(",{:.9g}", (k < col.size() ? col[k] : 0.0) + 0.0);
     s += "\n";
   }
   return s;
