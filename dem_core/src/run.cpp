@@ -418,11 +418,10 @@ Result run_once(const Scenario& s, const RunOptions& ro) {
   // transient (0.55 N at 0.034 mm).
   const double travelled_mm = cv.size() > 0 ? cv.displacement_mm.back() : 0.0;
   sm.peak_at_stop = reason == "travel" && sm.peak_force_N > 0 && sm.displacement_at_peak_mm >= 0.98 * travelled_mm;
-  const std::string measured = meas >= 0 ? s.walls[static_cast<std::size_t>(meas)].spec.name : std::string("(none)");
-  if (!(sm.peak_force_N > 0))
+  if (meas >= 0 && !(sm.peak_force_N > 0))
     sm.warnings.push_back(fmt::format("{}: wall '{}' carried no force in the direction of its motion (peak {:.3g} N over {:.3g} mm): it never "
                                       "met the particles; check the sign of its velocity_mm_min and where it starts",
-                                      s.source, measured, sm.peak_force_N, travelled_mm));
+                                      s.source, s.walls[static_cast<std::size_t>(meas)].spec.name, sm.peak_force_N, travelled_mm));
   else if (sm.peak_at_stop)
     sm.warnings.push_back(fmt::format("{}: the force was still at its peak when the travel stopped the test ({:.3g} N at {:.4g} mm of "
                                       "stop.travel_mm = {:.4g}; {} bonds broken): the specimen had not failed, so peak_force_N is the force at "

@@ -63,7 +63,7 @@ const std::vector<ScenarioKey>& scenario_keys() {
       {"particles", "spacing_mm", K::number, "mm", "0", "lattice spacing (centre distance), >= 2 × radius_mm; 0: 2 × radius_mm"},
       {"particles", "outer_diameter_mm", K::number, "mm", "3.98", "hollow_cylinder: outer diameter, > 0, of the lattice's sphere centres (the spheres reach a radius beyond)"},
       {"particles", "inner_diameter_mm", K::number, "mm", "1.98", "hollow_cylinder: inner diameter, >= 0 and below outer_diameter_mm, of the lattice's sphere centres"},
-      {"particles", "length_mm", K::number, "mm", "80", "hollow_cylinder: length along z, at least one particle radius; the lattice's sphere centres run from z = 0 to the layer nearest it (up to half a layer spacing beyond), so a wall at z = 0 cuts the first layer"},
+      {"particles", "length_mm", K::number, "mm", "80", "hollow_cylinder: length along z, at least one particle radius; the lattice's sphere centres run from z = 0 to the layer nearest it (sc: up to half a spacing beyond) or the last layer below it (hcp), so a wall at z = 0 cuts the first layer"},
       {"particles", "box_min_mm", K::vec3, "mm", "[0, 0, 0]", "box: lower corner (box_max_mm must exceed it on every axis)"},
       {"particles", "box_max_mm", K::vec3, "mm", "[0, 0, 0]", "box: upper corner"},
       {"particles", "stl", K::string, "-", "required for stl",
