@@ -185,6 +185,49 @@ TEST_CASE("diagnose with the DEM: a candidate whose gain is its centre's simulat
     CHECK(friction_not_counted);
 }
 
+// What a specimen difference alone gives the winner (docs/DIAGNOSE.md, Verdict rules): the recording
+// of scripts/diagnose-same-packing.sh with a softening w = 1.4 concealed in the model's own packing.
+// Its softening wins by ΔBIC -36.3, and on the four other specimens' versions of a null recording
+// the softening gains -56.3, -3.3, -148.9 and -77.5 (measured 2026-12-25): by default a caution in the
+// evidence, the name kept and confirmed in full; with --specimen-null-rule not named. The second run
+// reads every simulation back from the first (~30 s in all).
+TEST_CASE("diagnose with the DEM: a winner within what a specimen difference alone gives it is cautioned, or with the rule not named") {
+    const fs::path dir = scratch("diagnose_dem_specimen_nulls");
+    auto o = cli("simulate " + src + "/examples/rice_straw/shear.toml" + model + " --set bonds.softening_ratio=1.4 --out " + (dir / "sim").string());
+    REQUIRE_MESSAGE(o.exit_code == 0, o.err);
+    o = cli("synthesize-recording --curve " + (dir / "sim" / "curve.csv").string() +
+            " --speed 240 --noise-percent 1.5 --hz 250 --baseline-N -0.3 --seed 32 --out " + (dir / "rec.csv").string());
+    REQUIRE_MESSAGE(o.exit_code == 0, o.err);
+    const std::string diagnose =
+        "diagnose --config " + quick + " --params " + params + " --recording " + (dir / "rec.csv").string() + " --out " + (dir / "diag").string();
+    o = cli(diagnose);
+    REQUIRE_MESSAGE(o.exit_code == 0, o.err);
+    auto j = nlohmann::json::parse(slurp(dir / "diag" / "diagnosis.json"));
+    REQUIRE(j["verdict"]["missing_physics"] == "bond_softening");
+    const std::string evidence = j["verdict"]["evidence"].get<std::string>();
+    CHECK(evidence.find("caution: its ΔBIC") != std::string::npos);
+    CHECK(evidence.find("confirmed by the full simulation") != std::string::npos);
+    double own = 0, worst = 0;
+    std::size_t rows_with_nulls = 0;
+    for (const auto& c : j["candidates"]) {
+        if (!c.contains("delta_bic_specimen_nulls")) continue;
+        ++rows_with_nulls;  // the winner's row only
+        CHECK(c["name"] == "bond_softening");
+        REQUIRE(c["delta_bic_specimen_nulls"].size() == 4);  // one per other specimen
+        own = c["delta_bic"].get<double>();
+        for (const auto& v : c["delta_bic_specimen_nulls"]) worst = std::min(worst, v.get<double>());
+    }
+    CHECK(rows_with_nulls == 1);
+    // the caution's condition, from the json's own numbers (no re-weighting on this recording)
+    CHECK(own >= worst - 10);
+    o = cli(diagnose + " --specimen-null-rule");
+    REQUIRE_MESSAGE(o.exit_code == 0, o.err);
+    CHECK(o.out.find(" 0 simulated") != std::string::npos);  // every simulation read back
+    j = nlohmann::json::parse(slurp(dir / "diag" / "diagnosis.json"));
+    CHECK(j["verdict"]["missing_physics"] == "none");
+    CHECK(j["verdict"]["evidence"].get<std::string>().find("bond_softening won the fits, but its ΔBIC") == 0);
+}
+
 // The command's own switches reach the diagnosis: --curvature-intervals leaves the winner's interval
 // to the curvature of chi-square, and --no-rerun skips the full after-simulation (its NRMSE absent).
 // One candidate only, to keep it short (~10 s).

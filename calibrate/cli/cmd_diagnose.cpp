@@ -39,6 +39,8 @@ struct Args {
     bool magnitude_mean = false;
     bool full_travel = false;
     bool no_tentative_correction = false;
+    bool no_specimen_nulls = false;
+    bool specimen_null_rule = false;
 };
 
 }  // namespace
@@ -113,6 +115,11 @@ void register_diagnose(CLI::App& app) {
     sub->add_flag("--no-tentative-correction", a->no_tentative_correction,
                   "Where no name is given only because candidates were not told apart, draw the after curves and write the corrected "
                   "parameters from the unaugmented refit rather than from the best of them (see docs/DIAGNOSE.md)");
+    sub->add_flag("--specimen-null-rule", a->specimen_null_rule,
+                  "With the specimen scatter, name no winner whose gain is not beyond what a specimen difference alone gives it on the "
+                  "other specimens' versions of a null recording (by default the evidence only cautions; see docs/DIAGNOSE.md)");
+    sub->add_flag("--no-specimen-nulls", a->no_specimen_nulls,
+                  "With the specimen scatter, do not fit the other specimens' versions of a null recording (no caution, no rule)");
     sub->callback([a]() {
         const calibrate::Config cfg = calibrate::load_config(a->config);
         std::vector<std::string> param_notes;
@@ -147,6 +154,8 @@ void register_diagnose(CLI::App& app) {
         o.magnitude_mean = a->magnitude_mean;
         o.travel_limit = !a->full_travel;
         o.tentative_correction = !a->no_tentative_correction;
+        o.specimen_nulls = !a->no_specimen_nulls;
+        o.specimen_null_rule = a->specimen_null_rule;
         // each simulation on --threads of its own: no more side by side than the cores hold
         o.jobs = a->jobs > 0 || a->threads <= 1 ? a->jobs : std::max(1, static_cast<int>(std::thread::hardware_concurrency()) / a->threads);
         o.validate();  // bad options refused before anything is simulated or written

@@ -298,6 +298,13 @@ public:
     /// by the decisive ΔBIC; otherwise the verdict is `unexplained` (or `none`). Returns the winner,
     /// or empty where it was not confirmed.
     std::string confirm_by_full_simulation(const std::string& winner);
+    /// 4a. With the specimen scatter (the DEM, Options::specimen_nulls): the winner's gain against
+    /// what a specimen difference alone gives it, fitted as the recordings are on each other
+    /// specimen's version of a null recording (the unaugmented refit on the winner's centre, plus
+    /// that specimen's difference from the simulated one). Where it is not beyond, a caution in the
+    /// evidence, or with Options::specimen_null_rule the verdict `unexplained` (or `none`). Returns
+    /// the winner, or empty where the rule withheld it.
+    std::string check_specimen_nulls(const std::string& winner);
     /// 4c. Without fine structure (Options::rerun, Options::refit_in_full): the winner and the
     /// unaugmented refit each simulated again at all of their calibrated parameters (the scales and
     /// the further factors' relative changes) and refitted there; the winner must still be decisive.
@@ -371,6 +378,10 @@ private:
     /// The winner's magnitude refitted on each other specimen's version of the recordings; returns
     /// the refits' errors (see its definition).
     std::vector<double> specimen_errors(const Model& m, std::size_t wi) const;
+    /// The data `cds` (a candidate's centre) with each recording's samples replaced by `pred` plus
+    /// other specimen k's difference from the simulated one (both at the calibrated parameters as
+    /// given, on the recordings' samples as the scatter is).
+    std::vector<Data> specimen_version(const std::vector<Data>& cds, const std::vector<std::vector<double>>& pred, int k) const;
 
     const Options& o;
     /// Its candidates: the registry with the user's ranges (Options::ranges) in place.
@@ -420,6 +431,8 @@ private:
     std::vector<EngineGrid> grids;
     std::vector<std::pair<double, double>> centres;  // each candidate's (a, b) centre
     std::vector<std::vector<Data>> cand_data;        // and its data there (empty: the unaugmented's)
+    std::vector<std::vector<double>> base_at_centre; // with fine structure: the unaugmented model refitted there (empty: not)
+    double verdict_reweight = 1.0;                   // decide()'s re-weighting of every ΔBIC (1: none)
     std::vector<double> xi_reach;                    // per recording: how far (x / x_peak) an engine grid's shapes reach
     // the winner's full simulation from its confirmation (stage 4b): its fit, curves, chi-square and
     // whether it ran at the centre, for the profile's check and the after curves while that fit stands
@@ -1157,6 +1170,8 @@ void Diagnoser::fit_candidate(std::size_t ci) {
         double bic_there = 0, aicc_there = 0;
         ic(at_centre.chi2, base.specs().size(), bic_there, aicc_there);
         cr.delta_bic_own_centre = cr.bic - bic_there;
+        if (base_at_centre.size() <= ci) base_at_centre.resize(ci + 1);
+        base_at_centre[ci] = at_centre.th;
     }
     cr.nrmse_before = 0;
     for (const auto& rr : D.recordings) cr.nrmse_before += rr.nrmse_before / R;
@@ -1656,6 +1671,7 @@ std::string Diagnoser::decide() {
             return n.efficiency();
         };
         const double reweight = o.reweight_correlated_residual && lag1_z > 3 ? std::min(1.0, efficiency_at(b.residual_lag1) / efficiency_at(rho_model)) : 1.0;
+        verdict_reweight = reweight;
         const auto evidence = [&](const CandidateResult& c) {
             if (reweight == 1.0 || c.free_parameters == 0) return c.delta_bic;  // 0: not fitted (rate at one speed)
             const double dk = static_cast<double>(c.free_parameters) - static_cast<double>(base.specs().size());
@@ -1770,6 +1786,76 @@ std::string Diagnoser::decide() {
                                       "corrected parameters.toml is a recalibration, to be checked against the calibration's own test",
                                       moves);
     }
+    return winner;
+}
+
+// A recording is another specimen than the simulated one, and the specimen scatter term counts
+// their difference as a variance per sample, independent from sample to sample. But a specimen's
+// difference runs along the whole curve (a peak a little lower, a drop a little later), and a
+// candidate whose parameters reshape the curve can take up part of it, a gain that thousands of
+// samples count many times over. What a specimen difference alone gains a candidate is measured
+// here, on the recordings as the null hypothesis says they are: the unaugmented model refitted on
+// the winner's own centre, plus each other specimen's difference from the simulated one. Each is
+// fitted as the recordings were (the unaugmented model, and the candidate from its starts), and
+// its ΔBIC counted as the verdict counts it (re-weighted alike). The winner passes where its own
+// ΔBIC lies beyond the largest such gain by the decisive margin; where it does not, the
+// evidence says so (a caution), and with Options::specimen_null_rule the verdict is `unexplained`
+// (or `none`). Written for the wheat straw bending example (a null of another packing at 200 Hz
+// named bond_softening by ΔBIC −229.7, confirmed in full simulations at −797), which it does not
+// catch: that packing's peak lies earlier than any of the four others' (its nulls −10.5 at most).
+// No new simulation: the other specimens are those of the scatter term, an engine winner keeps
+// its grid.
+std::string Diagnoser::check_specimen_nulls(const std::string& winner) {
+    const std::size_t wi = std::find(names.begin(), names.end(), winner) - names.begin();
+    if (n_specimens <= 0 || wi >= base_at_centre.size() || base_at_centre[wi].empty()) return winner;
+    const Candidate& wc = candidate(winner);
+    const Model m = model_of(&wc, wc.acts_in_engine() ? &grids[wi] : nullptr);
+    const std::vector<Data>& cds = cand_data[wi];
+    const std::vector<double>& th0 = base_at_centre[wi];
+    const std::vector<bool> free_base(base.specs().size(), true), free_all(m.specs().size(), true);
+    std::vector<double> anchor = th0;
+    const std::vector<Spec> model_specs = m.specs();
+    for (std::size_t j = m.off(); j < model_specs.size(); ++j) anchor.push_back(model_specs[j].start);
+    std::vector<std::vector<double>> pred(R);
+    for (std::size_t r = 0; r < R; ++r) pred[r] = base.predict(cds[r], r, th0);
+    const double rw = verdict_reweight;
+    const double extra = static_cast<double>(model_specs.size()) - static_cast<double>(base.specs().size());
+    const auto counted = [&](double chi2_candidate, double chi2_base) { return (chi2_candidate - chi2_base) * rw + extra * std::log(n_eff * rw); };
+    CandidateResult& c = D.candidates[wi];
+    c.delta_bic_specimen_nulls.clear();
+    for (int k = 0; k < n_specimens; ++k) {
+        std::vector<Data> dk = specimen_version(cds, pred, k);
+        const Fit f0 = minimise(base, dk, all, th0, free_base, {th0, recentred_starts(base_th_given, centres[wi].first, centres[wi].second)[1]},
+                                o.max_evaluations);
+        std::swap(ds, dk);  // candidate_starts profiles on ds
+        std::vector<std::vector<double>> starts = candidate_starts(m, wc, anchor);
+        std::swap(ds, dk);
+        starts.push_back(fits[wi].th);
+        const Fit fc = minimise(m, dk, all, anchor, free_all, starts, o.max_evaluations);
+        c.delta_bic_specimen_nulls.push_back(counted(fc.chi2, f0.chi2));
+    }
+    const double own = counted(c.chi2, D.base_chi2);
+    const double worst = std::min(0.0, *std::min_element(c.delta_bic_specimen_nulls.begin(), c.delta_bic_specimen_nulls.end()));
+    std::string list;
+    for (double v : c.delta_bic_specimen_nulls) list += fmt::format("{}{:.1f}", list.empty() ? "" : ", ", v);
+    const std::string how = fmt::format("on the {} other specimens' versions of a null recording (the unaugmented refit plus each specimen's "
+                                        "difference) it gains ΔBIC {}",
+                                        n_specimens, list);
+    if (own < worst - o.decisive_delta_bic) {
+        D.evidence += fmt::format("; beyond what a specimen difference alone gives it: {} (its own {:.1f}, beyond {:.1f} − {})", how, own, worst,
+                                  o.decisive_delta_bic);
+        return winner;
+    }
+    const std::string reason =
+        fmt::format("its ΔBIC {:.1f} is not beyond what a specimen difference alone gives it ({:.1f} − {}): {}", own, worst, o.decisive_delta_bic, how);
+    if (o.specimen_null_rule) {
+        demote(winner, fmt::format("not beyond what a specimen difference alone gives it: {}", how), reason);
+        return {};
+    }
+    // By default a caution, not a rule: measured on the DEM recordings of docs/DIAGNOSE.md it took
+    // away right names of recordings of the model's own packing (a softening whose specimen nulls
+    // reached −149 against its own −36) and not the one wrong name it was written for.
+    D.evidence += "; caution: " + reason + " — a recording of another specimen could give this gain with nothing missing";
     return winner;
 }
 
@@ -1895,6 +1981,18 @@ std::string Diagnoser::confirm_by_refit_in_full(const std::string& winner) {
     return {};
 }
 
+std::vector<Data> Diagnoser::specimen_version(const std::vector<Data>& cds, const std::vector<std::vector<double>>& pred, int k) const {
+    std::vector<Data> dk = cds;
+    for (std::size_t r = 0; r < R; ++r) {
+        const CurveXY& own = ds_given[r].sim;
+        const CurveXY& other = specimens.at(speeds[r])[static_cast<std::size_t>(k)];
+        const std::vector<double> q = sample_points(cds[r], own);
+        const std::vector<double> fo = interpolate(other.x_mm, other.force_N, q), fs = interpolate(own.x_mm, own.force_N, q);
+        for (std::size_t i = 0; i < q.size(); ++i) dk[r].y[i] = pred[r][i] + fo[i] - fs[i];
+    }
+    return dk;
+}
+
 // A real recording is another specimen than the simulated one. The profile's interval knows the
 // noise and the specimen scatter as a variance per sample, as if independent from sample to sample,
 // but a specimen's difference runs along the whole curve (a peak a little higher, a drop a little
@@ -1913,16 +2011,8 @@ std::vector<double> Diagnoser::specimen_errors(const Model& m, std::size_t wi) c
     for (std::size_t r = 0; r < R; ++r) dk[r].y = pred[r] = m.predict(cds[r], r, th);
     const double control = minimise(m, dk, all, th, free, {th}, o.max_evaluations).th[m.off()];
     std::vector<double> err;
-    for (int k = 0; k < n_specimens; ++k) {
-        for (std::size_t r = 0; r < R; ++r) {
-            const CurveXY& own = ds_given[r].sim;
-            const CurveXY& other = specimens.at(speeds[r])[static_cast<std::size_t>(k)];
-            const std::vector<double> q = sample_points(cds[r], own);
-            const std::vector<double> fo = interpolate(other.x_mm, other.force_N, q), fs = interpolate(own.x_mm, own.force_N, q);
-            for (std::size_t i = 0; i < q.size(); ++i) dk[r].y[i] = pred[r][i] + fo[i] - fs[i];
-        }
-        err.push_back(minimise(m, dk, all, th, free, {th}, o.max_evaluations).th[m.off()] - control);
-    }
+    for (int k = 0; k < n_specimens; ++k)
+        err.push_back(minimise(m, specimen_version(cds, pred, k), all, th, free, {th}, o.max_evaluations).th[m.off()] - control);
     return err;
 }
 
@@ -2238,6 +2328,7 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
     run.refit_unaugmented();
     run.fit_candidates();
     std::string winner = run.decide();
+    if (!winner.empty() && o.specimen_nulls) winner = run.check_specimen_nulls(winner);
     if (!winner.empty() && o.rerun && in.simulator.fine_structure) winner = run.confirm_by_full_simulation(winner);
     else if (!winner.empty() && o.rerun && o.refit_in_full) winner = run.confirm_by_refit_in_full(winner);
     run.mark_verdict_notes();

@@ -108,6 +108,7 @@ json Diagnosis::to_json() const {
                    {"nrmse_before", c.nrmse_before}, {"nrmse_after", c.nrmse_after}, {"parameters", params_json(c.parameters)},
                    {"signature_score", c.signature_score}, {"remaining_windows", c.remaining_windows}, {"explained_fraction", c.explained_fraction}, {"remaining_area", c.remaining_area}, {"tail_trend_N_per_mm", c.tail_trend_N_per_mm}, {"tail_trend_z", c.tail_trend_z}, {"eligible", c.eligible}};
         if (c.delta_bic_own_centre) cj["delta_bic_at_own_centre"] = *c.delta_bic_own_centre;
+        if (!c.delta_bic_specimen_nulls.empty()) cj["delta_bic_specimen_nulls"] = c.delta_bic_specimen_nulls;
         if (c.cv_error >= 0) cj["cross_validation"] = {{"chi2_held_out", c.cv_error}, {"chi2_held_out_unaugmented", c.cv_error_base}};
         if (!c.note.empty()) cj["note"] = c.note;
         j["candidates"].push_back(cj);
@@ -117,7 +118,8 @@ json Diagnosis::to_json() const {
                           "residual window remains after its refit, its leave-one-recording-out error beats the unaugmented model (>= 2 "
                           "recordings), and rate_dependence only with speeds >= 1.5x apart; with the DEM also decisive against the "
                           "unaugmented model refitted on its own centre, and confirmed by the full simulation; otherwise unexplained "
-                          "(windows remain after the unaugmented refit) or none";
+                          "(windows remain after the unaugmented refit) or none. With the DEM the evidence also cautions where the "
+                          "winner's gain is not beyond what a specimen difference alone gives it (a rule with --specimen-null-rule)";
     j["corrected_parameters"] = corrected_parameters;
     j["notes"] = notes;
     j["wall_s"] = wall_s;

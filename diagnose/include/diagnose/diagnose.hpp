@@ -130,6 +130,16 @@ struct Options {
     /// verdict by the efficiency that correlation implies (docs/DIAGNOSE.md, Verdict rules). false:
     /// not re-weighted (to measure what it changes).
     bool reweight_correlated_residual = true;
+    /// With the specimen scatter: the winner's ΔBIC is compared with what a specimen difference alone
+    /// gives it on each other specimen's version of a null recording
+    /// (CandidateResult::delta_bic_specimen_nulls; docs/DIAGNOSE.md, Verdict rules); where it is
+    /// not beyond the largest of those by the decisive margin, the evidence carries a caution.
+    /// false: not computed.
+    bool specimen_nulls = true;
+    /// With specimen_nulls: such a winner is not named (`unexplained` or `none`) rather than
+    /// cautioned. false (the default): measured on the DEM recordings it took right names of
+    /// recordings of the model's own packing away (docs/DIAGNOSE.md).
+    bool specimen_null_rule = false;
     /// Without fine structure, with the after-run: the winner and the unaugmented refit simulated
     /// again at all of their calibrated parameters (scales and the further factors' relative
     /// changes, which the fits move along linear sensitivities) and refitted there; the winner must
@@ -265,6 +275,13 @@ struct CandidateResult {
     /// candidate's own centre simulation, the gain of its physics alone (docs/DIAGNOSE.md, Verdict
     /// rules); a candidate is counted only where this is decisive too. Unset without fine structure.
     std::optional<double> delta_bic_own_centre;
+    /// With the specimen scatter, for the winner of the fits: its ΔBIC on each other specimen's
+    /// version of a null recording (the unaugmented refit on its centre plus that specimen's
+    /// difference from the simulated one), counted as the verdict counts it. Where its own ΔBIC
+    /// does not lie beyond the most negative of these by the decisive margin, the evidence carries
+    /// a caution, or with Options::specimen_null_rule it is not named (docs/DIAGNOSE.md, Verdict
+    /// rules). Empty otherwise.
+    std::vector<double> delta_bic_specimen_nulls;
     bool eligible = true;
     std::string note;
 };
