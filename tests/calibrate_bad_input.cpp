@@ -212,6 +212,22 @@ TEST_CASE("diagnose: a run's parameters.toml with a [fixed] vector is simulated,
     CHECK(corrected.find("walls.blade.center_mm = [ 4.0, 0.0, 8.0 ]\n") != std::string::npos);  // passed as written
     CHECK(fs::exists(dir / "diag" / "diagnosis.json"));
 }
+
+TEST_CASE("diagnose: --specimen-null-rule with --no-specimen-nulls is refused before anything is read or written") {
+    // the rule acts on the check's nulls; without them it would silently do nothing (Options::validate)
+    const fs::path dir = scratch("bad_input_diagnose_null_rule");
+    const std::string src = DEMCAL_SOURCE_DIR;
+    const auto o = cli("diagnose --config " + src + "/examples/rice_straw/quick.toml --params " + std::string(DEMCAL_TEST_DATA) +
+                       "/quick_params.toml --recording " + src + "/examples/rice_straw/recordings/compliance_240.csv --out " +
+                       (dir / "diag").string() + " --specimen-null-rule --no-specimen-nulls");
+    CHECK(o.exit_code != 0);
+    CHECK_MESSAGE(o.err.find("specimen_null_rule needs specimen_nulls (--specimen-null-rule with --no-specimen-nulls would do nothing)") !=
+                      std::string::npos,
+                  o.err);
+    CHECK(lines(o.err) == 1);
+    CHECK(o.out.empty());
+    CHECK_FALSE(fs::exists(dir / "diag"));
+}
 #endif
 
 TEST_CASE("run --no-report: the closing line does not name a report that was not written") {

@@ -66,6 +66,21 @@ TEST_CASE("diagnose with the DEM: a concealed machine compliance is named, its s
     CHECK(full <= 0.5 * before);
     CHECK(full <= 1.5 * fitted);
     CHECK(j["candidates"].size() == 6);
+    // the specimen-null check's pass: the compliance gains far more than on any other specimen's
+    // version of a null recording (measured: its own −124.2 against nulls of +4.1 to +5.4), and the
+    // evidence says so (DIAGNOSE.md, Verdict rules)
+    const std::string evidence = j["verdict"]["evidence"].get<std::string>();
+    CHECK_MESSAGE(evidence.find("; beyond what a specimen difference alone gives it: on the 4 other specimens' versions") != std::string::npos,
+                  evidence);
+    CHECK(evidence.find("caution:") == std::string::npos);
+    for (const auto& c : j["candidates"]) {
+        if (c["name"] != "machine_compliance") {
+            CHECK_FALSE(c.contains("delta_bic_specimen_nulls"));  // the check is the winner's alone
+            continue;
+        }
+        REQUIRE(c["delta_bic_specimen_nulls"].size() == 4);
+        for (const auto& v : c["delta_bic_specimen_nulls"]) CHECK(c["delta_bic"].get<double>() < std::min(0.0, v.get<double>()) - 10);
+    }
     // the windows' SE carries the specimen scatter as a stretch-correlated term (docs/DIAGNOSE.md):
     // against it the compliance's residual (a few N on the rise) is not a significant window, and
     // the fits decide; without the scatter it is located (the stand-in tests)

@@ -830,6 +830,11 @@ TEST_CASE("diagnose options: out-of-range rules are refused, naming the option")
     o = Options{};
     o.profile_scan_values = -1;
     CHECK_THROWS_WITH_AS(o.validate(), doctest::Contains("profile_scan_values must be >= 0"), RecordingError);
+    o = Options{};
+    o.specimen_null_rule = true;
+    CHECK_NOTHROW(o.validate());  // with the check on (the default) the rule is meaningful
+    o.specimen_nulls = false;
+    CHECK_THROWS_WITH_AS(o.validate(), doctest::Contains("specimen_null_rule needs specimen_nulls"), RecordingError);
 }
 
 namespace {

@@ -189,6 +189,9 @@ void Options::validate() const {
     if (starts < 1) throw RecordingError(fmt::format("diagnose options: starts must be >= 1 (got {})", starts));
     if (max_evaluations < 10) throw RecordingError(fmt::format("diagnose options: max_evaluations must be >= 10 (got {})", max_evaluations));
     if (!(scale_tolerance > 1)) throw RecordingError(fmt::format("diagnose options: scale_tolerance must be > 1 (got {})", scale_tolerance));
+    // The rule acts on the check's nulls: asked for without them it would do nothing, silently.
+    if (specimen_null_rule && !specimen_nulls)
+        throw RecordingError("diagnose options: specimen_null_rule needs specimen_nulls (--specimen-null-rule with --no-specimen-nulls would do nothing)");
 }
 
 void check_scales(const AlignedRecording& a, const dem::Curve& sim, const Options& o) {
@@ -1838,9 +1841,9 @@ std::string Diagnoser::check_specimen_nulls(const std::string& winner) {
     const double worst = std::min(0.0, *std::min_element(c.delta_bic_specimen_nulls.begin(), c.delta_bic_specimen_nulls.end()));
     std::string list;
     for (double v : c.delta_bic_specimen_nulls) list += fmt::format("{}{:.1f}", list.empty() ? "" : ", ", v);
-    const std::string how = fmt::format("on the {} other specimens' versions of a null recording (the unaugmented refit plus each specimen's "
-                                        "difference) it gains ΔBIC {}",
-                                        n_specimens, list);
+    const std::string whose = n_specimens == 1 ? std::string("the other specimen's version") : fmt::format("the {} other specimens' versions", n_specimens);
+    const std::string how =
+        fmt::format("on {} of a null recording (the unaugmented refit plus each specimen's difference) it gains ΔBIC {}", whose, list);
     if (own < worst - o.decisive_delta_bic) {
         D.evidence += fmt::format("; beyond what a specimen difference alone gives it: {} (its own {:.1f}, beyond {:.1f} − {})", how, own, worst,
                                   o.decisive_delta_bic);

@@ -130,13 +130,13 @@ struct Options {
     /// verdict by the efficiency that correlation implies (docs/DIAGNOSE.md, Verdict rules). false:
     /// not re-weighted (to measure what it changes).
     bool reweight_correlated_residual = true;
-    /// With the specimen scatter: the winner's ΔBIC is compared with what a specimen difference alone
-    /// gives it on each other specimen's version of a null recording
-    /// (CandidateResult::delta_bic_specimen_nulls; docs/DIAGNOSE.md, Verdict rules); where it is
-    /// not beyond the largest of those by the decisive margin, the evidence carries a caution.
+    /// With the specimen scatter and a simulator with fine structure (the DEM): the winner's ΔBIC is
+    /// compared with what a specimen difference alone gives it on each other specimen's version of a
+    /// null recording (CandidateResult::delta_bic_specimen_nulls; docs/DIAGNOSE.md, Verdict rules);
+    /// where it is not below min(0, those) − decisive_delta_bic, the evidence carries a caution.
     /// false: not computed.
     bool specimen_nulls = true;
-    /// With specimen_nulls: such a winner is not named (`unexplained` or `none`) rather than
+    /// With specimen_nulls (validate() refuses it without): such a winner is not named (`unexplained` or `none`) rather than
     /// cautioned. false (the default): measured on the DEM recordings it took right names of
     /// recordings of the model's own packing away (docs/DIAGNOSE.md).
     bool specimen_null_rule = false;
