@@ -498,11 +498,29 @@ TEST_CASE("synthesize-recording: bad input is one line naming the cause, and no 
 TEST_CASE("diagnose --specimens: other packings through the config's seed key give the model's specimen scatter") {
     const fs::path dir = scratch("diagnose_dem_specimens");
     const std::string rec = src + "/examples/rice_straw/recordings/null_240.csv";
-    auto o = cli("diagnose --config " + quick + " --params " + params + " --recording " + rec + " --specimens 2 --no-rerun --out " +
-                 (dir / "diag").string());
+    // the count from the config's [diagnose] specimens (quick.toml with its scenario's path made absolute)
+    std::string config = slurp(quick);
+    const std::string scenario = "scenario = \"shear.toml\"";
+    REQUIRE(config.find(scenario) != std::string::npos);
+    config.replace(config.find(scenario), scenario.size(), "scenario = \"" + src + "/examples/rice_straw/shear.toml\"");
+    std::ofstream(dir / "quick_specimens.toml") << config << "\n[diagnose]\nspecimens = 2\n";
+    const std::string with_count = (dir / "quick_specimens.toml").string();
+    auto o = cli("diagnose --config " + with_count + " --params " + params + " --recording " + rec + " --no-rerun --out " + (dir / "diag").string());
     REQUIRE_MESSAGE(o.exit_code == 0, o.err);
     const auto j = nlohmann::json::parse(slurp(dir / "diag" / "diagnosis.json"));
     CHECK(j["verdict"]["missing_physics"] == "none");
+    auto noted = [](const nlohmann::json& diagnosis, const std::string& text) {
+        for (const auto& n : diagnosis["notes"])
+            if (n.get<std::string>().find(text) == 0) return true;
+        return false;
+    };
+    CHECK(noted(j, "specimen scatter: 2 other specimen(s) simulated per speed"));
+    // --specimens wins over the config's (a quick run: one candidate, no re-centring, curvature intervals)
+    o = cli("diagnose --config " + with_count + " --params " + params + " --recording " + rec +
+            " --specimens 1 --no-rerun --candidates machine_compliance --recentre-rounds 0 --grid-refinements 0 --curvature-intervals --out " +
+            (dir / "diag1").string());
+    REQUIRE_MESSAGE(o.exit_code == 0, o.err);
+    CHECK(noted(nlohmann::json::parse(slurp(dir / "diag1" / "diagnosis.json")), "specimen scatter: 1 other specimen(s) simulated per speed"));
     // quick.toml: noise.seed_key = particles.seed with a 5 % lattice jitter; other packings scatter by a
     // few per cent of the ~30 N peak (the calibration's packing CV is ~3 %)
     const double s = j["recordings"][0]["specimen_scatter_rms_N"].get<double>();

@@ -151,6 +151,22 @@ TEST_CASE("config: [diagnose] candidates read in order with where they were give
                       value);
 }
 
+TEST_CASE("config: [diagnose] specimens read as the diagnosis's default count, a bad one refused at its line") {
+    const std::string base = model_config();
+    CHECK_FALSE(parse_config(base, "cfg.toml").diagnose.specimens.has_value());  // unset: the diagnosis's own default
+    const auto c = parse_config(base + "\n[diagnose]\nspecimens = 16\n", "cfg.toml");
+    REQUIRE(c.diagnose.specimens.has_value());
+    CHECK(*c.diagnose.specimens == 16);
+    CHECK(*parse_config(base + "\n[diagnose]\nspecimens = 0\n", "cfg.toml").diagnose.specimens == 0);  // 0: the noise alone
+    const auto lines = std::count(base.begin(), base.end(), '\n');
+    for (const auto& [value, what] : std::vector<std::pair<std::string, std::string>>{{"-1", "must be >= 0"}, {"4.5", "must be an integer"},
+                                                                                       {"\"4\"", "must be an integer"}}) {
+        const std::string e = config_error(base + "\n[diagnose]\nspecimens = " + value + "\n");
+        CHECK_MESSAGE(e.find(fmt::format("cfg.toml:{}", lines + 3)) != std::string::npos, e);
+        CHECK_MESSAGE(e.find("key 'diagnose.specimens': " + what) != std::string::npos, e);
+    }
+}
+
 TEST_CASE("store: FNV-1a test vectors and stable, order-independent keys") {
     // Reference values of the FNV-1a 64-bit hash (Fowler–Noll–Vo test suite).
     CHECK(calibrate::fnv1a64("") == 0xcbf29ce484222325ULL);

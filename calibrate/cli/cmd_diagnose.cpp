@@ -82,7 +82,8 @@ void register_diagnose(CLI::App& app) {
     sub->add_flag("--no-rerun", a->no_rerun, "Skip the full after-simulation, and with it the checks that the winner's full simulation fits better than the as-given one and (with the DEM) stays decisive");
     sub->add_option("--specimens", a->specimens,
                     "Other specimens (packings, through the config's noise.seed_key) simulated per speed; their scatter is added to the "
-                    "noise (default: 4 where the packing is seeded, a real recording being another specimen than the simulated one; "
+                    "noise (default: the config's [diagnose] specimens, else 4 where the packing is seeded, a real recording being another "
+                    "specimen than the simulated one; "
                     "0: none; see docs/DIAGNOSE.md)")
         ->check(CLI::NonNegativeNumber);
     sub->add_option("--recentre-rounds", a->recentre_rounds,
@@ -145,7 +146,7 @@ void register_diagnose(CLI::App& app) {
         o.candidates = a->candidates.empty() ? cfg.diagnose.candidates : a->candidates;
         o.ranges = diagnose::candidate_ranges(cfg, a->ranges);
         o.rerun = !a->no_rerun;
-        o.specimens = a->specimens;
+        o.specimens = a->specimens ? a->specimens : cfg.diagnose.specimens;  // the option, else the config's [diagnose]
         o.recentre_rounds = a->recentre_rounds;
         o.grid_refinements = a->grid_refinements;
         o.align.pre_contact_span = a->pre_contact_span;

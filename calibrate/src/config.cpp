@@ -449,6 +449,7 @@ void read_stages(Reader& top, Config& c) {
                 c.diagnose.candidates_where.push_back(fmt::format("{}:{}", r.file(), e.source().begin.line));
             }
         }
+        if (r.has("specimens")) c.diagnose.specimens = static_cast<int>(r.integer("specimens", std::nullopt, 0));
         if (const toml::table* ranges = r.table("ranges")) {
             for (const auto& [cand, node] : *ranges) {
                 const std::string name(cand.str());

@@ -148,6 +148,11 @@ struct DiagnoseSpec {
     std::vector<std::string> candidates;
     std::vector<std::string> candidates_where;  ///< "FILE:LINE" of each name
     std::vector<DiagnoseRangeSpec> ranges;
+    /// `specimens = N`: the other specimens (packings) a diagnosis simulates per speed for the
+    /// specimen scatter when `--specimens` is not given (unset: diagnose::kDefaultSpecimens with the
+    /// DEM). A material whose runs are cheap and whose packings spread widely wants more; e.g.
+    /// `[diagnose]` `specimens = 16` (examples/wheat_straw_bending, docs/DIAGNOSE.md).
+    std::optional<int> specimens;
 };
 
 struct Config {
