@@ -498,12 +498,12 @@ TEST_CASE("synthesize-recording: bad input is one line naming the cause, and no 
 TEST_CASE("diagnose --specimens: other packings through the config's seed key give the model's specimen scatter") {
     const fs::path dir = scratch("diagnose_dem_specimens");
     const std::string rec = src + "/examples/rice_straw/recordings/null_240.csv";
-    // the count from the config's [diagnose] specimens (quick.toml with its scenario's path made absolute)
+    // the count and the rule from the config's [diagnose] (quick.toml with its scenario's path made absolute)
     std::string config = slurp(quick);
     const std::string scenario = "scenario = \"shear.toml\"";
     REQUIRE(config.find(scenario) != std::string::npos);
     config.replace(config.find(scenario), scenario.size(), "scenario = \"" + src + "/examples/rice_straw/shear.toml\"");
-    std::ofstream(dir / "quick_specimens.toml") << config << "\n[diagnose]\nspecimens = 2\n";
+    std::ofstream(dir / "quick_specimens.toml") << config << "\n[diagnose]\nspecimens = 2\nspecimen_null_rule = true\n";
     const std::string with_count = (dir / "quick_specimens.toml").string();
     auto o = cli("diagnose --config " + with_count + " --params " + params + " --recording " + rec + " --no-rerun --out " + (dir / "diag").string());
     REQUIRE_MESSAGE(o.exit_code == 0, o.err);
@@ -515,11 +515,14 @@ TEST_CASE("diagnose --specimens: other packings through the config's seed key gi
         return false;
     };
     CHECK(noted(j, "specimen scatter: 2 other specimen(s) simulated per speed"));
-    // --specimens wins over the config's (a quick run: one candidate, no re-centring, curvature intervals)
+    // --specimens wins over the config's count, and --no-specimen-nulls drops its rule, saying so (a
+    // quick run: one candidate, no re-centring, curvature intervals)
     o = cli("diagnose --config " + with_count + " --params " + params + " --recording " + rec +
-            " --specimens 1 --no-rerun --candidates machine_compliance --recentre-rounds 0 --grid-refinements 0 --curvature-intervals --out " +
-            (dir / "diag1").string());
+            " --specimens 1 --no-specimen-nulls --no-rerun --candidates machine_compliance --recentre-rounds 0 --grid-refinements 0 "
+            "--curvature-intervals --out " + (dir / "diag1").string());
     REQUIRE_MESSAGE(o.exit_code == 0, o.err);
+    CHECK_MESSAGE(o.err.find("[diagnose] specimen_null_rule is not applied: --no-specimen-nulls skips the check it acts on") != std::string::npos,
+                  o.err);
     CHECK(noted(nlohmann::json::parse(slurp(dir / "diag1" / "diagnosis.json")), "specimen scatter: 1 other specimen(s) simulated per speed"));
     // quick.toml: noise.seed_key = particles.seed with a 5 % lattice jitter; other packings scatter by a
     // few per cent of the ~30 N peak (the calibration's packing CV is ~3 %)

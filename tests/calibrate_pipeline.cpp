@@ -165,6 +165,12 @@ TEST_CASE("config: [diagnose] specimens read as the diagnosis's default count, a
         CHECK_MESSAGE(e.find(fmt::format("cfg.toml:{}", lines + 3)) != std::string::npos, e);
         CHECK_MESSAGE(e.find("key 'diagnose.specimens': " + what) != std::string::npos, e);
     }
+    // the specimen-null rule: off unless the config turns it on
+    CHECK_FALSE(parse_config(base, "cfg.toml").diagnose.specimen_null_rule);
+    CHECK(parse_config(base + "\n[diagnose]\nspecimens = 16\nspecimen_null_rule = true\n", "cfg.toml").diagnose.specimen_null_rule);
+    const std::string e = config_error(base + "\n[diagnose]\nspecimen_null_rule = 1\n");
+    CHECK_MESSAGE(e.find(fmt::format("cfg.toml:{}", lines + 3)) != std::string::npos, e);
+    CHECK_MESSAGE(e.find("key 'diagnose.specimen_null_rule'") != std::string::npos, e);
 }
 
 TEST_CASE("store: FNV-1a test vectors and stable, order-independent keys") {

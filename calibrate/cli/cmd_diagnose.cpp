@@ -156,7 +156,11 @@ void register_diagnose(CLI::App& app) {
         o.travel_limit = !a->full_travel;
         o.tentative_correction = !a->no_tentative_correction;
         o.specimen_nulls = !a->no_specimen_nulls;
-        o.specimen_null_rule = a->specimen_null_rule;
+        // the flag, or the config's [diagnose]; --no-specimen-nulls, on the command line, wins over the config's rule
+        o.specimen_null_rule = a->specimen_null_rule || (cfg.diagnose.specimen_null_rule && !a->no_specimen_nulls);
+        if (cfg.diagnose.specimen_null_rule && a->no_specimen_nulls && !a->specimen_null_rule)
+            fmt::print(stderr, "calibrate: note: {}'s [diagnose] specimen_null_rule is not applied: --no-specimen-nulls skips the check it acts on\n",
+                       a->config);
         // each simulation on --threads of its own: no more side by side than the cores hold
         o.jobs = a->jobs > 0 || a->threads <= 1 ? a->jobs : std::max(1, static_cast<int>(std::thread::hardware_concurrency()) / a->threads);
         o.validate();  // bad options refused before anything is simulated or written

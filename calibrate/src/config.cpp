@@ -450,6 +450,7 @@ void read_stages(Reader& top, Config& c) {
             }
         }
         if (r.has("specimens")) c.diagnose.specimens = static_cast<int>(r.integer("specimens", std::nullopt, 0));
+        c.diagnose.specimen_null_rule = r.boolean("specimen_null_rule", false);
         if (const toml::table* ranges = r.table("ranges")) {
             for (const auto& [cand, node] : *ranges) {
                 const std::string name(cand.str());

@@ -153,6 +153,10 @@ struct DiagnoseSpec {
     /// DEM). A material whose runs are cheap and whose packings spread widely wants more; e.g.
     /// `[diagnose]` `specimens = 16` (examples/wheat_straw_bending, docs/DIAGNOSE.md).
     std::optional<int> specimens;
+    /// `specimen_null_rule = true`: a winner within what a specimen difference alone gives it is not
+    /// named (diagnose::Options::specimen_null_rule, as `--specimen-null-rule`); unset or false: a
+    /// caution in the evidence. Worth it where the specimens sample the packings' spread well.
+    bool specimen_null_rule = false;
 };
 
 struct Config {
