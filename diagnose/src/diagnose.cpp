@@ -1801,11 +1801,13 @@ std::string Diagnoser::decide() {
 // the winner's own centre, plus each other specimen's difference from the simulated one. Each is
 // fitted as the recordings were (the unaugmented model, and the candidate from its starts), and
 // its ΔBIC counted as the verdict counts it (re-weighted alike). The winner passes where its own
-// ΔBIC lies beyond the largest such gain by the decisive margin; where it does not, the
+// ΔBIC lies below min(0, the most negative null) by the decisive margin; where it does not, the
 // evidence says so (a caution), and with Options::specimen_null_rule the verdict is `unexplained`
 // (or `none`). Written for the wheat straw bending example (a null of another packing at 200 Hz
-// named bond_softening by ΔBIC −229.7, confirmed in full simulations at −797), which it does not
-// catch: that packing's peak lies earlier than any of the four others' (its nulls −10.5 at most).
+// named bond_softening by ΔBIC −229.7, confirmed in full simulations at −797), which with four
+// specimens it does not catch: that packing's peak lies earlier than any of the four others' (its
+// nulls −10.5 at most). With sixteen, which reach the packings' tail, and the rule, the wheat
+// example's config, such nulls are not named (docs/DIAGNOSE.md, Known limits 8).
 // No new simulation: the other specimens are those of the scatter term, an engine winner keeps
 // its grid.
 std::string Diagnoser::check_specimen_nulls(const std::string& winner) {

@@ -119,7 +119,7 @@ json Diagnosis::to_json() const {
                           "recordings), and rate_dependence only with speeds >= 1.5x apart; with the DEM also decisive against the "
                           "unaugmented model refitted on its own centre, and confirmed by the full simulation; otherwise unexplained "
                           "(windows remain after the unaugmented refit) or none. With the DEM the evidence also cautions where the "
-                          "winner's gain is not beyond what a specimen difference alone gives it (a rule with --specimen-null-rule)";
+                          "winner's gain is not beyond what a specimen difference alone gives it (a rule with --specimen-null-rule or the config's [diagnose] specimen_null_rule)";
     j["corrected_parameters"] = corrected_parameters;
     j["notes"] = notes;
     j["wall_s"] = wall_s;

@@ -136,8 +136,8 @@ struct Options {
     /// where it is not below min(0, those) − decisive_delta_bic, the evidence carries a caution.
     /// false: not computed.
     bool specimen_nulls = true;
-    /// With specimen_nulls (validate() refuses it without): such a winner is not named (`unexplained` or `none`) rather than
-    /// cautioned. false (the default): measured on the DEM recordings it took right names of
+    /// With specimen_nulls (validate() refuses it without): such a winner is not named (`unexplained`
+    /// or `none`) rather than cautioned (`--specimen-null-rule`, or `[diagnose] specimen_null_rule`). false (the default): measured on the DEM recordings it took right names of
     /// recordings of the model's own packing away (docs/DIAGNOSE.md).
     bool specimen_null_rule = false;
     /// Without fine structure, with the after-run: the winner and the unaugmented refit simulated
@@ -278,7 +278,7 @@ struct CandidateResult {
     /// With the specimen scatter, for the winner of the fits: its ΔBIC on each other specimen's
     /// version of a null recording (the unaugmented refit on its centre plus that specimen's
     /// difference from the simulated one), counted as the verdict counts it. Where its own ΔBIC
-    /// does not lie beyond the most negative of these by the decisive margin, the evidence carries
+    /// does not lie below min(0, the most negative of these) by the decisive margin, the evidence carries
     /// a caution, or with Options::specimen_null_rule it is not named (docs/DIAGNOSE.md, Verdict
     /// rules). Empty otherwise.
     std::vector<double> delta_bic_specimen_nulls;
