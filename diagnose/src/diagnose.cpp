@@ -1799,8 +1799,9 @@ std::string Diagnoser::decide() {
 // samples count many times over. What a specimen difference alone gains a candidate is measured
 // here, on the recordings as the null hypothesis says they are: the unaugmented model refitted on
 // the winner's own centre, plus each other specimen's difference from the simulated one. Each is
-// fitted as the recordings were (the unaugmented model, and the candidate from its starts), and
-// its ΔBIC counted as the verdict counts it (re-weighted alike). The winner passes where its own
+// fitted as the recordings were (the candidate from its starts; the unaugmented model from its own
+// fit there, the as-given scales and the candidate's fit less its parameters), and its ΔBIC
+// counted as the verdict counts it (re-weighted alike). The winner passes where its own
 // ΔBIC lies below min(0, the most negative null) by the decisive margin; where it does not, the
 // evidence says so (a caution), and with Options::specimen_null_rule the verdict is `unexplained`
 // (or `none`). Written for the wheat straw bending example (a null of another packing at 200 Hz
@@ -1830,13 +1831,18 @@ std::string Diagnoser::check_specimen_nulls(const std::string& winner) {
     c.delta_bic_specimen_nulls.clear();
     for (int k = 0; k < n_specimens; ++k) {
         std::vector<Data> dk = specimen_version(cds, pred, k);
-        const Fit f0 = minimise(base, dk, all, th0, free_base, {th0, recentred_starts(base_th_given, centres[wi].first, centres[wi].second)[1]},
-                                o.max_evaluations);
         std::swap(ds, dk);  // candidate_starts profiles on ds
         std::vector<std::vector<double>> starts = candidate_starts(m, wc, anchor);
         std::swap(ds, dk);
         starts.push_back(fits[wi].th);
         const Fit fc = minimise(m, dk, all, anchor, free_all, starts, o.max_evaluations);
+        // The unaugmented model from its fit there, the as-given scales, and the candidate's fit
+        // less the candidate's parameters: the candidate searched from many starts, and a null's
+        // gain that only its search found would count against the winner (helper-49's read).
+        const std::vector<double> candidate_base_part(fc.th.begin(), fc.th.begin() + static_cast<std::ptrdiff_t>(th0.size()));
+        const Fit f0 = minimise(base, dk, all, th0, free_base,
+                                {th0, recentred_starts(base_th_given, centres[wi].first, centres[wi].second)[1], candidate_base_part},
+                                o.max_evaluations);
         c.delta_bic_specimen_nulls.push_back(counted(fc.chi2, f0.chi2));
     }
     const double own = counted(c.chi2, D.base_chi2);
