@@ -137,8 +137,9 @@ struct Options {
     /// false: not computed.
     bool specimen_nulls = true;
     /// With specimen_nulls (validate() refuses it without): such a winner is not named (`unexplained`
-    /// or `none`) rather than cautioned (`--specimen-null-rule`, or `[diagnose] specimen_null_rule`). false (the default): measured on the DEM recordings it took right names of
-    /// recordings of the model's own packing away (docs/DIAGNOSE.md).
+    /// or `none`) rather than cautioned (`--specimen-null-rule`, or `[diagnose] specimen_null_rule`).
+    /// false (the default): measured on the DEM recordings it took right names of recordings of the
+    /// model's own packing away (docs/DIAGNOSE.md).
     bool specimen_null_rule = false;
     /// Without fine structure, with the after-run: the winner and the unaugmented refit simulated
     /// again at all of their calibrated parameters (scales and the further factors' relative
