@@ -79,7 +79,9 @@ TEST_CASE("diagnose with the DEM: a concealed machine compliance is named, its s
             continue;
         }
         REQUIRE(c["delta_bic_specimen_nulls"].size() == 4);
-        for (const auto& v : c["delta_bic_specimen_nulls"]) CHECK(c["delta_bic"].get<double>() < std::min(0.0, v.get<double>()) - 10);
+        // compared in the nulls' frame: the gain over the unaugmented model refitted on its own centre
+        for (const auto& v : c["delta_bic_specimen_nulls"])
+            CHECK(c["delta_bic_at_own_centre"].get<double>() < std::min(0.0, v.get<double>()) - 10);
     }
     // the windows' SE carries the specimen scatter as a stretch-correlated term (docs/DIAGNOSE.md):
     // against it the compliance's residual (a few N on the rise) is not a significant window, and
@@ -202,9 +204,10 @@ TEST_CASE("diagnose with the DEM: a candidate whose gain is its centre's simulat
 
 // What a specimen difference alone gives the winner (docs/DIAGNOSE.md, Verdict rules): the recording
 // of scripts/diagnose-same-packing.sh with a softening w = 1.4 concealed in the model's own packing.
-// Its softening wins by ΔBIC -36.3, and on the four other specimens' versions of a null recording
-// the softening gains -56.3, -3.3, -148.9 and -77.5 (measured 2026-12-25): by default a caution in the
-// evidence, the name kept and confirmed in full; with --specimen-null-rule not named. The second run
+// Its softening wins by ΔBIC -36.3 (-99.6 on its own centre, the nulls' frame), and on the four
+// other specimens' versions of a null recording the softening gains -56.3, -3.3, -148.9 and -77.5
+// (measured 2026-12-25): by default a caution in the evidence, the name kept and confirmed in full;
+// with --specimen-null-rule not named. The second run
 // reads every simulation back from the first (~30 s in all).
 TEST_CASE("diagnose with the DEM: a winner within what a specimen difference alone gives it is cautioned, or with the rule not named") {
     const fs::path dir = scratch("diagnose_dem_specimen_nulls");
@@ -221,20 +224,32 @@ TEST_CASE("diagnose with the DEM: a winner within what a specimen difference alo
     REQUIRE(j["verdict"]["missing_physics"] == "bond_softening");
     const std::string evidence = j["verdict"]["evidence"].get<std::string>();
     CHECK(evidence.find("caution: its ΔBIC") != std::string::npos);
+    CHECK(evidence.find("on its centre is not beyond what a specimen difference alone gives it") != std::string::npos);
     CHECK(evidence.find("confirmed by the full simulation") != std::string::npos);
-    double own = 0, worst = 0;
+    double own = 0, worst = 0, across_centres = 0;
     std::size_t rows_with_nulls = 0;
     for (const auto& c : j["candidates"]) {
         if (!c.contains("delta_bic_specimen_nulls")) continue;
         ++rows_with_nulls;  // the winner's row only
         CHECK(c["name"] == "bond_softening");
         REQUIRE(c["delta_bic_specimen_nulls"].size() == 4);  // one per other specimen
-        own = c["delta_bic"].get<double>();
+        own = c["delta_bic_at_own_centre"].get<double>();  // the nulls' frame: the winner's own centre
+        across_centres = c["delta_bic"].get<double>();
         for (const auto& v : c["delta_bic_specimen_nulls"]) worst = std::min(worst, v.get<double>());
     }
     CHECK(rows_with_nulls == 1);
     // the caution's condition, from the json's own numbers (no re-weighting on this recording)
     CHECK(own >= worst - 10);
+    // and the caution quotes the winner's gain on its own centre (measured -99.6), not the verdict's
+    // ΔBIC over the unaugmented refit's centre (-36.3): the frame the nulls are measured in
+    {
+        const std::string quoted = "caution: its ΔBIC ";
+        const std::size_t at = evidence.find(quoted);
+        REQUIRE(at != std::string::npos);
+        const double printed = std::stod(evidence.substr(at + quoted.size()));
+        CHECK(std::abs(printed - own) < 0.051);  // printed to one decimal
+        CHECK(std::abs(printed - across_centres) > 10);  // the two frames differ here, so the check can fail
+    }
     o = cli(diagnose + " --specimen-null-rule");
     REQUIRE_MESSAGE(o.exit_code == 0, o.err);
     CHECK(o.out.find(" 0 simulated") != std::string::npos);  // every simulation read back

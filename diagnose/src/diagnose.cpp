@@ -435,6 +435,7 @@ private:
     std::vector<std::pair<double, double>> centres;  // each candidate's (a, b) centre
     std::vector<std::vector<Data>> cand_data;        // and its data there (empty: the unaugmented's)
     std::vector<std::vector<double>> base_at_centre; // with fine structure: the unaugmented model refitted there (empty: not)
+    std::vector<double> base_at_centre_chi2;         // and its chi-square there
     double verdict_reweight = 1.0;                   // decide()'s re-weighting of every ΔBIC (1: none)
     std::vector<double> xi_reach;                    // per recording: how far (x / x_peak) an engine grid's shapes reach
     // the winner's full simulation from its confirmation (stage 4b): its fit, curves, chi-square and
@@ -1173,8 +1174,9 @@ void Diagnoser::fit_candidate(std::size_t ci) {
         double bic_there = 0, aicc_there = 0;
         ic(at_centre.chi2, base.specs().size(), bic_there, aicc_there);
         cr.delta_bic_own_centre = cr.bic - bic_there;
-        if (base_at_centre.size() <= ci) base_at_centre.resize(ci + 1);
+        if (base_at_centre.size() <= ci) base_at_centre.resize(ci + 1), base_at_centre_chi2.resize(ci + 1);
         base_at_centre[ci] = at_centre.th;
+        base_at_centre_chi2[ci] = at_centre.chi2;
     }
     cr.nrmse_before = 0;
     for (const auto& rr : D.recordings) cr.nrmse_before += rr.nrmse_before / R;
@@ -1802,7 +1804,8 @@ std::string Diagnoser::decide() {
 // fitted as the recordings were (the candidate from its starts; the unaugmented model from its own
 // fit there, the as-given scales and the candidate's fit less its parameters), and its ΔBIC
 // counted as the verdict counts it (re-weighted alike). The winner passes where its own
-// ΔBIC lies below min(0, the most negative null) by the decisive margin; where it does not, the
+// ΔBIC, in the same frame (over the unaugmented model refitted on its centre), lies below
+// min(0, the most negative null) by the decisive margin; where it does not, the
 // evidence says so (a caution), and with Options::specimen_null_rule the verdict is `unexplained`
 // (or `none`). Written for the wheat straw bending example (a null of another packing at 200 Hz
 // named bond_softening by ΔBIC −229.7, confirmed in full simulations at −797), which with four
@@ -1845,7 +1848,13 @@ std::string Diagnoser::check_specimen_nulls(const std::string& winner) {
                                 o.max_evaluations);
         c.delta_bic_specimen_nulls.push_back(counted(fc.chi2, f0.chi2));
     }
-    const double own = counted(c.chi2, D.base_chi2);
+    // The winner's own gain in the same frame as the nulls': against the unaugmented model refitted
+    // on the winner's centre, not on its own (helper-49's second point). A centre is a simulation
+    // with its bonds broken in its own order, so the gain over the unaugmented refit's centre holds
+    // what the winner's centre alone fits better, which the nulls, all on the winner's centre, never
+    // see. Measured on the wheat tail null 13 (four specimens): -181.7 re-weighted over the
+    // unaugmented refit's centre, -59.4 on its own (docs/DIAGNOSE.md, Verdict rules).
+    const double own = counted(c.chi2, base_at_centre_chi2[wi]);
     const double worst = std::min(0.0, *std::min_element(c.delta_bic_specimen_nulls.begin(), c.delta_bic_specimen_nulls.end()));
     std::string list;
     for (double v : c.delta_bic_specimen_nulls) list += fmt::format("{}{:.1f}", list.empty() ? "" : ", ", v);
@@ -1853,12 +1862,13 @@ std::string Diagnoser::check_specimen_nulls(const std::string& winner) {
     const std::string how =
         fmt::format("on {} of a null recording (the unaugmented refit plus each specimen's difference) it gains ΔBIC {}", whose, list);
     if (own < worst - o.decisive_delta_bic) {
-        D.evidence += fmt::format("; beyond what a specimen difference alone gives it: {} (its own {:.1f}, beyond {:.1f} − {})", how, own, worst,
+        D.evidence += fmt::format("; beyond what a specimen difference alone gives it: {} (its own {:.1f} on its centre, beyond {:.1f} − {})", how, own, worst,
                                   o.decisive_delta_bic);
         return winner;
     }
     const std::string reason =
-        fmt::format("its ΔBIC {:.1f} is not beyond what a specimen difference alone gives it ({:.1f} − {}): {}", own, worst, o.decisive_delta_bic, how);
+        fmt::format("its ΔBIC {:.1f} on its centre is not beyond what a specimen difference alone gives it ({:.1f} − {}): {}", own, worst,
+                    o.decisive_delta_bic, how);
     if (o.specimen_null_rule) {
         demote(winner, fmt::format("not beyond what a specimen difference alone gives it: {}", how), reason);
         return {};

@@ -130,9 +130,10 @@ struct Options {
     /// verdict by the efficiency that correlation implies (docs/DIAGNOSE.md, Verdict rules). false:
     /// not re-weighted (to measure what it changes).
     bool reweight_correlated_residual = true;
-    /// With the specimen scatter and a simulator with fine structure (the DEM): the winner's ΔBIC is
-    /// compared with what a specimen difference alone gives it on each other specimen's version of a
-    /// null recording (CandidateResult::delta_bic_specimen_nulls; docs/DIAGNOSE.md, Verdict rules);
+    /// With the specimen scatter and a simulator with fine structure (the DEM): the winner's ΔBIC on
+    /// its own centre is compared with what a specimen difference alone gives it on each other
+    /// specimen's version of a null recording (CandidateResult::delta_bic_specimen_nulls;
+    /// docs/DIAGNOSE.md, Verdict rules);
     /// where it is not below min(0, those) − decisive_delta_bic, the evidence carries a caution.
     /// false: not computed.
     bool specimen_nulls = true;
@@ -279,9 +280,10 @@ struct CandidateResult {
     /// With the specimen scatter, for the winner of the fits: its ΔBIC on each other specimen's
     /// version of a null recording (the unaugmented refit on its centre plus that specimen's
     /// difference from the simulated one), counted as the verdict counts it. Where its own ΔBIC
-    /// does not lie below min(0, the most negative of these) by the decisive margin, the evidence carries
-    /// a caution, or with Options::specimen_null_rule it is not named (docs/DIAGNOSE.md, Verdict
-    /// rules). Empty otherwise.
+    /// (on its centre: delta_bic_own_centre, re-weighted alike) does not lie below min(0, the most
+    /// negative of these) by the decisive margin, the evidence carries a caution, or with
+    /// Options::specimen_null_rule it is not named (docs/DIAGNOSE.md, Verdict rules). Empty
+    /// otherwise.
     std::vector<double> delta_bic_specimen_nulls;
     bool eligible = true;
     std::string note;
