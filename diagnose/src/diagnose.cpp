@@ -1849,11 +1849,12 @@ std::string Diagnoser::check_specimen_nulls(const std::string& winner) {
         c.delta_bic_specimen_nulls.push_back(counted(fc.chi2, f0.chi2));
     }
     // The winner's own gain in the same frame as the nulls': against the unaugmented model refitted
-    // on the winner's centre, not on its own (helper-49's second point). A centre is a simulation
-    // with its bonds broken in its own order, so the gain over the unaugmented refit's centre holds
-    // what the winner's centre alone fits better, which the nulls, all on the winner's centre, never
-    // see. Measured on the wheat tail null 13 (four specimens): -181.7 re-weighted over the
-    // unaugmented refit's centre, -59.4 on its own (docs/DIAGNOSE.md, Verdict rules).
+    // on the winner's centre, not on the unaugmented refit's (helper-49's second point). A centre
+    // is a simulation with its bonds broken in its own order, so the gain over the unaugmented
+    // refit's centre holds what the winner's centre alone fits better, which the nulls, all on the
+    // winner's centre, never see. Measured on the wheat tail null 13 (four specimens): -181.7
+    // re-weighted over the unaugmented refit's centre, -59.4 on the winner's (docs/DIAGNOSE.md,
+    // Verdict rules).
     const double own = counted(c.chi2, base_at_centre_chi2[wi]);
     const double worst = std::min(0.0, *std::min_element(c.delta_bic_specimen_nulls.begin(), c.delta_bic_specimen_nulls.end()));
     std::string list;
@@ -1862,8 +1863,8 @@ std::string Diagnoser::check_specimen_nulls(const std::string& winner) {
     const std::string how =
         fmt::format("on {} of a null recording (the unaugmented refit plus each specimen's difference) it gains ΔBIC {}", whose, list);
     if (own < worst - o.decisive_delta_bic) {
-        D.evidence += fmt::format("; beyond what a specimen difference alone gives it: {} (its own {:.1f} on its centre, beyond {:.1f} − {})", how, own, worst,
-                                  o.decisive_delta_bic);
+        D.evidence += fmt::format("; beyond what a specimen difference alone gives it: {} (its own {:.1f} on its centre, beyond {:.1f} − {})",
+                                  how, own, worst, o.decisive_delta_bic);
         return winner;
     }
     const std::string reason =

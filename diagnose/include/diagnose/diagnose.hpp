@@ -133,9 +133,8 @@ struct Options {
     /// With the specimen scatter and a simulator with fine structure (the DEM): the winner's ΔBIC on
     /// its own centre is compared with what a specimen difference alone gives it on each other
     /// specimen's version of a null recording (CandidateResult::delta_bic_specimen_nulls;
-    /// docs/DIAGNOSE.md, Verdict rules);
-    /// where it is not below min(0, those) − decisive_delta_bic, the evidence carries a caution.
-    /// false: not computed.
+    /// docs/DIAGNOSE.md, Verdict rules); where it is not below min(0, those) − decisive_delta_bic,
+    /// the evidence carries a caution. false: not computed.
     bool specimen_nulls = true;
     /// With specimen_nulls (validate() refuses it without): such a winner is not named (`unexplained`
     /// or `none`) rather than cautioned (`--specimen-null-rule`, or `[diagnose] specimen_null_rule`).
