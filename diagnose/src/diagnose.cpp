@@ -1874,9 +1874,10 @@ std::string Diagnoser::check_specimen_nulls(const std::string& winner) {
         demote(winner, fmt::format("not beyond what a specimen difference alone gives it: {}", how), reason);
         return {};
     }
-    // By default a caution, not a rule: measured on the DEM recordings of docs/DIAGNOSE.md it took
-    // away right names of recordings of the model's own packing (a softening whose specimen nulls
-    // reached −149 against its own −36) and not the one wrong name it was written for.
+    // By default a caution, not a rule: on the rice DEM recordings of docs/DIAGNOSE.md it takes
+    // away a right name of the model's own packing (a softening whose specimen nulls reach −149
+    // against its own −99.6 on its centre), with sixteen specimens two of other packings, and
+    // catches no wrong name; on wheat, with sixteen, it does (that example's config sets it).
     D.evidence += "; caution: " + reason + " — a recording of another specimen could give this gain with nothing missing";
     return winner;
 }

@@ -279,9 +279,9 @@ struct CandidateResult {
     /// With the specimen scatter, for the winner of the fits: its ΔBIC on each other specimen's
     /// version of a null recording (the unaugmented refit on its centre plus that specimen's
     /// difference from the simulated one), counted as the verdict counts it. Where its own ΔBIC
-    /// (on its centre: delta_bic_own_centre, re-weighted alike) does not lie below min(0, the most
-    /// negative of these) by the decisive margin, the evidence carries a caution, or with
-    /// Options::specimen_null_rule it is not named (docs/DIAGNOSE.md, Verdict rules). Empty
+    /// (on its centre: delta_bic_own_centre, re-weighted as the nulls are) does not lie below
+    /// min(0, the most negative of these) by the decisive margin, the evidence carries a caution, or
+    /// with Options::specimen_null_rule it is not named (docs/DIAGNOSE.md, Verdict rules). Empty
     /// otherwise.
     std::vector<double> delta_bic_specimen_nulls;
     bool eligible = true;
