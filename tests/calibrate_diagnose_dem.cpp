@@ -207,8 +207,8 @@ TEST_CASE("diagnose with the DEM: a candidate whose gain is its centre's simulat
 // Its softening wins by ΔBIC -36.3 (-99.6 on its own centre, the nulls' frame), and on the four
 // other specimens' versions of a null recording the softening gains -56.3, -3.3, -148.9 and -77.5
 // (measured 2026-12-25): by default a caution in the evidence, the name kept and confirmed in full;
-// with --specimen-null-rule not named. The second run
-// reads every simulation back from the first (~30 s in all).
+// with --specimen-null-rule not named. The second run reads every simulation back from the first
+// (~30 s in all).
 TEST_CASE("diagnose with the DEM: a winner within what a specimen difference alone gives it is cautioned, or with the rule not named") {
     const fs::path dir = scratch("diagnose_dem_specimen_nulls");
     auto o = cli("simulate " + src + "/examples/rice_straw/shear.toml" + model + " --set bonds.softening_ratio=1.4 --out " + (dir / "sim").string());
