@@ -7,6 +7,16 @@ target_link_libraries(demcal_doctest_main PUBLIC doctest::doctest)
 set(DEMCAL_PAPER_DIR "${PROJECT_SOURCE_DIR}/../shared/paper" CACHE PATH "Reference paper tables (shared/paper)")
 set(DEMCAL_TEST_DATA "${CMAKE_CURRENT_SOURCE_DIR}/data")
 
+# Every test's temporary files go under the build tree (TMPDIR), emptied before each ctest run by
+# the fixture test_tmp. Tests of failures leave work directories behind, as a failed evaluation's
+# are kept for its user to read (calibrate/src/command_evaluator.cpp), and in the system's /tmp
+# they piled up run after run. (Two ctest runs at once in one build tree share it: the second's
+# fixture empties it under the first.)
+set(DEMCAL_TEST_TMP ${CMAKE_CURRENT_BINARY_DIR}/tmp)
+add_test(NAME test_tmp_emptied COMMAND ${CMAKE_COMMAND} -DDIR=${DEMCAL_TEST_TMP} -P ${CMAKE_CURRENT_SOURCE_DIR}/empty_dir.cmake)
+set_tests_properties(test_tmp_emptied PROPERTIES FIXTURES_SETUP test_tmp LABELS unit)
+set(DEMCAL_TEST_PROPERTIES ENVIRONMENT "TMPDIR=${DEMCAL_TEST_TMP}" FIXTURES_REQUIRED test_tmp)
+
 # Whole-workflow runs of the DEM (minutes under the sanitizers): labelled `end_to_end`; the
 # sanitizer build runs everything else (scripts/test.sh asan), the release build runs all.
 set(DEMCAL_END_TO_END_TESTS calibrate_quick calibrate_second_material calibrate_third_material diagnose_verdict calibrate_diagnose_dem diagnose_second_material)
@@ -36,7 +46,7 @@ function(demcal_add_tests prefix)
       set(labels end_to_end)
     endif()
     doctest_discover_tests(test_${name} TEST_PREFIX "${name}: " WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
-                           PROPERTIES LABELS ${labels})
+                           PROPERTIES LABELS ${labels} ${DEMCAL_TEST_PROPERTIES})
   endforeach()
 endfunction()
 
@@ -53,7 +63,8 @@ if(TARGET dem_core)
   # The bond kernel runs in AVX2 packs where the processor has them; run the bond tests once more
   # on the SSE2 packs (DEM_CORE_SIMD=sse2), so that both paths are tested on any machine.
   add_test(NAME "dem_bond (SSE2 packs)" COMMAND test_dem_bond WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
-  set_tests_properties("dem_bond (SSE2 packs)" PROPERTIES ENVIRONMENT DEM_CORE_SIMD=sse2 LABELS unit)
+  set_tests_properties("dem_bond (SSE2 packs)" PROPERTIES ENVIRONMENT "DEM_CORE_SIMD=sse2;TMPDIR=${DEMCAL_TEST_TMP}" LABELS unit
+                       FIXTURES_REQUIRED test_tmp)
 endif()
 if(TARGET diagnose)
   demcal_add_tests(diagnose diagnose dem_core doe fmt::fmt)
@@ -73,4 +84,4 @@ endif()
 add_test(NAME install_and_consume
          COMMAND ${CMAKE_COMMAND} -DBIN=${PROJECT_BINARY_DIR} -DSRC=${PROJECT_SOURCE_DIR} "-DEXTRA=${consumer_flags}"
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/install_consumer.cmake)
-set_tests_properties(install_and_consume PROPERTIES RUN_SERIAL TRUE)
+set_tests_properties(install_and_consume PROPERTIES RUN_SERIAL TRUE ${DEMCAL_TEST_PROPERTIES})
