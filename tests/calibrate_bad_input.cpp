@@ -195,6 +195,35 @@ TEST_CASE("bad config: a factor's hold the scenario refuses is named before any 
     CHECK(e.find("must be > 0") != std::string::npos);
     CHECK_FALSE(fs::exists(dir / "run"));
 }
+TEST_CASE("bad config: a scenario's STL file that is not there is named at the scenario's line before any evaluation, not blamed on a [fixed] key") {
+    // helper-51's walk-through: stl = "sead.stl" failed all 14 screening runs, named by its path
+    // alone; read up front, it was blamed on the config's first [fixed] key
+    const fs::path dir = scratch("bad_input_stl");
+    const std::string examples = std::string(DEMCAL_SOURCE_DIR) + "/examples/rice_straw/";
+    std::string scenario = slurp(examples + "shear.toml");
+    const std::string generator = "generator = \"hollow_cylinder\"";
+    REQUIRE(scenario.find(generator) != std::string::npos);
+    scenario.replace(scenario.find(generator), generator.size(), "generator = \"stl\"\nstl = \"sead.stl\"");
+    const fs::path scen = write_config(dir, scenario, "seed.toml");
+    std::string text = slurp(examples + "quick.toml");
+    text.replace(text.find("scenario = \"shear.toml\""), 23, "scenario = \"seed.toml\"");
+    REQUIRE(text.find("[fixed]") != std::string::npos);
+    const fs::path cfg = write_config(dir, text, "cfg.toml");
+    calibrate::RunOptions o;
+    o.out = dir / "run";
+    o.quiet = true;
+    std::string e = "(no error)";
+    try {
+        (void)calibrate::run_pipeline(calibrate::load_config(cfg), o);
+    } catch (const doe::InputError& x) {
+        e = x.what();
+    }
+    const int line = 1 + static_cast<int>(std::count(scenario.begin(), scenario.begin() + static_cast<std::ptrdiff_t>(scenario.find("stl = ")), '\n'));
+    CHECK(e.find(fmt::format("{}: {}:{}: key 'particles.stl': no such file: {}", cfg.string(), scen.string(), line, (dir / "sead.stl").string())) == 0);
+    CHECK(e.find("fixed.") == std::string::npos);
+    CHECK_FALSE(fs::exists(dir / "run"));
+}
+
 TEST_CASE("diagnose: a run's parameters.toml with a [fixed] vector is simulated, not refused with 'stod'") {
     // `calibrate run examples/rice_straw/quick.toml` writes walls.blade.center_mm = [ 4.0, 0.0, 8.0 ]
     // among its parameters; the diagnosis's simulator read every value as one number

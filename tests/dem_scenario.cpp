@@ -178,6 +178,28 @@ TEST_CASE("STL input: empty or open surfaces are refused, a closed cube is fille
   CHECK(sim.particle_count() == 64);
 }
 
+TEST_CASE("STL input: a surface file that is not there is refused when the scenario is read, naming the key and its line") {
+  // a misspelt name used to pass the reading and fail every run of a calibration, by its path alone
+  // the generator and its file written in the scenario, as a user's would be
+  std::string t = kBase;
+  const std::string generator = "generator = \"hollow_cylinder\"";
+  REQUIRE(t.find(generator) != std::string::npos);
+  t.replace(t.find(generator), generator.size(), "generator = \"stl\"\nstl = \"sead.stl\"");
+  std::string e;
+  try {
+    (void)dem::parse_scenario(t, "seed.toml", {}, DEMCAL_TEST_DATA);
+  } catch (const dem::InputError& x) {
+    e = x.what();
+  }
+  const int line = 1 + static_cast<int>(std::count(t.begin(), t.begin() + static_cast<std::ptrdiff_t>(t.find("stl = ")), '\n'));
+  CHECK(contains(e, fmt::format("seed.toml:{}: key 'particles.stl': no such file: ", line)));
+  CHECK(contains(e, (std::filesystem::path(DEMCAL_TEST_DATA) / "sead.stl").string()));
+  CHECK(contains(e, "relative path is taken from the scenario file's folder"));
+  // the file that is there passes the reading (the cube of the test above)
+  t.replace(t.find("sead.stl"), 8, "dem_cube.stl");
+  CHECK_NOTHROW((void)dem::parse_scenario(t, "seed.toml", {"particles.radius_mm=0.5", "particles.contact_radius_mm=0.6"}, DEMCAL_TEST_DATA));
+}
+
 TEST_CASE("curve responses follow their definitions") {
   dem::Curve c;
   // F = 10 d up to d = 1 mm, then falls: peak 10 N at 1 mm, slope 10 N/mm, energy 0.5*10*1 N mm = 5e-3 J

@@ -1140,6 +1140,12 @@ std::vector<std::string> check_scenario_keys(const Config& c) {
     };
     const std::string file = c.path.string();
     if (const auto e = refusal("")) {
+        // refused as written too (a missing STL file): no [fixed] entry's fault
+        try {
+            (void)dem::load_scenario(c.scenario, {}, "set by the config");
+        } catch (const std::exception& as_written) {
+            throw InputError(fmt::format("{}: {}", file, as_written.what()));
+        }
         // Name the [fixed] entry the scenario refuses, at its line: the first that is refused alone.
         for (const auto& [key, value] : c.fixed) {
             try {

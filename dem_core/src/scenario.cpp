@@ -170,6 +170,16 @@ void apply_override(toml::table& root, const std::string& ov, const std::string&
   }
 }
 
+// An STL surface named by the scenario must be there when it is read, not when the first run
+// builds the specimen: a misspelt name failed every evaluation of a calibration, named by its path
+// alone (helper-51's walk-through).
+void stl_readable(Reader& r, const std::filesystem::path& stl) {
+  std::error_code ec;
+  if (std::filesystem::is_regular_file(stl, ec)) return;
+  const bool relative = std::filesystem::path(r.str("stl", "")).is_relative();
+  r.fail("stl", fmt::format("no such file: {}{}", stl.string(), relative ? " (a relative path is taken from the scenario file's folder)" : ""));
+}
+
 int axis_of(Reader& r, const std::string& key, const std::string& def) {
   const std::string a = r.str(key, def);
   if (a == "x") return 0;
@@ -305,6 +315,7 @@ Scenario parse_scenario(const std::string& text, const std::string& src, const s
     p.box_max = r.vec3("box_max_mm", {}, 1e-3);
     if (r.has("stl")) p.stl = path_of(r.str("stl", ""));
     if (p.generator == "stl" && p.stl.empty()) r.fail("stl", "generator = \"stl\" needs stl = \"file.stl\"");
+    if (p.generator == "stl") stl_readable(r, p.stl);
     p.count = static_cast<std::size_t>(std::max(0L, r.integer("count", 0)));
     const long packing_seed = r.integer("seed", 1);
     if (packing_seed < 0) r.fail("seed", fmt::format("must be >= 0 (got {})", packing_seed));  // not wrapped to 2^64 - 1
@@ -380,6 +391,7 @@ Scenario parse_scenario(const std::string& text, const std::string& src, const s
         w.spec.kind = WallKind::mesh;
         w.stl = path_of(r.str("stl", ""));
         if (w.stl.empty()) r.fail("stl", "type = \"stl\" needs stl = \"file.stl\"");
+        stl_readable(r, w.stl);
       } else {
         r.fail("type", fmt::format("expected plane, box or stl (got '{}')", type));
       }
