@@ -6,6 +6,7 @@
 #include "calibrate/evaluation.hpp"
 #include "calibrate/pipeline.hpp"
 #include "calibrate/store.hpp"
+#include "doe/design.hpp"
 
 #include "calibrate_support.hpp"
 
@@ -17,6 +18,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <set>
 
 using namespace support;
 using calibrate::parse_config;
@@ -636,4 +638,66 @@ TEST_CASE("screening: a kept factor with no effect is named as such, not as a sc
     } catch (const std::exception&) {
     }
     CHECK(nlohmann::json::parse(slurp(dir / "noisy" / "summary.json"))["stages"]["screening"]["inert"].empty());
+}
+
+// helper-51's soybean seed: a 12-run Plackett-Burman on 4 factors repeats a row (points 3 and 11,
+// [+1, +1, +1, -1]), and the design points share one packing seed, so the two are one evaluation:
+// "screening: 11 evaluations" beside a screening of 12 runs, unexplained.
+TEST_CASE("screening: design runs that repeat another's values and packing are said to be evaluated once") {
+    const fs::path dir = scratch("repeated_rows");
+    const std::string tangential = "[[factor]]\nname = \"tangential_critical_stress\"\nkey = \"bonds.critical_tangential_stress_Pa\"\n"
+                                   "unit = \"Pa\"\nlow = 1e11\nhigh = 1e13\nscale = \"log\"\n";
+    const fs::path cfg = write_config(dir, model_config({{tangential, ""}}));
+    const auto o = cli("run " + cfg.string() + " --out " + (dir / "run").string() + " --no-report");
+    REQUIRE_MESSAGE(o.exit_code == 0, o.err);
+    // the same count from the design itself: its distinct rows
+    const doe::Design d = doe::plackett_burman(12, 4, {"a", "b", "c", "d"});
+    std::set<std::vector<double>> rows;
+    for (Eigen::Index i = 0; i < d.coded.rows(); ++i) rows.insert({d.coded(i, 0), d.coded(i, 1), d.coded(i, 2), d.coded(i, 3)});
+    REQUIRE(rows.size() < 12);
+    const std::string line = fmt::format("screening: {} evaluations for 12 runs ({} of them repeat{} another's values and packing: evaluated once)",
+                                         rows.size(), 12 - rows.size(), 12 - rows.size() == 1 ? "s" : "");
+    CHECK_MESSAGE(o.err.find(line) != std::string::npos, o.err);
+    // the five-factor design repeats none: no such clause
+    const auto five = cli("run " + write_config(dir, model_config(), "five.toml").string() + " --out " + (dir / "five").string() + " --no-report");
+    REQUIRE(five.exit_code == 0);
+    CHECK(five.err.find("screening: 12 evaluations, ") != std::string::npos);
+    CHECK(five.err.find(" repeat") == std::string::npos);
+}
+
+// helper-51's soybean seed: a kept factor at p 0.64 in the response surface was reported as
+// calibrated. The stand-in without curvature, all five kept: the tangential strength has no
+// exponent, so it acts on nothing and its terms' contrasts are 0 under the common packing (p 1).
+TEST_CASE("response surface: a kept factor none of whose terms is significant is said not to be determined by the target") {
+    const fs::path dir = scratch("unresolved_factor");
+    (void)run_model(dir / "run", model_config({{"keep = 3", "keep = 5"}, {"curvature = 0.05", "curvature = 0"}}));
+    const auto j = nlohmann::json::parse(slurp(dir / "run" / "summary.json"));
+    // the rule on the run's own ANOVA: every term of the factor at p >= 0.10, and none of the others'
+    const auto& fit = j["stages"]["response_surface"]["fits"]["peak_force_N"];
+    const auto& factors = fit["model"]["factors"];
+    std::set<std::string> unresolved;
+    for (std::size_t f = 0; f < factors.size(); ++f) {
+        bool any_significant = false;
+        for (std::size_t t = 0; t < fit["terms"].size(); ++t)
+            if (fit["model"]["powers"][t][f].get<int>() > 0 && fit["terms"][t]["p"].get<double>() < 0.10) any_significant = true;
+        if (!any_significant) unresolved.insert(factors[f].get<std::string>());
+    }
+    REQUIRE(unresolved == std::set<std::string>{"tangential_critical_stress"});
+    int warned = 0;
+    for (const auto& w : j["warnings"]) {
+        const std::string t = w.get<std::string>();
+        if (t.rfind("response surface: ", 0) != 0 || t.find(" in none of its terms (") == std::string::npos) continue;
+        ++warned;
+        CHECK(t.rfind("response surface: tangential_critical_stress acts on peak_force_N in none of its terms (tangential_critical_stress p 1.00, ", 0) == 0);
+        CHECK(t.find("tangential_critical_stress^2 p ") != std::string::npos);
+    }
+    CHECK(warned == 1);
+    CHECK(j["parameters"]["tangential_critical_stress"]["role"] == "solved, not determined by the target: no significant term in the response surface");
+    CHECK(j["parameters"]["bond_radius"]["role"] == "calibrated");
+    CHECK(slurp(dir / "run" / "parameters.toml").find("# tangential_critical_stress, Pa, solved, not determined by the target") != std::string::npos);
+    // the stand-in as the other tests run it (three kept, each acting): no such warning, each calibrated
+    (void)run_model(dir / "default", model_config());
+    const auto d = nlohmann::json::parse(slurp(dir / "default" / "summary.json"));
+    for (const auto& w : d["warnings"]) CHECK(w.get<std::string>().find(" in none of its terms (") == std::string::npos);
+    for (const auto& f : d["stages"]["response_surface"]["factors"]) CHECK(d["parameters"][f.get<std::string>()]["role"] == "calibrated");
 }

@@ -60,10 +60,18 @@ bool same_cause(const std::string& a, const std::string& b) {
     return std::regex_replace(a, work_dir, "") == std::regex_replace(b, work_dir, "");
 }
 
-/// A progress line's start of a batch: how many are reused from the run store, and how many of its
-/// stored failures (from an earlier run into the same directory) are run again.
-std::string progress_start_line(const std::string& stage, std::size_t total, std::size_t reused, std::size_t retried) {
-    std::string s = fmt::format("{}: {} evaluations, {} already in the run store", stage, total, reused);
+/// A progress line's start of a batch: how many are reused from the run store, how many of its
+/// stored failures (from an earlier run into the same directory) are run again, and how many of the
+/// design's runs repeat another's values and packing (a 12-run Plackett–Burman on 4 factors repeats
+/// a row; the design points share one packing seed): one evaluation each, counted as the design has
+/// them.
+std::string progress_start_line(const std::string& stage, std::size_t total, std::size_t reused, std::size_t retried,
+                                std::size_t runs) {
+    std::string s = fmt::format("{}: {} evaluations", stage, total);
+    if (runs > total)
+        s += fmt::format(" for {} runs ({} of them repeat{} another's values and packing: evaluated once)", runs, runs - total,
+                         runs - total == 1 ? "s" : "");
+    s += fmt::format(", {} already in the run store", reused);
     if (retried) s += fmt::format(", {} stored failure{} of an earlier run retried", retried, retried == 1 ? "" : "s");
     return s;
 }
@@ -71,11 +79,11 @@ std::string progress_start_line(const std::string& stage, std::size_t total, std
 /// Progress of one batch: a bar with counts and ETA on a terminal, one plain line per result otherwise.
 class Progress {
 public:
-    Progress(std::string stage, std::size_t total, std::size_t already, std::size_t retried, bool bar, bool quiet)
+    Progress(std::string stage, std::size_t total, std::size_t already, std::size_t retried, std::size_t runs, bool bar, bool quiet)
         : stage_(std::move(stage)), total_(total), done_(already), bar_(bar && ::isatty(2)), quiet_(quiet),
           start_(Clock::now()) {
         if (!quiet_ && (!bar_ || retried))
-            std::fprintf(stderr, "%s\n", progress_start_line(stage_, total_, done_, retried).c_str());
+            std::fprintf(stderr, "%s\n", progress_start_line(stage_, total_, done_, retried, runs).c_str());
         draw();
     }
     void tick(bool ok) {
@@ -201,7 +209,8 @@ private:
             for (std::size_t i = 0; i < retried.size(); ++i) store_.restore(retried[i], aside[i]);
         };
         try {
-            Progress progress(stage, by_key.size(), by_key.size() - todo.size(), retried.size(), options_.progress_bar, options_.quiet);
+            Progress progress(stage, by_key.size(), by_key.size() - todo.size(), retried.size(), batch.size(), options_.progress_bar,
+                              options_.quiet);
             executor_->run(todo, [this](const Evaluation& e) { return attempt(e); },
                           [&](std::size_t i, EvaluationResult r) {
                               if (!r.ok && interrupt_requested()) return;  // aborted, not a result: not stored
@@ -368,6 +377,8 @@ private:
     Verified refine(Verified initial);
     void write_parameters();
     json noise_note(const std::string& stage, const std::vector<double>& center, double effect_scale);
+    void unresolved_factors(const surrogate::Fit& fit);
+    std::set<std::string> unresolved_;  ///< kept factors with no significant term in the response surface
 
     const Config& config_;
     RunOptions options_;
@@ -396,6 +407,33 @@ private:
     Clock::time_point start_ = Clock::now();
 };
 
+// A factor the response surface keeps but none of whose terms (its linear term, its square, its
+// interactions) is significant at Design-Expert's 0.10 does not act on the response within the
+// region, and the solve's value for it is one of many that give the target (helper-51's soybean
+// seed: the normal strength at p 0.64, reported as calibrated at 3.39e6 Pa, with only the
+// scatter's warning). Said, with its terms' p, so that its value is not taken for a calibration.
+void Runner::unresolved_factors(const surrogate::Fit& fit) {
+    constexpr double alpha = 0.10;
+    for (std::size_t j = 0; j < fit.model.factors.size(); ++j) {
+        std::string terms;
+        bool any = false, resolved = false;
+        for (std::size_t t = 0; t < fit.model.terms.size(); ++t) {
+            const auto& powers = fit.model.terms[t].powers;
+            if (j >= powers.size() || powers[j] == 0) continue;
+            any = true;
+            const double p = fit.terms[t].p;
+            if (!std::isfinite(p) || p < alpha) resolved = true;
+            terms += fmt::format("{}{} p {:.2f}", terms.empty() ? "" : ", ", fit.terms[t].name, p);
+        }
+        if (!any || resolved) continue;
+        unresolved_.insert(fit.model.factors[j]);
+        warn(fmt::format("response surface: {} acts on {} in none of its terms ({}; none below {}): within the region the target "
+                         "does not determine it, and its solved value is one of many that give the same {} (parameters.toml says so; "
+                         "hold it with screening.keep one fewer, or narrow the other factors' ranges so that its effect stands out)",
+                         fit.model.factors[j], primary_.response, terms, alpha, primary_.response));
+    }
+}
+
 json Runner::noise_note(const std::string& stage, const std::vector<double>& center, double effect_scale) {
     if (center.size() < 2) return json();
     const double mean = std::accumulate(center.begin(), center.end(), 0.0) / static_cast<double>(center.size());
@@ -413,8 +451,9 @@ json Runner::noise_note(const std::string& stage, const std::vector<double>& cen
                          stage, sd, primary_.unit, center.size(), band, primary_.unit));
     // an effect at round-off is no effect (the screening's inert-factor warning): no replicates resolve it
     if (effect_scale > 0 && 2.0 * sd > effect_scale && effect_scale > 1e-9 * std::abs(mean))
-        warn(fmt::format("{}: the packing scatter (sd {:.3g} {}) is comparable to the smallest kept effect ({:.3g} {}): {}", stage, sd,
-                         primary_.unit, effect_scale, primary_.unit,
+        warn(fmt::format("{}: the packing scatter (sd {:.3g} {}) is {} the smallest kept effect ({:.3g} {}): {}", stage, sd, primary_.unit,
+                         sd > effect_scale ? fmt::format("{:.1f} times", sd / effect_scale) : std::string("comparable to"), effect_scale,
+                         primary_.unit,
                          config_.noise.common_random_numbers
                              ? "common random numbers are already on (noise.common_random_numbers), so replicate the design "
                                "(noise.design_replicates)"
@@ -767,6 +806,7 @@ void Runner::response_surface() {
     if (!std::isfinite(main.stats.pred_r2) || main.stats.pred_r2 < config_.response_surface.min_pred_r2)
         warn(fmt::format("response surface: predicted R² is poor ({:.3f} < {}): the fit may not predict new points", main.stats.pred_r2,
                          config_.response_surface.min_pred_r2));
+    unresolved_factors(main);
     std::vector<double> center;
     for (const auto& r : rows)
         if (points[static_cast<std::size_t>(r.point)].coded.cwiseAbs().maxCoeff() < 1e-12) center.push_back(r.result.responses.at(primary_.response));
@@ -1061,9 +1101,11 @@ void Runner::write_parameters() {
     for (const auto& f : config_.factors) {
         const bool calibrated = chosen_.count(f.name) > 0;
         const double v = calibrated ? chosen_.at(f.name) : hold_.at(f.name);
-        params[f.name] = {{"value", v}, {"unit", f.unit}, {"key", f.key}, {"role", calibrated ? "calibrated" : "held (screened out)"}};
-        toml += fmt::format("{} = {}  # {}, {}{}\n", f.key, exact_text(v), f.name, f.unit.empty() ? "-" : f.unit,
-                            calibrated ? ", calibrated" : ", held (screened out)");
+        const std::string role = !calibrated                 ? "held (screened out)"
+                                 : unresolved_.count(f.name) ? "solved, not determined by the target: no significant term in the response surface"
+                                                             : "calibrated";
+        params[f.name] = {{"value", v}, {"unit", f.unit}, {"key", f.key}, {"role", role}};
+        toml += fmt::format("{} = {}  # {}, {}, {}\n", f.key, exact_text(v), f.name, f.unit.empty() ? "-" : f.unit, role);
     }
     for (const auto& [k, v] : config_.fixed) {
         params[k] = {{"value", v}, {"key", k}, {"role", "fixed"}};
