@@ -87,6 +87,19 @@ TEST_CASE("bad values stop with a message naming the cause") {
   CHECK(contains(error_of(kBase, {"bonds.tangential_stiffness_N_m3=-3e10"}), "bonds.tangential_stiffness_N_m3"));
 }
 
+TEST_CASE("a test too long for its step names the bonds' radius and stiffness where a bond mode sets the step") {
+  // helper-51's walk-through: a bond radius ten times its range (2.333 mm on 0.3 mm spheres, within
+  // the unit check's 0.01-100 x) set a step of 6.5e-9 s, blamed on a length in m alone
+  const std::string big = error_of(kBase, {"bonds.radius_mm=2.8", "stop.max_estimated_steps=20000"});
+  CHECK(contains(big, "the test needs about "));
+  CHECK(contains(big, " mode of the bonds sets the step: bonds.radius_mm = 2.8 mm, 8 x particles.radius_mm; bonds.normal_stiffness_N_m3 = "));
+  CHECK(contains(big, "): a bond radius 8 times the particles' (a slip of the decimal point?), or a length in m where mm is meant?"));
+  // the particles' contact setting it (no bonds formed): the length alone is suspected
+  const std::string contact = error_of(kBase, {"bonds.enabled=false", "stop.max_estimated_steps=100"});
+  CHECK(contains(contact, "speed_scale 1000): a length in m where mm is meant?"));
+  CHECK_FALSE(contains(contact, "mode of the bonds sets the step"));
+}
+
 TEST_CASE("a straw length or a bond radius in m (or µm) where mm is meant is refused, naming the key") {
   // kBase: 0.35 mm spheres. 0.016 for 16 mm gave one ring of spheres and, in the shear fixture,
   // "touch_particles: no particle lies in its path"; a bond radius of 0.35e-3 mm ran and broke
@@ -357,7 +370,10 @@ TEST_CASE("a test estimated to need more steps than stop.max_estimated_steps is 
   const std::string e = error_of(kBase, slow);
   INFO(e);
   CHECK(contains(e, "test.toml: the test needs about "));
-  CHECK(contains(e, " mm at 0.004 mm/s x speed_scale 1000): a length in m where mm is meant? (stop.max_estimated_steps = 2e6 allows at most that"));
+  // the bonds' bending mode sets the short straw's step, at its radius 1.14 x the particles': named, not suspected
+  CHECK(contains(e, " mm at 0.004 mm/s x speed_scale 1000) (the bending mode of the bonds sets the step: bonds.radius_mm = 0.4 mm, 1.14 x "
+                    "particles.radius_mm; bonds.normal_stiffness_N_m3 = 3e+10): a length in m where mm is meant? (stop.max_estimated_steps = 2e6 "
+                    "allows at most that"));
   // the key lowers the limit for a normal run
   CHECK(contains(error_of(kBase, {"stop.max_estimated_steps=100"}), "(stop.max_estimated_steps = 100 allows at most that"));
   CHECK(contains(error_of(kBase, {"stop.max_estimated_steps=-1"}), "stop.max_estimated_steps"));
