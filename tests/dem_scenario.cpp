@@ -437,6 +437,40 @@ half_extents_mm = [5.0, 5.0, 1.0]
   CHECK(warnings.empty());
 }
 
+TEST_CASE("a wall that stands still ahead of the specimen, clear of it, is named in the run's warnings with its gap") {
+  // helper-51's soybean seed: its lowest sphere 0.49 mm above the fixed lower platen, the first
+  // 0.45 mm of the platen's travel at 0 N, and no warning. The short straw unclamped, the blade
+  // moving along -x, a support box on the -x side with its face `gap_mm` short of the straw.
+  const dem::Simulation straw = dem::build_simulation(dem::parse_scenario(dem_test::short_straw("1", "0.01"), "test.toml", {"clamps.length_mm=0"}));
+  double x_min = 1e9;  // the straw's extent from the positions, independently of the check
+  for (std::size_t i = 0; i < straw.particle_count(); ++i) x_min = std::min(x_min, straw.position(static_cast<int>(i)).x - 0.35e-3);
+  const auto support = [&](double gap_mm, double side = -1) {
+    // the box's face gap_mm beyond the straw on the -x side (side -1), or as far beyond x = -x_min on the +x side
+    const double face = side < 0 ? x_min * 1e3 - gap_mm : -x_min * 1e3 + gap_mm;
+    return dem_test::short_straw("1", "0.01") + fmt::format(R"(
+[[walls]]
+name = "support"
+type = "box"
+material = "steel"
+center_mm = [{}, 0.0, 3.0]
+half_extents_mm = [1.0, 4.0, 0.5]
+)", face + side * 1.0);
+  };
+  const auto warnings_of = [](const std::string& text, const std::vector<std::string>& sets) {
+    std::vector<std::string> w;
+    (void)dem::build_simulation(dem::parse_scenario(text, "test.toml", sets), nullptr, &w);
+    return w;
+  };
+  auto w = warnings_of(support(0.2), {"clamps.length_mm=0"});
+  REQUIRE(w.size() == 1);
+  CHECK(w[0] == "test.toml: wall 'support' stands still ahead of the specimen along wall 'blade''s motion, but starts 0.2 mm (57 % of "
+                "radius_mm) clear of its nearest particle: the specimen does not rest on it, and the test's first 0.2 mm carry no force; "
+                "place it at the specimen's extent (calibrate simulate prints it)");
+  CHECK(warnings_of(support(0.02), {"clamps.length_mm=0"}).empty());  // 6 % of the radius: no travel that matters
+  CHECK(warnings_of(support(0.2), {}).empty());                      // clamped: the specimen needs no support
+  CHECK(warnings_of(support(0.2, +1), {"clamps.length_mm=0"}).empty());  // behind the specimen, where the blade comes from
+}
+
 TEST_CASE("a run whose peak is no failure says so: stopped at the peak, a wall that never met the particles, a drop before any break") {
   // helper-48's alfalfa stem: screening runs stopped at the travel with the force still rising, a
   // nose that moved away from the stem (peak -0.000 N), and a force_drop stop on the start-up

@@ -202,6 +202,28 @@ Simulation build_simulation(const Scenario& s, int* measured, std::vector<std::s
                   "move the wall a radius clear of them"
                 : ": move it clear of them",
             norm(w.velocity) > 0 ? ", or set touch_particles = true" : ""));
+      // A wall that stands still ahead of the specimen along a moving wall's motion (a support,
+      // a lower platen) but clear of every particle: the specimen does not rest on it, and the
+      // test's first travel carries no force until it has been pushed that far (helper-51's seed,
+      // its STL lattice's lowest sphere 0.49 mm above the lower platen: a peak "at 2.15 mm" with
+      // the first 0.45 mm at 0 N, and no warning). Clear by more than the jitter's reach and 10 %
+      // of the radius (the wheat example's supports stand 0.01 mm, 3 %, clear of its stem: no
+      // travel that matters); a clamped specimen needs no support.
+      const auto mover = std::find_if(s.walls.begin(), s.walls.end(), [](const WallEntry& e) { return norm(e.spec.velocity) > 0; });
+      if (!(norm(w.velocity) > 0) && mover != s.walls.end() && s.clamps.length <= 0 && w.kind != WallKind::mesh && !c.empty()) {
+        const Vec3 d = mover->spec.velocity * (1.0 / norm(mover->spec.velocity));
+        Vec3 centroid{0, 0, 0};
+        for (const auto& q : c) centroid += q * (1.0 / static_cast<double>(c.size()));
+        const Vec3 at = w.kind == WallKind::plane ? w.point : w.center;
+        double clear = std::numeric_limits<double>::max();
+        for (const auto& q : c) clear = std::min(clear, -laws::wall_hit(w, q, r).overlap);
+        if (dot(at - centroid, d) > 0 && clear > allowed + 0.09 * r)
+          warnings->push_back(fmt::format(
+              "{}: wall '{}' stands still ahead of the specimen along wall '{}''s motion, but starts {:.3g} mm ({:.0f} % of "
+              "radius_mm) clear of its nearest particle: the specimen does not rest on it, and the test's first {:.3g} mm carry "
+              "no force; place it at the specimen's extent (calibrate simulate prints it)",
+              s.source, w.name, mover->spec.name, clear * 1e3, 100 * clear / r, clear * 1e3));
+      }
     }
     const int id = sim.add_wall(w);
     if (s.walls[k].measure) {
