@@ -184,7 +184,9 @@ struct RunOptions {
 // The simulation a scenario describes, ready to step; `measured` receives the index of the
 // force-sensing wall (-1 if none), `warnings` one line per wall that particles start inside
 // (deeper than 1 % of their radius plus the lattice jitter's reach, sqrt(3) x jitter_fraction x
-// radius), naming the scenario and the wall.
+// radius), and per wall that stands still ahead of an unclamped specimen along a moving wall's
+// motion but clear of it (by more than 10 % of the radius plus that reach), naming the scenario
+// and the wall.
 Simulation build_simulation(const Scenario& s, int* measured = nullptr, std::vector<std::string>* warnings = nullptr);
 // The wall whose travel is the curve's displacement and whose speed is the test's: the measured
 // wall where it moves, else the first moving wall (the crosshead, where the load cell sits under
