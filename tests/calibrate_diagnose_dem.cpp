@@ -43,6 +43,13 @@ TEST_CASE("diagnose with the DEM: a concealed machine compliance is named, its s
     REQUIRE_MESSAGE(o.exit_code == 0, o.err);
     const auto j = nlohmann::json::parse(slurp(dir / "diag" / "diagnosis.json"));
     CHECK(j["verdict"]["missing_physics"] == "machine_compliance");
+    // each stage as it begins on stderr, the simulations so far counted up to the closing line's
+    // (helper-51: minutes without a line after `read`)
+    CHECK(o.err.find("diagnose: simulating the model as given (0 s, 0 simulations so far)\n") != std::string::npos);
+    CHECK(o.err.find("diagnose: fitting candidate 6/6: strength_heterogeneity (") != std::string::npos);
+    CHECK(o.err.find("diagnose: machine_compliance leads: simulating it in full (") != std::string::npos);
+    CHECK(o.err.find("diagnose: fitting candidate 1/6: ") < o.err.find("diagnose: the after curves ("));
+    CHECK(o.out.find("diagnose: ") == std::string::npos);
     const double C = j["verdict"]["parameters"][0]["value"].get<double>();
     CHECK(C == doctest::Approx(0.03).epsilon(0.20).scale(0));  // issue: recovered magnitudes within 20 %
     // the winner's interval: the profile on simulated curves, widened by the other specimens' refits
@@ -156,9 +163,10 @@ TEST_CASE("diagnose with the DEM: a load-cell drift is not named blade friction 
     // (from the onset on, --pre-contact-span 0: with the samples before it the unaugmented refit
     // without the prior stays near its centre, χ² 86.8, and the friction's full run at 152.4 is
     // compared with that; this branch needs the refit out of the similarity's reach)
-    o = cli("diagnose --config " + quick + " --params " + params + " --recording " + rec + " --calibrated-sd 0 --pre-contact-span 0 --out " +
+    o = cli("diagnose --config " + quick + " --params " + params + " --recording " + rec + " --calibrated-sd 0 --pre-contact-span 0 --quiet --out " +
             (dir / "no_prior").string());
     REQUIRE_MESSAGE(o.exit_code == 0, o.err);
+    CHECK(o.err.find("diagnose: ") == std::string::npos);  // --quiet: no progress lines
     const auto j = nlohmann::json::parse(slurp(dir / "no_prior" / "diagnosis.json"));
     check_not_named(j);
     CHECK(j["verdict"]["evidence"].get<std::string>().find("unaugmented, as given") != std::string::npos);

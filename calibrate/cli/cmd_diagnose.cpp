@@ -40,6 +40,7 @@ struct Args {
     bool full_travel = false;
     bool no_tentative_correction = false;
     bool no_specimen_nulls = false;
+    bool quiet = false;
     bool specimen_null_rule = false;
 };
 
@@ -121,6 +122,7 @@ void register_diagnose(CLI::App& app) {
                   "other specimens' versions of a null recording (by default the evidence only cautions; see docs/DIAGNOSE.md)");
     sub->add_flag("--no-specimen-nulls", a->no_specimen_nulls,
                   "With the specimen scatter, do not fit the other specimens' versions of a null recording (no caution, no rule)");
+    sub->add_flag("--quiet", a->quiet, "No progress lines (each stage as it begins, on stderr)");
     sub->callback([a]() {
         const calibrate::Config cfg = calibrate::load_config(a->config);
         std::vector<std::string> param_notes;
@@ -156,6 +158,8 @@ void register_diagnose(CLI::App& app) {
         o.travel_limit = !a->full_travel;
         o.tentative_correction = !a->no_tentative_correction;
         o.specimen_nulls = !a->no_specimen_nulls;
+        // the stages as they begin, on stderr (the result goes to stdout): minutes with the DEM
+        if (!a->quiet) o.progress = [](const std::string& line) { fmt::print(stderr, "{}\n", line); };
         // the flag, or the config's [diagnose]; --no-specimen-nulls, on the command line, wins over the config's rule
         o.specimen_null_rule = a->specimen_null_rule || (cfg.diagnose.specimen_null_rule && !a->no_specimen_nulls);
         if (cfg.diagnose.specimen_null_rule && a->no_specimen_nulls && !a->specimen_null_rule)

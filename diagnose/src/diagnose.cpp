@@ -398,6 +398,18 @@ private:
     const std::size_t R;
     const int specimens_asked;   // other specimens per speed (Options::specimens, or its default for this simulator)
     mutable Simulations simulations;  // every run of the simulator, kept; several at once where they are independent
+    const std::chrono::steady_clock::time_point started = std::chrono::steady_clock::now();
+
+public:
+    /// Options::progress: the stage beginning, with the time and the simulations so far.
+    void say(const std::string& stage) const {
+        if (!o.progress) return;
+        o.progress(fmt::format("diagnose: {} ({:.0f} s, {} simulation{} so far)", stage,
+                               std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count(), simulations.runs,
+                               simulations.runs == 1 ? "" : "s"));
+    }
+
+private:
     const std::vector<Candidate> library;  // the candidates, with the user's ranges
     // the recordings as compared (stage 1)
     std::vector<AlignedRecording> aligned;
@@ -923,7 +935,10 @@ void Diagnoser::fit_candidates() {
     grids.assign(names.size(), EngineGrid{});
     centres.assign(names.size(), {1.0, 1.0});
     cand_data.assign(names.size(), {});
-    for (std::size_t ci = 0; ci < names.size(); ++ci) fit_candidate(ci);
+    for (std::size_t ci = 0; ci < names.size(); ++ci) {
+        say(fmt::format("fitting candidate {}/{}: {}", ci + 1, names.size(), names[ci]));
+        fit_candidate(ci);
+    }
     ds = ds_base;
 }
 
@@ -2347,15 +2362,22 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
     if (in.recordings.empty()) throw RecordingError("diagnose: no recording");
     if (!in.simulator.run) throw RecordingError("diagnose: no simulator");
     Diagnoser run(o, in);
+    run.say("simulating the model as given");
     run.compare_as_given();
+    run.say("refitting the calibrated parameters (the unaugmented model)");
     run.refit_unaugmented();
     run.fit_candidates();
     std::string winner = run.decide();
+    if (!winner.empty() && o.specimen_nulls && in.simulator.fine_structure)
+        run.say(fmt::format("{} leads: fitting the other specimens' versions of a null recording", winner));
     if (!winner.empty() && o.specimen_nulls) winner = run.check_specimen_nulls(winner);
+    if (!winner.empty() && o.rerun) run.say(fmt::format("{} leads: simulating it in full", winner));
     if (!winner.empty() && o.rerun && in.simulator.fine_structure) winner = run.confirm_by_full_simulation(winner);
     else if (!winner.empty() && o.rerun && o.refit_in_full) winner = run.confirm_by_refit_in_full(winner);
     run.mark_verdict_notes();
+    if (!winner.empty() && o.profile_interval) run.say(fmt::format("{}: its magnitude's interval, profiled on simulations", winner));
     if (!winner.empty() && o.profile_interval) run.profile_winner(winner);
+    run.say("the after curves");
     run.after_curves(winner);
     if (!winner.empty() && o.rerun && run.worse_in_full_than_given(winner)) run.after_curves({});
     if (winner.empty()) run.tentative_correction();

@@ -141,6 +141,11 @@ struct Options {
     /// false (the default): measured on the DEM recordings it took right names of recordings of the
     /// model's own packing away (docs/DIAGNOSE.md).
     bool specimen_null_rule = false;
+    /// Called with one line as each stage begins (the unaugmented refit, each candidate's fit, the
+    /// checks, the interval, the full simulation), with the time and the simulations so far: a
+    /// diagnosis takes minutes with the DEM. `calibrate diagnose` prints them to stderr. Empty:
+    /// silent. Example: `o.progress = [](const std::string& line) { std::fprintf(stderr, "%s\n", line.c_str()); };`
+    std::function<void(const std::string&)> progress;
     /// Without fine structure, with the after-run: the winner and the unaugmented refit simulated
     /// again at all of their calibrated parameters (scales and the further factors' relative
     /// changes, which the fits move along linear sensitivities) and refitted there; the winner must
