@@ -792,6 +792,16 @@ TEST_CASE("bad input at diagnosis: kN taken for N, another material, speed again
         for (auto& f : in.recordings[0].force_N) f /= 1000.0;
         CHECK_THROWS_WITH_AS(diagnose::diagnose(o, in), doctest::Contains("is the force in kN taken for N?"), RecordingError);
     }
+    // in daN but labelled N: a tenth (helper-51's soybean recording, asked only about another material)
+    {
+        Inputs in = stand_in(BundleParams{}, 240);
+        for (auto& f : in.recordings[0].force_N) f /= 10.0;
+        CHECK_THROWS_WITH_AS(diagnose::diagnose(o, in), doctest::Contains("is about 1/10 of the simulation's"), RecordingError);
+        CHECK_THROWS_WITH_AS(diagnose::diagnose(o, in), doctest::Contains("is the force in daN (or kgf, 9.81 N) taken for N? Fix the units row or "
+                                                                          "map it (--map force=NAME:daN, or NAME:kgf)"), RecordingError);
+        for (auto& f : in.recordings[0].force_N) f *= 100.0;  // ten times: N labelled daN
+        CHECK_THROWS_WITH_AS(diagnose::diagnose(o, in), doctest::Contains("is the force in N labelled daN (or kgf)?"), RecordingError);
+    }
     // a straw 20 times stronger than the parameter set says: another material
     {
         BundleParams strong;

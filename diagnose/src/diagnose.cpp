@@ -206,6 +206,15 @@ void check_scales(const AlignedRecording& a, const dem::Curve& sim, const Option
     if (std::abs(l + 3) < 0.5)
         throw RecordingError(fmt::format("{}: the recording's peak ({:.4g} N) is about 1/1000 of the simulation's ({:.4g} N): is the force in kN "
                                          "taken for N? Fix the units row or map it: --map force=NAME:kN", a.source, a.peak_N, ps));
+    // a tenth (or ten times): daN or kgf (9.81 N) taken for N, or N for them, before another
+    // material (helper-51's daN recording labelled N, 0.0971 times, was only asked about that)
+    if (std::abs(std::abs(l) - 1) < 0.15)
+        throw RecordingError(fmt::format("{}: the recording's peak ({:.4g} N) is about {} the simulation's ({:.4g} N): {}? Fix the units row or "
+                                         "map it ({}); else a parameter set from another material or another test. Nothing is rescaled "
+                                         "silently",
+                                         a.source, a.peak_N, l < 0 ? "1/10 of" : "10 times", ps,
+                                         l < 0 ? "is the force in daN (or kgf, 9.81 N) taken for N" : "is the force in N labelled daN (or kgf)",
+                                         l < 0 ? "--map force=NAME:daN, or NAME:kgf" : "--map force=NAME:N"));
     throw RecordingError(fmt::format("{}: the recording's peak ({:.4g} N) is {:.3g} times the simulation's ({:.4g} N), outside [1/{}, {}]: a "
                                      "parameter set from another material or another test? Nothing is rescaled silently",
                                      a.source, a.peak_N, ratio, ps, o.scale_tolerance, o.scale_tolerance));
