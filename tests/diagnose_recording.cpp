@@ -656,6 +656,18 @@ TEST_CASE("bad input: missing units are never assumed") {
 TEST_CASE("bad input: declared speed against the data") {
     const std::string e = error_of("diagnose_speed_mismatch.csv");
     CHECK(e.find("declared speed 120 mm/min, but its time and displacement columns move at 240 mm/min") != std::string::npos);
+    // a speed given with --speed is named so, not as the file's declaration (helper-51's walk-through)
+    RecordingOptions o;
+    o.speed_mm_min = 100;
+    CHECK(error_of("diagnose_speed_mismatch.csv", o).find(": --speed 100 mm/min, but its time and displacement columns move at 240 mm/min") !=
+          std::string::npos);
+    o.speed_mm_min = 240;
+    const Recording given = read_recording(data("diagnose_speed_mismatch.csv"), o);
+    CHECK(given.speed_given);
+    CHECK(given.report().find("; speed 240 mm/min (--speed)") != std::string::npos);
+    const Recording declared = read_recording(data("diagnose_instron.csv"));
+    CHECK_FALSE(declared.speed_given);
+    CHECK(declared.report().find("; speed 240 mm/min (declared)") != std::string::npos);
 }
 
 TEST_CASE("bad input: a recording that never reaches contact") {

@@ -482,8 +482,8 @@ void Diagnoser::compare_as_given() {
         if (rec.speed_mm_min) {
             v = *rec.speed_mm_min;
             if (in.nominal_speed_mm_min > 0 && std::abs(v - in.nominal_speed_mm_min) > o.speed_tolerance * in.nominal_speed_mm_min)
-                D.notes.push_back(fmt::format("{}: declared speed {:.4g} mm/min differs from the config's {:.4g} mm/min; simulated at {:.4g} mm/min",
-                                              rec.source, v, in.nominal_speed_mm_min, v));
+                D.notes.push_back(fmt::format("{}: {} {:.4g} mm/min differs from the config's {:.4g} mm/min; simulated at {:.4g} mm/min",
+                                              rec.source, rec.speed_given ? "--speed" : "declared speed", v, in.nominal_speed_mm_min, v));
         } else if (rec.speed_from_data_mm_min > 0) {
             v = rec.speed_from_data_mm_min;
             if (in.nominal_speed_mm_min > 0 && std::abs(v - in.nominal_speed_mm_min) > o.speed_tolerance * in.nominal_speed_mm_min)

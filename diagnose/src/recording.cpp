@@ -449,7 +449,7 @@ double Recording::speed() const {
 std::string Recording::report() const {
     std::string s = fmt::format("{}: {} samples{}", source, size(), synthetic ? " (synthetic)" : "");
     for (const auto& [role, c] : columns) s += fmt::format("; {} = {}", role, c);
-    if (speed_mm_min) s += fmt::format("; speed {:.4g} mm/min (declared)", *speed_mm_min);
+    if (speed_mm_min) s += fmt::format("; speed {:.4g} mm/min ({})", *speed_mm_min, speed_given ? "--speed" : "declared");
     else if (speed_from_data_mm_min > 0) s += fmt::format("; speed {:.4g} mm/min (from the data)", speed_from_data_mm_min);
     if (sampling_hz > 0) s += fmt::format("; sampling {:.4g} Hz", sampling_hz);
     for (const auto& n : notes) s += "; " + n;
@@ -970,7 +970,7 @@ Recording parse_recording(const std::string& text_in, const std::string& source,
                                                  "{}): pass the test's with --speed",
                                                  source, taken.front().key, taken.front().mm_min, taken.front().line + 1, sp.key, sp.mm_min, sp.line + 1));
         if (!taken.empty()) rec.speed_mm_min = taken.front().mm_min;
-        if (options.speed_mm_min) rec.speed_mm_min = options.speed_mm_min;
+        if (options.speed_mm_min) rec.speed_mm_min = options.speed_mm_min, rec.speed_given = true;
     }
     // A declared preload, its number read with the decimal mark, its unit in the value or the key.
     for (const auto& [key, value] : rec.metadata) {
@@ -1250,9 +1250,10 @@ Recording parse_recording(const std::string& text_in, const std::string& source,
         const double slope = (n * std_ - st * sd) / (n * stt - st * st);
         rec.speed_from_data_mm_min = std::abs(slope) * 60.0;
         if (rec.speed_mm_min && std::abs(rec.speed_from_data_mm_min - *rec.speed_mm_min) > 0.05 * *rec.speed_mm_min)
-            throw RecordingError(fmt::format("{}: declared speed {:.4g} mm/min, but its time and displacement columns move at {:.4g} mm/min "
+            throw RecordingError(fmt::format("{}: {} {:.4g} mm/min, but its time and displacement columns move at {:.4g} mm/min "
                                              "(more than 5 % apart): check the speed unit (mm/min or mm/s) or the columns",
-                                             source, *rec.speed_mm_min, rec.speed_from_data_mm_min));
+                                             source, rec.speed_given ? "--speed" : "declared speed", *rec.speed_mm_min,
+                                             rec.speed_from_data_mm_min));
     } else if (tc.index < 0 && rec.speed_mm_min) {
         for (double x : rec.displacement_mm) rec.time_s.push_back((x - rec.displacement_mm.front()) * 60.0 / *rec.speed_mm_min);
         rec.notes.push_back(fmt::format("time = displacement / {} mm/min", *rec.speed_mm_min));

@@ -58,6 +58,7 @@ struct Recording {
     std::vector<double> displacement_mm;  ///< from the file, or speed x time
     std::vector<double> force_N;
     std::optional<double> speed_mm_min;   ///< declared (preamble or option)
+    bool speed_given = false;             ///< speed_mm_min is RecordingOptions::speed_mm_min (--speed), not the file's
     /// A preload the preamble declares with a force unit ("Vorkraft;0,5;N", "Preload (N),0.5",
     /// kN), in N; not a preload's speed or time. Without a unit it is not taken.
     std::optional<double> preload_N;
