@@ -67,8 +67,11 @@ const std::vector<ScenarioKey>& scenario_keys() {
       {"particles", "box_min_mm", K::vec3, "mm", "[0, 0, 0]", "box: lower corner (box_max_mm must exceed it on every axis)"},
       {"particles", "box_max_mm", K::vec3, "mm", "[0, 0, 0]", "box: upper corner"},
       {"particles", "stl", K::string, "-", "required for stl",
-       "stl: the closed surface to fill, an STL file in mm (relative to the scenario's folder); each sphere lies wholly "
-       "inside it, and one that the jitter would push through it keeps its lattice site"},
+       "stl: the closed surface to fill, an STL file in mm, ASCII or binary (relative to the scenario's folder, checked when "
+       "the scenario is read); each sphere lies wholly inside it, and one that the jitter would push through it keeps its "
+       "lattice site, so the specimen is smaller than the surface by up to a lattice spacing each side (a 6.5 mm sphere "
+       "filled with 0.3 mm spheres on hcp spans 6.0 mm): `calibrate simulate` prints the extent, to scale the surface or "
+       "place the walls by"},
       {"particles", "count", K::integer, "-", "0", "random: number of spheres; 0: as many as fit"},
       {"particles", "seed", K::integer, "-", "1", "seed of the random packing and of the lattice jitter"},
       {"particles", "jitter_fraction", K::number, "-", "0",
