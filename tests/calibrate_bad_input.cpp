@@ -28,6 +28,19 @@ std::string config_error(const std::string& text) {
 
 int lines(const std::string& s) { return static_cast<int>(std::count(s.begin(), s.end(), '\n')); }
 
+/// The error `calibrate run` stops with on the config at `cfg`, into dir/run (quiet), or "(no error)".
+std::string run_error(const fs::path& cfg, const fs::path& dir) {
+    calibrate::RunOptions o;
+    o.out = dir / "run";
+    o.quiet = true;
+    try {
+        (void)calibrate::run_pipeline(calibrate::load_config(cfg), o);
+    } catch (const doe::InputError& x) {
+        return x.what();
+    }
+    return "(no error)";
+}
+
 }  // namespace
 
 TEST_CASE("bad config: a [fixed] key that a factor varies is refused, not silently overridden") {
@@ -181,15 +194,7 @@ TEST_CASE("bad config: a factor's hold the scenario refuses is named before any 
     REQUIRE(text.find(from) != std::string::npos);
     text.replace(text.find(from), from.size(), "low = 0.35\nhigh = 0.70\nhold = -0.5\n");
     const fs::path cfg = write_config(dir, text, "cfg.toml");
-    calibrate::RunOptions o;
-    o.out = dir / "run";
-    o.quiet = true;
-    std::string e = "(no error)";
-    try {
-        (void)calibrate::run_pipeline(calibrate::load_config(cfg), o);
-    } catch (const doe::InputError& x) {
-        e = x.what();
-    }
+    const std::string e = run_error(cfg, dir);
     // the hold's own line (the key's, 55, before 2026-12-24)
     CHECK(e.find(cfg.string() + ":59: key 'factor[5].hold': factor 'bond_radius' held at -0.5: ") == 0);
     CHECK(e.find("must be > 0") != std::string::npos);
@@ -209,15 +214,7 @@ TEST_CASE("bad config: a scenario's STL file that is not there is named at the s
     text.replace(text.find("scenario = \"shear.toml\""), 23, "scenario = \"seed.toml\"");
     REQUIRE(text.find("[fixed]") != std::string::npos);
     const fs::path cfg = write_config(dir, text, "cfg.toml");
-    calibrate::RunOptions o;
-    o.out = dir / "run";
-    o.quiet = true;
-    std::string e = "(no error)";
-    try {
-        (void)calibrate::run_pipeline(calibrate::load_config(cfg), o);
-    } catch (const doe::InputError& x) {
-        e = x.what();
-    }
+    const std::string e = run_error(cfg, dir);
     const int line = 1 + static_cast<int>(std::count(scenario.begin(), scenario.begin() + static_cast<std::ptrdiff_t>(scenario.find("stl = ")), '\n'));
     CHECK(e.find(fmt::format("{}: {}:{}: key 'particles.stl': no such file: {}", cfg.string(), scen.string(), line, (dir / "sead.stl").string())) == 0);
     CHECK(e.find("fixed.") == std::string::npos);
