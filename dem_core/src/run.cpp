@@ -326,28 +326,29 @@ Result run_once(const Scenario& s, const RunOptions& ro) {
       };
       const double needed = (w.start_time + s.stop.travel / v) / ts.dt;
       const bool capped = s.stop.max_steps > 0 && static_cast<double>(s.stop.max_steps) <= s.stop.max_estimated_steps;
-      // Where a bond mode sets the step, it is named with the bonds' radius and stiffness, and a
-      // bond radius more than twice the particles' (the rice straw's range reaches 2 x) is
-      // suspected beside the length: 2.333 mm for 0.2333 on 0.3 mm spheres (helper-51's
-      // walk-through) lies within the unit check's 0.01-100 x, and the step it set was blamed on a
-      // length in m alone.
-      std::string bonds_set_it;
-      if (ts.mode.rfind("bond_", 0) == 0) {
-        const double ratio = s.bonds.params.radius / s.particles.radius;
-        bonds_set_it = fmt::format(" (the {} mode of the bonds sets the step: bonds.radius_mm = {:g} mm, {:.3g} x particles.radius_mm; "
-                                   "bonds.normal_stiffness_N_m3 = {:g})", ts.mode.substr(5), s.bonds.params.radius * 1e3, ratio,
-                                   s.bonds.params.normal_stiffness);
-        if (ratio > 2) bonds_set_it += fmt::format(": a bond radius {:.3g} times the particles' (a slip of the decimal point?), or", ratio);
-        else bonds_set_it += ":";
-      } else {
-        bonds_set_it = ":";
-      }
-      if (needed > s.stop.max_estimated_steps && !capped)
+      if (needed > s.stop.max_estimated_steps && !capped) {
+        // Where a bond mode sets the step, it is named with the bonds' radius and stiffness, and a
+        // bond radius more than twice the particles' (the rice straw's range reaches 2 x) is
+        // suspected beside the length: 2.333 mm for 0.2333 on 0.3 mm spheres (helper-51's
+        // walk-through) lies within the unit check's 0.01-100 x, and the step it set was blamed on a
+        // length in m alone.
+        std::string bonds_set_it;
+        if (ts.mode.rfind("bond_", 0) == 0) {
+          const double ratio = s.bonds.params.radius / s.particles.radius;
+          bonds_set_it = fmt::format(" (the {} mode of the bonds sets the step: bonds.radius_mm = {:g} mm, {:.3g} x particles.radius_mm; "
+                                     "bonds.normal_stiffness_N_m3 = {:g})", ts.mode.substr(5), s.bonds.params.radius * 1e3, ratio,
+                                     s.bonds.params.normal_stiffness);
+          if (ratio > 2) bonds_set_it += fmt::format(": a bond radius {:.3g} times the particles' (a slip of the decimal point?), or", ratio);
+          else bonds_set_it += ":";
+        } else {
+          bonds_set_it = ":";
+        }
         throw InputError(fmt::format(
             "{}: the test needs about {} steps of {:.3g} s (travel {:g} mm at {:g} mm/s x speed_scale {:g}){} a length in m "
             "where mm is meant? (stop.max_estimated_steps = {} allows at most that; raise it, or 0 for no limit, if the run is meant)",
             s.source, sci(needed), ts.dt, s.stop.travel * 1e3, v * 1e3 / s.sim.speed_scale, s.sim.speed_scale, bonds_set_it,
             sci(s.stop.max_estimated_steps)));
+      }
     }
   }
   Result res;
