@@ -483,7 +483,7 @@ void Diagnoser::compare_as_given() {
             v = *rec.speed_mm_min;
             if (in.nominal_speed_mm_min > 0 && std::abs(v - in.nominal_speed_mm_min) > o.speed_tolerance * in.nominal_speed_mm_min)
                 D.notes.push_back(fmt::format("{}: {} {:.4g} mm/min differs from the config's {:.4g} mm/min; simulated at {:.4g} mm/min",
-                                              rec.source, rec.speed_given ? "--speed" : "declared speed", v, in.nominal_speed_mm_min, v));
+                                              rec.source, rec.speed_origin(), v, in.nominal_speed_mm_min, v));
         } else if (rec.speed_from_data_mm_min > 0) {
             v = rec.speed_from_data_mm_min;
             if (in.nominal_speed_mm_min > 0 && std::abs(v - in.nominal_speed_mm_min) > o.speed_tolerance * in.nominal_speed_mm_min)
@@ -1841,6 +1841,7 @@ std::string Diagnoser::decide() {
 std::string Diagnoser::check_specimen_nulls(const std::string& winner) {
     const std::size_t wi = std::find(names.begin(), names.end(), winner) - names.begin();
     if (n_specimens <= 0 || wi >= base_at_centre.size() || base_at_centre[wi].empty()) return winner;
+    say(fmt::format("{} leads: fitting the other specimens' versions of a null recording", winner));
     const Candidate& wc = candidate(winner);
     const Model m = model_of(&wc, wc.acts_in_engine() ? &grids[wi] : nullptr);
     const std::vector<Data>& cds = cand_data[wi];
@@ -2377,15 +2378,17 @@ Diagnosis diagnose(const Options& o, const Inputs& in) {
     run.refit_unaugmented();
     run.fit_candidates();
     std::string winner = run.decide();
-    if (!winner.empty() && o.specimen_nulls && in.simulator.fine_structure)
-        run.say(fmt::format("{} leads: fitting the other specimens' versions of a null recording", winner));
     if (!winner.empty() && o.specimen_nulls) winner = run.check_specimen_nulls(winner);
-    if (!winner.empty() && o.rerun) run.say(fmt::format("{} leads: simulating it in full", winner));
-    if (!winner.empty() && o.rerun && in.simulator.fine_structure) winner = run.confirm_by_full_simulation(winner);
-    else if (!winner.empty() && o.rerun && o.refit_in_full) winner = run.confirm_by_refit_in_full(winner);
+    const bool in_full = o.rerun && (in.simulator.fine_structure || o.refit_in_full);
+    if (!winner.empty() && in_full) {
+        run.say(fmt::format("{} leads: simulating it in full", winner));
+        winner = in.simulator.fine_structure ? run.confirm_by_full_simulation(winner) : run.confirm_by_refit_in_full(winner);
+    }
     run.mark_verdict_notes();
-    if (!winner.empty() && o.profile_interval) run.say(fmt::format("{}: its magnitude's interval, profiled on simulations", winner));
-    if (!winner.empty() && o.profile_interval) run.profile_winner(winner);
+    if (!winner.empty() && o.profile_interval) {
+        run.say(fmt::format("{}: its magnitude's interval, profiled on simulations", winner));
+        run.profile_winner(winner);
+    }
     run.say("the after curves");
     run.after_curves(winner);
     if (!winner.empty() && o.rerun && run.worse_in_full_than_given(winner)) run.after_curves({});

@@ -1252,8 +1252,7 @@ Recording parse_recording(const std::string& text_in, const std::string& source,
         if (rec.speed_mm_min && std::abs(rec.speed_from_data_mm_min - *rec.speed_mm_min) > 0.05 * *rec.speed_mm_min)
             throw RecordingError(fmt::format("{}: {} {:.4g} mm/min, but its time and displacement columns move at {:.4g} mm/min "
                                              "(more than 5 % apart): check the speed unit (mm/min or mm/s) or the columns",
-                                             source, rec.speed_given ? "--speed" : "declared speed", *rec.speed_mm_min,
-                                             rec.speed_from_data_mm_min));
+                                             source, rec.speed_origin(), *rec.speed_mm_min, rec.speed_from_data_mm_min));
     } else if (tc.index < 0 && rec.speed_mm_min) {
         for (double x : rec.displacement_mm) rec.time_s.push_back((x - rec.displacement_mm.front()) * 60.0 / *rec.speed_mm_min);
         rec.notes.push_back(fmt::format("time = displacement / {} mm/min", *rec.speed_mm_min));

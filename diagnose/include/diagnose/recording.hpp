@@ -78,6 +78,8 @@ struct Recording {
     /// The speed to simulate, mm/min: declared, or from the data. Throws when neither exists.
     double speed() const;
     std::string report() const;
+    /// Who gave speed_mm_min, for messages: "--speed" or "declared speed" (the file's preamble).
+    const char* speed_origin() const { return speed_given ? "--speed" : "declared speed"; }
 };
 
 Recording read_recording(const std::filesystem::path& path, const RecordingOptions& options = {});
