@@ -44,6 +44,19 @@ TEST_CASE("registry: six candidates with ranges that hold their defaults") {
     CHECK_THROWS_WITH_AS(candidate("gravity"), doctest::Contains("unknown candidate 'gravity'"), std::invalid_argument);
 }
 
+TEST_CASE("the toe force's range follows the recorded peak, a material's own scale (upper_bound)") {
+    const ParameterSpec& toe_force = candidate("seating_offset").parameters.at(1);
+    REQUIRE(toe_force.name == "toe_force_N");
+    CHECK(upper_bound(toe_force, 30.0) == doctest::Approx(7.5).epsilon(1e-12));  // rice straw: a quarter of its ~30 N peak
+    // a 120 N soybean seed (helper-51's walk-through): a quarter of its peak, 30 N, not the 20 N that
+    // capped its seating fit before
+    CHECK(upper_bound(toe_force, 120.0) == doctest::Approx(30.0).epsilon(1e-12));
+    CHECK(upper_bound(toe_force, 0.0) == toe_force.high);     // no peak known: the registry's
+    CHECK(upper_bound(toe_force, 0.1) == toe_force.low);      // never below the floor
+    const ParameterSpec& compliance = candidate("machine_compliance").parameters.at(0);
+    CHECK(upper_bound(compliance, 120.0) == compliance.high);  // no per-peak bound
+}
+
 TEST_CASE("registry_with: a material's own ranges in place of rice straw's, each bad one refused by where it was given") {
     const auto lib = registry_with({{"machine_compliance", "compliance_mm_per_N", 0.01, 0.2, "C.toml:40"},
                                     {"seating_offset", "toe_force_N", 1.0, 500.0, "--range"}});
@@ -1035,6 +1048,11 @@ TEST_CASE("a compliance beyond rice straw's range is recovered within the user's
     const auto& held = capped.candidates[0].parameters.at(0);
     CHECK(held.range_high == 0.05);
     CHECK(held.value == doctest::Approx(0.05).epsilon(0.01));  // at the range's end
+    const auto said = [](const Diagnosis& x, const std::string& what) {
+        return std::find_if(x.notes.begin(), x.notes.end(), [&](const std::string& n) { return n.find(what) != std::string::npos; }) != x.notes.end();
+    };
+    CHECK(said(capped, "fitted at the top of the range it was searched over"));
+    CHECK(said(capped, "machine_compliance.compliance_mm_per_N = 0.05 mm/N (the registry's range, sized for rice straw)"));
     o.ranges = {{"machine_compliance", "compliance_mm_per_N", 0.0, 0.2, "--range"}};
     const Diagnosis d = diagnose::diagnose(o, in);
     CHECK(d.verdict == "machine_compliance");
@@ -1044,6 +1062,7 @@ TEST_CASE("a compliance beyond rice straw's range is recovered within the user's
     CHECK(std::find_if(d.notes.begin(), d.notes.end(), [](const std::string& n) {
               return n.find("machine_compliance.compliance_mm_per_N fitted within [0, 0.2] mm/N (--range)") != std::string::npos;
           }) != d.notes.end());
+    CHECK_FALSE(said(d, "fitted at the top of the range"));  // 0.08 lies inside the user's range
 }
 
 TEST_CASE("a `none` that rests on a refit far from the calibrated parameters says so") {

@@ -224,6 +224,10 @@ std::vector<Candidate> make_registry() {
 
 }  // namespace
 
+double upper_bound(const ParameterSpec& p, double smallest_peak_N) {
+    return p.high_per_peak > 0 && smallest_peak_N > 0 ? std::max(p.low, p.high_per_peak * smallest_peak_N) : p.high;
+}
+
 std::string unphysical(const ParameterSpec& p, double value) {
     if (!std::isfinite(value)) return "it must be finite";
     if (value < 0 || (p.low > 0 && value <= 0)) return fmt::format("it must be {} 0", p.low > 0 ? "above" : "at least");

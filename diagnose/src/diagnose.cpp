@@ -302,6 +302,8 @@ public:
     /// 3. Each candidate fitted together with the calibrated parameters, re-centred on its own scales
     /// (an engine candidate over its grid of simulations).
     void fit_candidates();
+    /// 3a. A note naming each candidate parameter fitted at the top of its range.
+    void note_fits_held_by_ranges();
     /// 4. The verdict, its evidence and the winner's parameters; returns the winner (empty: `none` or
     /// `unexplained`).
     std::string decide();
@@ -741,7 +743,7 @@ void Diagnoser::set_travel_limit() {
                 std::vector<double> p(k);
                 for (std::size_t j = 0, rest = at; j < k; ++j, rest /= 9) {
                     const ParameterSpec& ps = c->parameters[j];
-                    const double high = ps.high_per_peak > 0 && min_peak_recorded > 0 ? std::max(ps.low, std::min(ps.high, ps.high_per_peak * min_peak_recorded)) : ps.high;
+                    const double high = upper_bound(ps, min_peak_recorded);
                     p[j] = ps.low + (high - ps.low) * static_cast<double>(rest % 9) / 8.0;
                 }
                 CurveXY moved = d.sim;
@@ -949,6 +951,35 @@ void Diagnoser::fit_candidates() {
         fit_candidate(ci);
     }
     ds = ds_base;
+    note_fits_held_by_ranges();
+}
+
+// A candidate's fit that ends at the top of a parameter's range was held there by the range, not
+// by the recordings: its ΔBIC is what the range allowed. The registry's ranges are rice straw's (a
+// peak of about 30 N), so another material's may need its own (the walk-through with a 120 N seed:
+// a seating's toe force at the registry's 20 N cap, unflagged). The bottom of a range is the
+// physics off (0) or a floor, and says nothing of the range's size.
+void Diagnoser::note_fits_held_by_ranges() {
+    std::vector<std::string> held;
+    for (const auto& c : D.candidates) {
+        const auto spec = std::find_if(library.begin(), library.end(), [&](const Candidate& x) { return x.name == c.name; });
+        if (spec == library.end()) continue;
+        for (const auto& p : c.parameters) {
+            const auto ps = std::find_if(spec->parameters.begin(), spec->parameters.end(), [&](const ParameterSpec& x) { return x.name == p.name; });
+            const double span = p.range_high - p.range_low;
+            if (ps == spec->parameters.end() || !std::isfinite(span) || !(span > 0) || p.value < p.range_high - 1e-3 * span) continue;
+            const auto given = std::find_if(o.ranges.begin(), o.ranges.end(), [&](const RangeOverride& r) { return r.candidate == c.name && r.parameter == p.name; });
+            const std::string whose = given != o.ranges.end() ? fmt::format("the range given at {}", given->where)
+                                      : ps->high_per_peak > 0 ? fmt::format("{:g} x the smallest recorded peak", ps->high_per_peak)
+                                                              : "the registry's range, sized for rice straw";
+            held.push_back(fmt::format("{}.{} = {:.4g}{} ({})", c.name, p.name, p.value, p.unit == "-" ? "" : " " + p.unit, whose));
+        }
+    }
+    if (held.empty()) return;
+    D.notes.push_back(fmt::format("fitted at the top of the range it was searched over, which may have held the fit (and its ΔBIC): {}; "
+                                  "a range for another material: [diagnose.ranges.CANDIDATE] PARAMETER = [low, high] in the config, or "
+                                  "--range CANDIDATE.PARAMETER=LOW:HIGH",
+                                  fmt::join(held, "; ")));
 }
 
 // An engine candidate's grid: per speed, the simulation at each of its values at scales (a, b);

@@ -119,7 +119,7 @@ struct Model {
         if (cand)
             for (std::size_t j = 0; j < cand->parameters.size(); ++j) {
                 const ParameterSpec& p = cand->parameters[j];
-                double low = p.low, high = p.high_per_peak > 0 && peak_N > 0 ? std::max(p.low, std::min(p.high, p.high_per_peak * peak_N)) : p.high;
+                double low = p.low, high = upper_bound(p, peak_N);
                 // an engine candidate's surrogate holds between its grid's ends
                 if (grid && j == 0 && !grid->values.empty()) low = std::max(low, grid->values.front()), high = std::min(high, grid->values.back());
                 s.push_back({p.name, p.unit, low, high, std::clamp(p.default_value, low, high)});

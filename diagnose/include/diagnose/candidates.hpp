@@ -27,10 +27,19 @@ using Physics = std::vector<std::pair<std::string, double>>;
 struct ParameterSpec {
     std::string name, unit, description;
     double low = 0, high = 1, default_value = 0;
-    /// > 0: the upper bound is at most this x the smallest recorded peak force (for a force-valued
-    /// parameter whose meaning is tied to the curve's scale, e.g. a toe that closes before the peak).
+    /// > 0: the upper bound is this x the smallest recorded peak force, in place of `high` (which
+    /// holds where no peak is known): a force-valued parameter whose meaning is tied to the curve's
+    /// scale, e.g. a toe that closes before the peak, follows the material (a 120 N seed's toe may
+    /// close over 30 N, rice straw's over 7.5 N).
     double high_per_peak = 0;
 };
+
+/// The upper end of the range a fit searches `p` over, given the smallest recorded peak force
+/// (0: none known): `p.high`, or `p.high_per_peak` x the peak where the parameter has one (never
+/// below `p.low`).
+///
+///     upper_bound({"toe_force_N", "N", "", 0.05, 20.0, 2.0, 0.25}, 120.0)  // 30
+double upper_bound(const ParameterSpec& p, double smallest_peak_N);
 
 /// Why `value` is outside the parameter's physical domain, or "" where it is inside: finite, and
 /// >= 0 (> 0 where the registry's range starts above 0, e.g. the force a seating layer closes over,
