@@ -701,3 +701,52 @@ TEST_CASE("response surface: a kept factor none of whose terms is significant is
     for (const auto& w : d["warnings"]) CHECK(w.get<std::string>().find(" in none of its terms (") == std::string::npos);
     for (const auto& f : d["stages"]["response_surface"]["factors"]) CHECK(d["parameters"][f.get<std::string>()]["role"] == "calibrated");
 }
+
+// `calibrate run --dry-run`: the evaluations the plan counts from the config alone are those the run
+// computes (an independent count: the distinct keys of each stage's runs in summary.json, less those
+// an earlier stage ran), and the dry run writes nothing.
+TEST_CASE("plan: the dry run counts the evaluations each stage of the run computes") {
+    const fs::path dir = scratch("plan");
+    const std::string tangential = "[[factor]]\nname = \"tangential_critical_stress\"\nkey = \"bonds.critical_tangential_stress_Pa\"\n"
+                                   "unit = \"Pa\"\nlow = 1e11\nhigh = 1e13\nscale = \"log\"\n";
+    for (const auto& [label, text] : {std::pair<std::string, std::string>{"five", model_config()}, {"four", model_config({{tangential, ""}})}}) {
+        CAPTURE(label);
+        const fs::path cfg = write_config(dir, text, label + ".toml");
+        const calibrate::RunPlan plan = calibrate::plan_run(calibrate::load_config(cfg));
+        REQUIRE(plan.stages.size() == 4);
+        const auto s = run_model(dir / label, text);
+        REQUIRE(s.json["status"] == "ok");
+        std::set<std::string> seen;
+        const auto new_keys = [&](const nlohmann::json& runs) {
+            std::size_t n = 0;
+            for (const auto& r : runs) n += seen.insert(r["key"].get<std::string>()).second;
+            return n;
+        };
+        const auto& st = s.json["stages"];
+        const std::size_t screening = new_keys(st["screening"]["runs"]), steepest = new_keys(st["steepest"]["runs"]),
+                          surface = new_keys(st["response_surface"]["runs"]), verification = new_keys(s.json["verification"]["runs"]);
+        CHECK(screening == plan.stages[0].least);
+        CHECK(screening == plan.stages[0].most);
+        CHECK(steepest >= plan.stages[1].least);
+        CHECK(steepest <= plan.stages[1].most);
+        CHECK(surface == plan.stages[2].least);  // screening.keep = 3: one design
+        CHECK(surface == plan.stages[2].most);
+        CHECK(verification == plan.stages[3].least);  // accepted at once: no refinement
+        CHECK(s.json["evaluations"]["computed"].get<std::size_t>() == screening + steepest + surface + verification);
+        CHECK(plan.least() <= s.json["evaluations"]["computed"].get<std::size_t>());
+        CHECK(plan.most() >= s.json["evaluations"]["computed"].get<std::size_t>());
+    }
+    // the four-factor design's repeated row is named; the command prints the plan and makes no run directory
+    const fs::path four = dir / "four.toml";
+    const auto o = cli("run " + four.string() + " --dry-run");
+    REQUIRE_MESSAGE(o.exit_code == 0, o.err);
+    CHECK(o.out.find("nothing run, nothing written") != std::string::npos);
+    CHECK(o.out.find("row 11 repeats row 3") != std::string::npos);
+    CHECK(o.out.find("  total ") != std::string::npos);
+    const auto with_out = cli("run " + four.string() + " --dry-run --out " + (dir / "dry").string());
+    CHECK(with_out.exit_code != 0);
+    CHECK(!fs::exists(dir / "dry"));
+    const auto no_out = cli("run " + four.string());
+    CHECK(no_out.exit_code != 0);
+    CHECK_MESSAGE(no_out.err.find("--out is required") != std::string::npos, no_out.err);
+}

@@ -1,4 +1,5 @@
-// calibrate run CONFIG.toml --out RUN_DIR [--jobs N] — the whole calibration from one config file.
+// calibrate run CONFIG.toml --out RUN_DIR [--jobs N] — the whole calibration from one config file;
+// calibrate run CONFIG.toml --dry-run — the evaluations it would take, stage by stage.
 #include "commands.hpp"
 
 #include "calibrate/config.hpp"
@@ -28,11 +29,15 @@ void register_run(CLI::App& app) {
         std::string config;
         calibrate::RunOptions options;
         bool no_report = false;
+        bool dry_run = false;
     };
     auto args = std::make_shared<Args>();
     auto* sub = app.add_subcommand("run", "Calibrate: screening, steepest ascent, response surface, solve, verification");
     sub->add_option("config", args->config, "Calibration config (TOML)")->required();
-    sub->add_option("--out", args->options.out, "Run directory (created; an existing one resumes)")->required();
+    auto* out = sub->add_option("--out", args->options.out, "Run directory (created; an existing one resumes)");
+    sub->add_flag("--dry-run", args->dry_run,
+                  "Print the evaluations each stage would take (the budget) and check the config and scenario; run nothing, write nothing")
+        ->excludes(out);
     sub->add_option("--jobs", args->options.jobs, "Concurrent evaluations (0: execution.jobs of the config, else all cores)")
         ->capture_default_str();
     sub->add_flag("--quiet", args->options.quiet, "No progress output");
@@ -55,6 +60,11 @@ void register_run(CLI::App& app) {
 #ifdef DEMCAL_HAVE_DEM
         check_diagnose_candidates(config);  // the [diagnose] table is read only by diagnose: checked here before the run
 #endif
+        if (args->dry_run) {
+            fmt::print("{}", calibrate::plan_run(config).report());
+            return;
+        }
+        if (args->options.out.empty()) throw CLI::RequiredError("--out");
         std::signal(SIGINT, on_interrupt);
         std::signal(SIGTERM, on_interrupt);
         try {

@@ -117,6 +117,33 @@ private:
     Clock::time_point start_;
 };
 
+/// The packing seed of a stage's evaluation. With common random numbers every point of a stage
+/// (the steepest path sharing the screening's) gets the same packings, replicate by replicate; the
+/// verification's are always its own.
+std::uint64_t packing_seed(const Config& config, const std::string& stage, int point, int replicate) {
+    // A deterministic packing (no seed key with the DEM) makes replicates the same run: one key.
+    if (config.noise.seed_key.empty() && config.evaluator.kind == "dem") return 0;
+    const bool shared = config.noise.common_random_numbers && stage != "verification";
+    const std::string text = shared ? fmt::format("{}/{}/r{}", config.seed, stage == "steepest" ? "screening" : stage, replicate)
+                                    : fmt::format("{}/{}/p{}/r{}", config.seed, stage, point, replicate);
+    return fnv1a64(text) & 0x7fffffffULL;  // a TOML integer, positive
+}
+
+bool box_behnken_falls_back(const ResponseSurfaceSpec& spec, int k) { return spec.design == "box_behnken" && (k < 3 || k > 7); }
+
+/// The response-surface design in the kept factors: the config's, or a face-centred central
+/// composite where a Box–Behnken cannot be built for that many.
+doe::Design response_surface_design(const ResponseSurfaceSpec& spec, const std::vector<std::string>& kept) {
+    const int k = static_cast<int>(kept.size());
+    if (spec.design == "box_behnken" && !box_behnken_falls_back(spec, k)) return doe::box_behnken(k, spec.center, kept);
+    doe::CcdOptions o;
+    o.n_center = spec.center;
+    o.alpha = spec.alpha == "face" || spec.design != "central_composite" ? doe::Alpha::face_centered
+              : spec.alpha == "orthogonal"                               ? doe::Alpha::orthogonal
+                                                                         : doe::Alpha::rotatable;
+    return doe::central_composite(k, o, kept);
+}
+
 /// A design point of a stage: coded and natural values of the stage's factors.
 struct Point {
     Eigen::VectorXd coded;
@@ -146,12 +173,7 @@ public:
 private:
     // ---- evaluations ---------------------------------------------------------------------------
     std::uint64_t seed_for(const std::string& stage, int point, int replicate) const {
-        // A deterministic packing (no seed key with the DEM) makes replicates the same run: one key.
-        if (config_.noise.seed_key.empty() && config_.evaluator.kind == "dem") return 0;
-        const bool shared = config_.noise.common_random_numbers && stage != "verification";
-        const std::string text = shared ? fmt::format("{}/{}/r{}", config_.seed, stage == "steepest" ? "screening" : stage, replicate)
-                                        : fmt::format("{}/{}/p{}/r{}", config_.seed, stage, point, replicate);
-        return fnv1a64(text) & 0x7fffffffULL;  // a TOML integer, positive
+        return packing_seed(config_, stage, point, replicate);
     }
 
     Evaluation make_evaluation(const std::string& stage, int point, int replicate,
@@ -724,22 +746,9 @@ void Runner::response_surface() {
         }
     }
     const int k = static_cast<int>(kept_.size());
-    std::string kind = config_.response_surface.design;
-    if (kind == "box_behnken" && (k < 3 || k > 7)) {
+    if (box_behnken_falls_back(config_.response_surface, k))
         warn(fmt::format("response surface: Box–Behnken needs 3 to 7 factors, {} kept; using a face-centred central composite design", k));
-        kind = "central_composite";
-    }
-    doe::Design design;
-    if (kind == "box_behnken") {
-        design = doe::box_behnken(k, config_.response_surface.center, kept_);
-    } else {
-        doe::CcdOptions o;
-        o.n_center = config_.response_surface.center;
-        const auto& a = config_.response_surface.alpha;
-        o.alpha = a == "face" || kind != config_.response_surface.design ? doe::Alpha::face_centered
-                  : a == "orthogonal" ? doe::Alpha::orthogonal : doe::Alpha::rotatable;
-        design = doe::central_composite(k, o, kept_);
-    }
+    const doe::Design design = response_surface_design(config_.response_surface, kept_);
     // Centre points are replicates of one point: give each its own packing (replicate index).
     std::vector<Point> points = points_of(design.coded, coding);
     json runs;
@@ -1255,6 +1264,192 @@ PipelineSummary run_pipeline(const Config& config, const RunOptions& options) {
     Runner runner(config, options);
     runner.warn(scenario_warnings);
     return runner.run();
+}
+
+namespace {
+
+/// Evaluations already planned, by what makes an evaluation's key: the factors' values and the
+/// packing seed (the same two give the same run, evaluated once: Runner::evaluate).
+class PlannedRuns {
+public:
+    /// Adds a run named `label`; true where it is new.
+    bool add(const std::vector<double>& natural, std::uint64_t seed, const std::string& label = {}) {
+        return seen_.emplace(key(natural, seed), label).second;
+    }
+    /// The label of the run these values and seed repeat (empty: none).
+    std::string repeated(const std::vector<double>& natural, std::uint64_t seed) const {
+        const auto it = seen_.find(key(natural, seed));
+        return it == seen_.end() ? std::string() : it->second;
+    }
+
+private:
+    static std::string key(const std::vector<double>& natural, std::uint64_t seed) {
+        std::string k = std::to_string(seed);
+        for (double v : natural) {
+            k += '|';
+            k += exact_text(v);
+        }
+        return k;
+    }
+    std::map<std::string, std::string> seen_;
+};
+
+std::string runs_text(std::size_t least, std::size_t most) {
+    return least == most ? fmt::format("{}", least) : fmt::format("{}–{}", least, most);
+}
+
+}  // namespace
+
+std::size_t RunPlan::least() const {
+    std::size_t n = 0;
+    for (const auto& s : stages) n += s.least;
+    return n;
+}
+
+std::size_t RunPlan::most() const {
+    std::size_t n = 0;
+    for (const auto& s : stages) n += s.most;
+    return n;
+}
+
+std::string RunPlan::report() const {
+    std::string s = fmt::format("plan for '{}' ({}): nothing run, nothing written\n", name, config);
+    for (const auto& st : stages) {
+        s += fmt::format("  {:<17} {} evaluations: {}\n", st.stage, runs_text(st.least, st.most), st.design);
+        if (!st.note.empty()) s += fmt::format("  {:<17} {}\n", "", st.note);
+    }
+    s += fmt::format("  {:<17} {} evaluations{}\n", "total", runs_text(least(), most()),
+                     least() == most() ? "" : " (how many depends on the outcomes: the factors kept, the path's bracket, the verification)");
+    for (const auto& w : warnings) s += "warning: " + w + "\n";
+    return s;
+}
+
+RunPlan plan_run(const Config& c) {
+    RunPlan plan;
+    plan.name = c.name;
+    plan.config = c.path.string();
+    plan.warnings = check_scenario_keys(c);
+    const int dr = c.noise.design_replicates;
+    const doe::Coding coding = c.coding();
+    std::vector<std::string> names;
+    for (const auto& f : c.factors) names.push_back(f.name);
+    const int N = static_cast<int>(names.size());
+    PlannedRuns planned;
+
+    // screening: the Plackett–Burman rows, each design replicate, then the centre runs
+    {
+        const doe::Design pb = doe::plackett_burman(c.screening.runs, N, names);
+        StagePlan st{"screening", "", 0, 0, ""};
+        std::vector<std::string> repeats;
+        for (Eigen::Index p = 0; p < pb.coded.rows(); ++p) {
+            const Eigen::VectorXd natural = coding.to_natural(Eigen::VectorXd(pb.coded.row(p).transpose()));
+            const std::vector<double> v(natural.data(), natural.data() + natural.size());
+            for (int r = 0; r < dr; ++r) {
+                const std::uint64_t seed = packing_seed(c, "screening", static_cast<int>(p), r);
+                if (const std::string earlier = planned.repeated(v, seed); !earlier.empty()) {
+                    if (r == 0) repeats.push_back(fmt::format("row {} repeats {}", p + 1, earlier));
+                    continue;
+                }
+                planned.add(v, seed, fmt::format("row {}", p + 1));
+                ++st.least;
+            }
+        }
+        const Eigen::VectorXd centre = coding.to_natural(Eigen::VectorXd(Eigen::VectorXd::Zero(N)));
+        int centre_new = 0;
+        for (int r = 0; r < c.screening.center_replicates; ++r)
+            centre_new += planned.add(std::vector<double>(centre.data(), centre.data() + centre.size()),
+                                      packing_seed(c, "screening", static_cast<int>(pb.coded.rows()), r));
+        st.least += static_cast<std::size_t>(centre_new);
+        st.most = st.least;
+        st.design = fmt::format("{}-run Plackett–Burman in {} factors{}{}", pb.coded.rows(), N, dr > 1 ? fmt::format(", each row {} times", dr) : "",
+                                c.screening.center_replicates > 0 ? fmt::format(", {} centre runs", c.screening.center_replicates) : "");
+        if (!repeats.empty())
+            st.note = fmt::format("{} (the same values and packing: evaluated once, but counted as runs in the screening's fit)", fmt::join(repeats, ", "));
+        if (centre_new < c.screening.center_replicates)
+            st.note += fmt::format("{}the centre runs share one packing (no noise.seed_key): {} evaluated", st.note.empty() ? "" : "; ", centre_new);
+        plan.stages.push_back(st);
+    }
+
+    // the factors the screening keeps: screening.keep, else the significant ones, at least what the
+    // response-surface design needs
+    const int needed = c.response_surface.design == "box_behnken" ? 3 : 2;
+    const int k_least = c.screening.keep > 0 ? c.screening.keep : std::min(needed, N);
+    const int k_most = c.screening.keep > 0 ? c.screening.keep : N;
+    const std::string kept_text = k_least == k_most ? fmt::format("{} factors kept{}", k_least, c.screening.keep > 0 ? " (screening.keep)" : "")
+                                                    : fmt::format("{} to {} factors kept (the significant ones, at least {})", k_least, k_most, needed);
+
+    // steepest path: its start and steps, extended once where no pair of steps brackets the target;
+    // the start is the screening's centre where the dropped factors are held at their centres, and
+    // evaluated again only where its packings are not the centre runs'
+    {
+        StagePlan st{"steepest", "", 0, 0, ""};
+        bool holds_at_centre = true;
+        for (const auto& f : c.factors)
+            if (f.hold && std::abs(*f.hold - doe::Factor{f.name, "", "", f.low, f.high, f.scale}.center()) > 1e-12 * std::max(1.0, std::abs(*f.hold)))
+                holds_at_centre = false;
+        int start_new = 0;
+        const Eigen::VectorXd centre = coding.to_natural(Eigen::VectorXd(Eigen::VectorXd::Zero(N)));
+        PlannedRuns probe = planned;
+        for (int r = 0; r < dr; ++r)
+            start_new += !holds_at_centre || probe.add(std::vector<double>(centre.data(), centre.data() + centre.size()), packing_seed(c, "steepest", 0, r));
+        const bool extends = c.steepest.on_no_bracket == "extend" && c.steepest.max_steps > c.steepest.steps;
+        st.least = static_cast<std::size_t>(start_new + c.steepest.steps * dr);
+        st.most = static_cast<std::size_t>(start_new + (extends ? c.steepest.max_steps : c.steepest.steps) * dr);
+        st.design = fmt::format("the start and {} steps{}{} in the {}", c.steepest.steps, extends ? fmt::format(", up to {} where none brackets the target", c.steepest.max_steps) : "",
+                                dr > 1 ? fmt::format(", each {} times", dr) : "", kept_text);
+        if (start_new < dr) st.note = "the start is the screening's centre, whose runs it reuses";
+        plan.stages.push_back(st);
+    }
+
+    // response surface: its design in the kept factors, centre points each on a packing of its own
+    {
+        StagePlan st{"response_surface", "", 0, 0, ""};
+        std::vector<std::string> by_k;
+        for (int k = k_least; k <= k_most; ++k) {
+            const std::vector<std::string> kept(names.begin(), names.begin() + k);
+            doe::Design d;
+            try {
+                d = response_surface_design(c.response_surface, kept);
+            } catch (const std::exception& e) {
+                by_k.push_back(fmt::format("{} kept: {}", k, e.what()));
+                continue;
+            }
+            PlannedRuns rs;
+            std::size_t n = 0;
+            int centre_count = 0;
+            for (Eigen::Index p = 0; p < d.coded.rows(); ++p) {
+                const bool is_centre = d.coded.row(p).cwiseAbs().maxCoeff() < 1e-12;
+                std::vector<double> coded_row(static_cast<std::size_t>(k));
+                for (int j = 0; j < k; ++j) coded_row[static_cast<std::size_t>(j)] = d.coded(p, j);
+                for (int r = 0; r < dr; ++r)
+                    n += rs.add(coded_row, packing_seed(c, "response_surface", is_centre ? -1 : static_cast<int>(p), is_centre ? centre_count * dr + r : r));
+                centre_count += is_centre;
+            }
+            st.least = st.least == 0 ? n : std::min(st.least, n);
+            st.most = std::max(st.most, n);
+            by_k.push_back(fmt::format("{} kept: {} {}", k, n, d.kind));
+        }
+        st.design = fmt::format("{} with {} centre points{} in the {}", c.response_surface.design == "box_behnken" ? "Box–Behnken" : "central composite",
+                                c.response_surface.center, dr > 1 ? fmt::format(", each point {} times", dr) : "", kept_text);
+        if (k_least != k_most || st.least == 0) st.note = fmt::format("{}", fmt::join(by_k, "; "));
+        plan.stages.push_back(st);
+    }
+
+    // verification at the solution, then up to max_iterations refinements, each verified alike
+    {
+        StagePlan st{"verification", "", 0, 0, ""};
+        PlannedRuns v;
+        int n = 0;
+        for (int r = 0; r < c.verification.replicates; ++r) n += v.add({}, packing_seed(c, "verification", 0, r));
+        const bool refines = c.refinement.enabled && c.targets.size() == 1;
+        st.least = static_cast<std::size_t>(n);
+        st.most = static_cast<std::size_t>(n * (1 + (refines ? c.refinement.max_iterations : 0)));
+        st.design = fmt::format("{} replicates at the solution{}", c.verification.replicates,
+                                refines ? fmt::format(", and as many for each of up to {} refinements where it misses the band", c.refinement.max_iterations) : "");
+        if (n < c.verification.replicates) st.note = "the replicates share one packing (no noise.seed_key): one evaluation each";
+        plan.stages.push_back(st);
+    }
+    return plan;
 }
 
 std::string PipelineSummary::report() const {

@@ -19,6 +19,7 @@
 #include <filesystem>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 namespace calibrate {
 
@@ -50,5 +51,33 @@ struct PipelineSummary {
 /// on_failure = "stop") after writing a summary.json with "status": "failed" and the reason;
 /// Interrupted on SIGINT. Nothing computed is ever lost.
 PipelineSummary run_pipeline(const Config& config, const RunOptions& options);
+
+/// One stage of a plan: what it runs and how many evaluations that takes (a run whose values and
+/// packing repeat another's is evaluated once). `least` < `most` where the outcomes decide: the
+/// factors the screening keeps, whether the path brackets the target, the refinements.
+struct StagePlan {
+    std::string stage;    ///< screening | steepest | response_surface | verification
+    std::string design;   ///< what it runs, in words
+    std::size_t least = 0, most = 0;
+    std::string note;     ///< repeated rows, reused runs, the count per number of kept factors
+};
+
+/// What `calibrate run` would evaluate, worked out from the config alone (`calibrate run
+/// --dry-run`): the budget before any DEM run. The config and its scenario are checked as the run
+/// checks them; nothing is simulated or written.
+///
+///     const auto plan = calibrate::plan_run(calibrate::load_config("examples/rice_straw/calibration.toml"));
+///     std::cout << plan.report();   // "screening  13 evaluations: 12-run Plackett–Burman in 5 factors, ..."
+struct RunPlan {
+    std::string name, config;
+    std::vector<StagePlan> stages;
+    std::vector<std::string> warnings;  ///< the scenario's own (particles that start inside a wall)
+    std::size_t least() const;
+    std::size_t most() const;
+    std::string report() const;
+};
+
+/// Throws doe::InputError for a config or scenario the run would refuse.
+RunPlan plan_run(const Config& config);
 
 }  // namespace calibrate
