@@ -10,6 +10,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iterator>
 #include <string>
 
@@ -222,6 +223,30 @@ TEST_CASE("curve responses follow their definitions") {
   CHECK(c.displacement_at_peak_mm() == doctest::Approx(1.0).epsilon(1e-12).scale(0));
   CHECK(c.initial_slope_N_per_mm() == doctest::Approx(10.0).epsilon(1e-9).scale(0));
   CHECK(c.energy_to_peak_J() == doctest::Approx(5e-3).epsilon(1e-9).scale(0));
+}
+
+TEST_CASE("contact after the peak: a cut-through loses it once, fragments are lost and met again") {
+  // 1 mm rise to 10 N, then 1 mm after the peak in steps of 0.01 mm (100 cells)
+  const auto after_peak = [](const std::function<double(int)>& force) {
+    dem::Curve c;
+    for (int k = 0; k <= 10; ++k) c.add(k, 0.1 * k, 1.0 * k);
+    for (int k = 1; k <= 100; ++k) c.add(10 + k, 1.0 + 0.01 * k, force(k));
+    return dem::contact_after_peak(c);
+  };
+  // cut through at 1.5 mm: 0 N over the last 50 cells, regained never
+  const auto cut = after_peak([](int k) { return k <= 50 ? 5.0 : 0.0; });
+  CHECK(cut.regained == 0);
+  CHECK(cut.share_at_zero == doctest::Approx(0.5).epsilon(1e-9));
+  CHECK_FALSE(cut.broke_apart());
+  // fragments: every third cell at 0 N (k = 3 .. 99), contact regained after each
+  const auto fragments = after_peak([](int k) { return k % 3 == 0 ? 0.0 : 0.5; });
+  CHECK(fragments.regained == 33);
+  CHECK(fragments.share_at_zero == doctest::Approx(0.33).epsilon(1e-9));
+  CHECK(fragments.broke_apart());
+  // a noisy tail that touches 0 N four times, contact regained each time: 4 % at 0 N
+  const auto noisy = after_peak([](int k) { return k % 25 == 0 ? -1e-12 : 1.0; });
+  CHECK(noisy.regained == 3);  // the last zero (k = 100) ends the curve
+  CHECK_FALSE(noisy.broke_apart());
 }
 
 TEST_CASE("curve.csv writes a negative zero as 0 (a wall just out of contact), other values as they are") {

@@ -1065,6 +1065,32 @@ TEST_CASE("a compliance beyond rice straw's range is recovered within the user's
     CHECK_FALSE(said(d, "fitted at the top of the range"));  // 0.08 lies inside the user's range
 }
 
+// helper-51's soybean seed at low damping broke apart after its peak, and the diagnosis compared the
+// recording's post-peak curve with fragments met now and then without a word. The stand-in made to
+// lose its contact after the peak: every third sample past it at 0 N.
+TEST_CASE("a simulation that breaks apart after its peak is named in the notes") {
+    BundleParams truth;
+    truth.compliance_mm_per_N = 0.01;
+    Options o = compliance_by_similarity();
+    o.rerun = false;
+    Inputs in = stand_in(truth, 240);
+    const auto said = [](const Diagnosis& x) {
+        return std::any_of(x.notes.begin(), x.notes.end(), [](const std::string& n) {
+            return n.find("the simulation as given at 240 mm/min: its measuring wall lost the specimen after the peak and met it again") !=
+                   std::string::npos;
+        });
+    };
+    CHECK_FALSE(said(diagnose::diagnose(o, in)));  // the stand-in's own curve keeps its contact
+    const auto whole = in.simulator.run;
+    in.simulator.run = [whole](double v, double a, double b, const Physics& p) {
+        dem::Curve c = whole(v, a, b, p);
+        for (std::size_t k = c.peak_index() + 1; k < c.size(); ++k)
+            if (k % 3 == 0) c.force_N[k] = 0.0;
+        return c;
+    };
+    CHECK(said(diagnose::diagnose(o, in)));
+}
+
 TEST_CASE("a `none` that rests on a refit far from the calibrated parameters says so") {
     // A specimen whose bonds break at 1.6 times the model's travel, its stiffness / 1.6 (the
     // displacement scale b = 1.6 exactly: bundle_simulator's scales act so), nothing concealed: no

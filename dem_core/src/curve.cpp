@@ -60,4 +60,24 @@ std::string Curve::to_csv() const {
   return s;
 }
 
+ContactAfterPeak contact_after_peak(const Curve& c) {
+  ContactAfterPeak out;
+  if (c.force_N.empty()) return out;
+  const std::size_t peak = c.peak_index();
+  const double floor = 1e-9 * c.force_N[peak];
+  if (!(c.force_N[peak] > 0)) return out;
+  double after = 0, without = 0;
+  bool lost = false;
+  for (std::size_t k = peak + 1; k < c.size(); ++k) {
+    const double dx = c.displacement_mm[k] - c.displacement_mm[k - 1];
+    const bool none = !(c.force_N[k] > floor);
+    after += dx;
+    if (none) without += dx;
+    out.regained += lost && !none;
+    lost = none;
+  }
+  out.share_at_zero = after > 0 ? without / after : 0.0;
+  return out;
+}
+
 }  // namespace dem

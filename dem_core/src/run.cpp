@@ -469,30 +469,15 @@ Result run_once(const Scenario& s, const RunOptions& ro) {
                                       s.source, sm.peak_force_N, sm.displacement_at_peak_mm, s.stop.travel * 1e3, sm.broken_bonds));
   // helper-51's soybean seed (local_damping 0.2): the rupture shattered the lattice, and the platen
   // met fragments only now and then, the force exactly 0 over half the travel after the peak, with
-  // nothing said. A blade that has cut through loses contact once and for all (the short straw cut
-  // over 2 mm: 0 N over 26 % of the travel after its peak, regained once), and a specimen whose
-  // load falls away is no fault either: what marks the fragments is contact lost and met again, and
-  // again (the seed: 24 to 73 times, 0 N over 32 to 56 % of the travel; rice straw's shear: twice, 3 %).
-  if (meas >= 0 && sm.peak_force_N > 0) {
-    double after = 0, without = 0;
-    int regained = 0;
-    bool lost = false;
-    for (std::size_t k = cv.peak_index() + 1; k < cv.size(); ++k) {
-      const double dx = cv.displacement_mm[k] - cv.displacement_mm[k - 1];
-      const bool none = !(cv.force_N[k] > 1e-9 * sm.peak_force_N);
-      after += dx;
-      if (none) without += dx;
-      regained += lost && !none;
-      lost = none;
-    }
-    if (after > 0 && without >= 0.1 * after && regained >= 5)
-      sm.warnings.push_back(fmt::format("{}: wall '{}' lost contact with the specimen after the peak and met it again {} times: the force is "
-                                        "0 N over {:.0f} % of the travel from the peak ({:.4g} N at {:.4g} mm) to the end ({:.4g} mm), so the "
-                                        "specimen broke apart and the curve after the peak is fragments met now and then; see it in ParaView "
-                                        "(calibrate simulate --vtk)",
-                                        s.source, s.walls[static_cast<std::size_t>(meas)].spec.name, regained, 100 * without / after,
-                                        sm.peak_force_N, sm.displacement_at_peak_mm, travelled_mm));
-  }
+  // nothing said. A blade that has cut through loses contact once and for all, and a load that falls
+  // away is no fault either: what marks fragments is contact lost and met again (ContactAfterPeak).
+  if (const ContactAfterPeak contact = contact_after_peak(cv); meas >= 0 && contact.broke_apart())
+    sm.warnings.push_back(fmt::format("{}: wall '{}' lost contact with the specimen after the peak and met it again {} times: the force is "
+                                      "0 N over {:.0f} % of the travel from the peak ({:.4g} N at {:.4g} mm) to the end ({:.4g} mm), so the "
+                                      "specimen broke apart and the curve after the peak is fragments met now and then; see it in ParaView "
+                                      "(calibrate simulate --vtk)",
+                                      s.source, s.walls[static_cast<std::size_t>(meas)].spec.name, contact.regained,
+                                      100 * contact.share_at_zero, sm.peak_force_N, sm.displacement_at_peak_mm, travelled_mm));
   if (reason == "force_drop" && sm.broken_bonds == 0)
     sm.warnings.push_back(fmt::format("{}: stop.force_drop_fraction ended the test at {:.4g} mm with no bond broken (peak {:.3g} N): the drop "
                                       "is no failure (the start-up transient or the specimen settling); raise stop.min_peak_force_N above "

@@ -515,7 +515,17 @@ void Diagnoser::compare_as_given() {
         simulations.prefetch(batch);
     }
     for (double v : speeds)
-        if (!sims.count(v)) sims[v] = simulations.run(v, 1.0, 1.0, {});
+        if (!sims.count(v)) {
+            sims[v] = simulations.run(v, 1.0, 1.0, {});
+            // a model whose specimen breaks apart after its peak (helper-51's seed at low damping)
+            // gives a post-peak curve of fragments met now and then, which the candidates' physics
+            // does not describe and the recordings' specimen may not share
+            if (const dem::ContactAfterPeak contact = dem::contact_after_peak(sims[v]); contact.broke_apart())
+                D.notes.push_back(fmt::format("the simulation as given at {:.4g} mm/min: its measuring wall lost the specimen after the peak and met it "
+                                              "again {} times (0 N over {:.0f} % of the travel after the peak): the model breaks apart there, and the "
+                                              "comparison after the peak is with its fragments (calibrate simulate --vtk shows them)",
+                                              v, contact.regained, 100 * contact.share_at_zero));
+        }
     if (n_specimens > 0)
         for (double v : speeds)
             if (!specimens.count(v))

@@ -28,4 +28,20 @@ struct Curve {
   std::string to_csv() const;
 };
 
+// How the measuring wall kept its contact with the specimen after the peak: how often the force
+// came back from 0 N, and the share of the post-peak travel at 0 N (no force above 1e-9 of the
+// peak). A blade that has cut through loses contact once; a specimen broken into fragments is lost
+// and met again and again.
+struct ContactAfterPeak {
+  int regained = 0;
+  double share_at_zero = 0;
+  // Broken apart: contact regained at least 5 times, at 0 N over at least a tenth of the travel
+  // (helper-51's shattered soybean seed: 24 to 73 times, 32 to 56 %; a cut straw: once, 26 %;
+  // rice straw's shear: twice, 3 %).
+  bool broke_apart() const { return regained >= 5 && share_at_zero >= 0.1; }
+};
+
+// Example: `if (dem::contact_after_peak(curve).broke_apart()) warn(...)`.
+ContactAfterPeak contact_after_peak(const Curve& curve);
+
 }  // namespace dem
