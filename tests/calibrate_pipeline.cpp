@@ -709,7 +709,15 @@ TEST_CASE("plan: the dry run counts the evaluations each stage of the run comput
     const fs::path dir = scratch("plan");
     const std::string tangential = "[[factor]]\nname = \"tangential_critical_stress\"\nkey = \"bonds.critical_tangential_stress_Pa\"\n"
                                    "unit = \"Pa\"\nlow = 1e11\nhigh = 1e13\nscale = \"log\"\n";
-    for (const auto& [label, text] : {std::pair<std::string, std::string>{"five", model_config()}, {"four", model_config({{tangential, ""}})}}) {
+    // normal_critical_stress (exponent 0.02) is dropped by screening.keep = 3: held off its centre
+    // (1.5e12 Pa) it moves the path's start off the screening's centre, which is evaluated anew
+    const std::string held = "low = 1.5e11\nhigh = 1.5e13\nscale = \"log\"\nhold = 2e12\n";
+    const std::vector<std::pair<std::string, std::string>> variants = {
+        {"five", model_config()},
+        {"four", model_config({{tangential, ""}})},
+        {"held", model_config({{"low = 1.5e11\nhigh = 1.5e13\nscale = \"log\"\n", held}})},
+        {"replicated", model_config({{"common_random_numbers = true", "common_random_numbers = false\ndesign_replicates = 2"}})}};
+    for (const auto& [label, text] : variants) {
         CAPTURE(label);
         const fs::path cfg = write_config(dir, text, label + ".toml");
         const calibrate::RunPlan plan = calibrate::plan_run(calibrate::load_config(cfg));
@@ -727,8 +735,19 @@ TEST_CASE("plan: the dry run counts the evaluations each stage of the run comput
                           surface = new_keys(st["response_surface"]["runs"]), verification = new_keys(s.json["verification"]["runs"]);
         CHECK(screening == plan.stages[0].least);
         CHECK(screening == plan.stages[0].most);
+        // the start and `steps` steps, or the start and `max_steps` where the path was extended
+        const std::size_t start = label == "held" ? 1 : label == "replicated" ? 2 : 0, per_step = label == "replicated" ? 2 : 1;
+        CHECK((steepest == start + 4 * per_step || steepest == start + 8 * per_step));
         CHECK(steepest >= plan.stages[1].least);
         CHECK(steepest <= plan.stages[1].most);
+        if (label == "held") {
+            CHECK(plan.stages[1].least == 4);  // where the held factor is kept, the start is the centre
+            CHECK(plan.stages[1].most == 9);
+        }
+        if (label == "replicated") {
+            CHECK(screening == 12 * 2 + 3);  // each row twice on packings of its own, and the centre runs
+            CHECK(plan.stages[1].least == 2 + 4 * 2);
+        }
         CHECK(surface == plan.stages[2].least);  // screening.keep = 3: one design
         CHECK(surface == plan.stages[2].most);
         CHECK(verification == plan.stages[3].least);  // accepted at once: no refinement

@@ -553,9 +553,9 @@ TEST_CASE("a run whose peak is no failure says so: stopped at the peak, a wall t
 TEST_CASE("a platen that loses the specimen after its peak and meets fragments again is named in the run's warnings") {
   // helper-51's soybean seed: with little damping the rupture shattered the lattice and the platen
   // met fragments only now and then (0 N over half the travel after the peak), with no warning.
-  // examples/soil_aggregate crushed on past its force-drop stop: at local_damping 0.05 the aggregate
-  // flies apart (measured: contact regained 36 times, 0 N over 14 % of the travel after the peak),
-  // at its own 0.2 the fragments stay under the platen
+  // examples/soil_aggregate crushed on past its force-drop stop: undamped the aggregate flies apart
+  // (measured: contact regained 24 times, 0 N over 69 % of the travel after the peak; at damping
+  // 0.05, 36 times and 14 %), at its own 0.2 the fragments stay under the platen
   const auto has_lost = [](const dem::Summary& m) {
     return std::any_of(m.warnings.begin(), m.warnings.end(), [](const std::string& w) {
       return w.find("wall 'upper_platen' lost contact with the specimen after the peak and met it again") != std::string::npos &&
@@ -565,7 +565,7 @@ TEST_CASE("a platen that loses the specimen after its peak and meets fragments a
   const std::filesystem::path soil = std::filesystem::path(DEMCAL_SOURCE_DIR) / "examples/soil_aggregate/compression.toml";
   const std::vector<std::string> past_the_stop = {"stop.force_drop_fraction=0", "stop.travel_mm=1.0"};
   auto loose = past_the_stop;
-  loose.push_back("simulation.local_damping=0.05");
+  loose.push_back("simulation.local_damping=0");
   const dem::Result shattered = dem::run(dem::load_scenario(soil, loose));
   CHECK(has_lost(shattered.summary));
   const dem::Result held = dem::run(dem::load_scenario(soil, past_the_stop));

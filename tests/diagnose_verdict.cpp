@@ -1063,6 +1063,8 @@ TEST_CASE("a compliance beyond rice straw's range is recovered within the user's
               return n.find("machine_compliance.compliance_mm_per_N fitted within [0, 0.2] mm/N (--range)") != std::string::npos;
           }) != d.notes.end());
     CHECK_FALSE(said(d, "fitted at the top of the range"));  // 0.08 lies inside the user's range
+    o.ranges = {{"machine_compliance", "compliance_mm_per_N", 0.0, 0.04, "C.toml:12"}};
+    CHECK(said(diagnose::diagnose(o, in), "machine_compliance.compliance_mm_per_N = 0.04 mm/N (the range given at C.toml:12)"));
 }
 
 // helper-51's soybean seed at low damping broke apart after its peak, and the diagnosis compared the

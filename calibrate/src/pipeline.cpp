@@ -129,6 +129,21 @@ std::uint64_t packing_seed(const Config& config, const std::string& stage, int p
     return fnv1a64(text) & 0x7fffffffULL;  // a TOML integer, positive
 }
 
+/// The centre of a factor's range (a log factor's geometric one), where the design's coded 0 is.
+double factor_centre(const FactorSpec& f) { return doe::Factor{f.name, "", "", f.low, f.high, f.scale}.center(); }
+
+/// The value a factor is held at where the screening drops it: its `hold`, else its centre.
+double hold_value(const FactorSpec& f) { return f.hold ? *f.hold : factor_centre(f); }
+
+/// The factors the response-surface design needs at least: the screening tops its kept set up to these.
+std::size_t factors_the_surface_needs(const ResponseSurfaceSpec& spec) { return spec.design == "box_behnken" ? 3 : 2; }
+
+/// The replicate index of a response-surface run: centre points are replicates of one point, each
+/// on a packing of its own (numbered on from the earlier centre points'); other points as given.
+int surface_replicate(bool is_centre, int centres_before, int design_replicates, int r) {
+    return is_centre ? centres_before * design_replicates + r : r;
+}
+
 bool box_behnken_falls_back(const ResponseSurfaceSpec& spec, int k) { return spec.design == "box_behnken" && (k < 3 || k > 7); }
 
 /// The response-surface design in the kept factors: the config's, or a face-centred central
@@ -162,7 +177,7 @@ public:
           executor_(make_executor(o.executor, o.out, c, o.jobs > 0 ? o.jobs : c.jobs, o.slurm, &interrupt_requested())) {
         primary_ = c.targets.front();
         if (primary_.unit.empty()) primary_.unit = unit_of_name(primary_.response);  // for messages and the report
-        for (const auto& f : c.factors) hold_[f.name] = f.hold ? *f.hold : doe::Factor{f.name, "", "", f.low, f.high, f.scale}.center();
+        for (const auto& f : c.factors) hold_[f.name] = hold_value(f);
     }
 
     PipelineSummary run();
@@ -543,7 +558,7 @@ void Runner::screening() {
 
     // Keep: the configured number by |effect| (the paper keeps 3), else the significant ones, topped
     // up by rank to what the response-surface design needs.
-    const std::size_t needed = config_.response_surface.design == "box_behnken" ? 3 : 2;
+    const std::size_t needed = factors_the_surface_needs(config_.response_surface);
     std::string rule;
     if (config_.screening.keep > 0) {
         kept_.assign(s.ranking.begin(), s.ranking.begin() + config_.screening.keep);
@@ -764,7 +779,7 @@ void Runner::response_surface() {
             std::map<std::string, double> values;
             for (std::size_t j = 0; j < kept_.size(); ++j) values[kept_[j]] = points[p].natural[static_cast<Eigen::Index>(j)];
             for (int r = 0; r < config_.noise.design_replicates; ++r) {
-                const int rep = is_center ? center_count * config_.noise.design_replicates + r : r;
+                const int rep = surface_replicate(is_center, center_count, config_.noise.design_replicates, r);
                 batch.push_back(make_evaluation("response_surface", is_center ? -1 : static_cast<int>(p), rep, values));
                 point_of.push_back(static_cast<int>(p));
             }
@@ -1242,7 +1257,7 @@ std::vector<std::string> check_scenario_keys(const Config& c) {
     // every evaluation would carry them, and the report should say so once
     std::vector<std::string> centre = fixed, warnings;
     for (const auto& f : c.factors)
-        centre.push_back(f.key + "=" + exact_text(doe::Factor{f.name, "", "", f.low, f.high, f.scale}.center()));
+        centre.push_back(f.key + "=" + exact_text(factor_centre(f)));
     try {
         (void)dem::build_simulation(dem::load_scenario(c.scenario, centre, "set by the config"), nullptr, &warnings);
     } catch (const std::exception&) {
@@ -1320,6 +1335,7 @@ std::string RunPlan::report() const {
     }
     s += fmt::format("  {:<17} {} evaluations{}\n", "total", runs_text(least(), most()),
                      least() == most() ? "" : " (how many depends on the outcomes: the factors kept, the path's bracket, the verification)");
+    s += "  (for a run that goes to the end: a path cut short where a factor would turn negative, or a run stopped by an outcome, takes fewer)\n";
     for (const auto& w : warnings) s += "warning: " + w + "\n";
     return s;
 }
@@ -1372,32 +1388,45 @@ RunPlan plan_run(const Config& c) {
 
     // the factors the screening keeps: screening.keep, else the significant ones, at least what the
     // response-surface design needs
-    const int needed = c.response_surface.design == "box_behnken" ? 3 : 2;
+    const int needed = static_cast<int>(factors_the_surface_needs(c.response_surface));
     const int k_least = c.screening.keep > 0 ? c.screening.keep : std::min(needed, N);
     const int k_most = c.screening.keep > 0 ? c.screening.keep : N;
     const std::string kept_text = k_least == k_most ? fmt::format("{} factors kept{}", k_least, c.screening.keep > 0 ? " (screening.keep)" : "")
                                                     : fmt::format("{} to {} factors kept (the significant ones, at least {})", k_least, k_most, needed);
 
-    // steepest path: its start and steps, extended once where no pair of steps brackets the target;
-    // the start is the screening's centre where the dropped factors are held at their centres, and
-    // evaluated again only where its packings are not the centre runs'
+    // steepest path: its start and steps, extended once where no pair of steps brackets the target.
+    // The start is the centre of the kept factors with the dropped ones at their holds: the
+    // screening's centre, whose runs it reuses where their packings are its own, if every dropped
+    // factor is held exactly at its centre. A factor held elsewhere moves the start only if it is
+    // dropped, which the screening decides.
     {
         StagePlan st{"steepest", "", 0, 0, ""};
-        bool holds_at_centre = true;
-        for (const auto& f : c.factors)
-            if (f.hold && std::abs(*f.hold - doe::Factor{f.name, "", "", f.low, f.high, f.scale}.center()) > 1e-12 * std::max(1.0, std::abs(*f.hold)))
-                holds_at_centre = false;
-        int start_new = 0;
         const Eigen::VectorXd centre = coding.to_natural(Eigen::VectorXd(Eigen::VectorXd::Zero(N)));
-        PlannedRuns probe = planned;
-        for (int r = 0; r < dr; ++r)
-            start_new += !holds_at_centre || probe.add(std::vector<double>(centre.data(), centre.data() + centre.size()), packing_seed(c, "steepest", 0, r));
+        int held_off_centre = 0;
+        for (int j = 0; j < N; ++j) held_off_centre += exact_text(hold_value(c.factors[static_cast<std::size_t>(j)])) != exact_text(centre[j]);
+        // the start's distinct evaluations: at the centre (counting those the screening ran), or elsewhere
+        PlannedRuns at_centre = planned, elsewhere;
+        int start_at_centre = 0, start_elsewhere = 0;
+        for (int r = 0; r < dr; ++r) {
+            const std::uint64_t seed = packing_seed(c, "steepest", 0, r);
+            start_at_centre += at_centre.add(std::vector<double>(centre.data(), centre.data() + centre.size()), seed);
+            start_elsewhere += elsewhere.add({}, seed);
+        }
+        // each step's distinct evaluations: its replicates' packings (one where the packing is fixed)
+        PlannedRuns step_runs;
+        int per_step = 0;
+        for (int r = 0; r < dr; ++r) per_step += step_runs.add({}, packing_seed(c, "steepest", 1, r));
         const bool extends = c.steepest.on_no_bracket == "extend" && c.steepest.max_steps > c.steepest.steps;
-        st.least = static_cast<std::size_t>(start_new + c.steepest.steps * dr);
-        st.most = static_cast<std::size_t>(start_new + (extends ? c.steepest.max_steps : c.steepest.steps) * dr);
+        const int start_least = held_off_centre <= k_most ? start_at_centre : start_elsewhere;
+        const int start_most = held_off_centre == 0 ? start_at_centre : start_elsewhere;
+        st.least = static_cast<std::size_t>(start_least + c.steepest.steps * per_step);
+        st.most = static_cast<std::size_t>(start_most + (extends ? c.steepest.max_steps : c.steepest.steps) * per_step);
         st.design = fmt::format("the start and {} steps{}{} in the {}", c.steepest.steps, extends ? fmt::format(", up to {} where none brackets the target", c.steepest.max_steps) : "",
                                 dr > 1 ? fmt::format(", each {} times", dr) : "", kept_text);
-        if (start_new < dr) st.note = "the start is the screening's centre, whose runs it reuses";
+        if (start_most < start_elsewhere || start_least < start_elsewhere)
+            st.note = held_off_centre == 0 ? "the start is the screening's centre, whose runs it reuses"
+                                           : fmt::format("the start is the screening's centre, whose runs it reuses, where the {} factor{} held off "
+                                                         "centre {} kept", held_off_centre, held_off_centre == 1 ? "" : "s", held_off_centre == 1 ? "is" : "are");
         plan.stages.push_back(st);
     }
 
@@ -1422,16 +1451,25 @@ RunPlan plan_run(const Config& c) {
                 std::vector<double> coded_row(static_cast<std::size_t>(k));
                 for (int j = 0; j < k; ++j) coded_row[static_cast<std::size_t>(j)] = d.coded(p, j);
                 for (int r = 0; r < dr; ++r)
-                    n += rs.add(coded_row, packing_seed(c, "response_surface", is_centre ? -1 : static_cast<int>(p), is_centre ? centre_count * dr + r : r));
+                    n += rs.add(coded_row, packing_seed(c, "response_surface", is_centre ? -1 : static_cast<int>(p),
+                                                        surface_replicate(is_centre, centre_count, dr, r)));
                 centre_count += is_centre;
             }
-            st.least = st.least == 0 ? n : std::min(st.least, n);
+            // one packing for every run (a DEM without noise.seed_key): the two bracketing steps are
+            // corners of a central composite's cube (the region is theirs), the same evaluations
+            const bool one_packing = packing_seed(c, "response_surface", 0, 0) == packing_seed(c, "steepest", 1, 0);
+            const std::size_t reused = one_packing && d.kind.find("central_composite") != std::string::npos ? 2 : 0;
+            st.least = st.least == 0 ? n - reused : std::min(st.least, n - reused);
             st.most = std::max(st.most, n);
-            by_k.push_back(fmt::format("{} kept: {} {}", k, n, d.kind));
+            by_k.push_back(fmt::format("{} kept: {} ({})", k, runs_text(n - reused, n), d.kind));
         }
-        st.design = fmt::format("{} with {} centre points{} in the {}", c.response_surface.design == "box_behnken" ? "Box–Behnken" : "central composite",
+        const bool falls_back = k_least == k_most && box_behnken_falls_back(c.response_surface, k_least);
+        st.design = fmt::format("{} with {} centre points{} in the {}",
+                                c.response_surface.design == "box_behnken" && !falls_back ? "Box–Behnken"
+                                : falls_back ? "face-centred central composite (Box–Behnken needs 3 to 7 factors)"
+                                             : "central composite",
                                 c.response_surface.center, dr > 1 ? fmt::format(", each point {} times", dr) : "", kept_text);
-        if (k_least != k_most || st.least == 0) st.note = fmt::format("{}", fmt::join(by_k, "; "));
+        if (k_least != k_most || st.least == 0 || st.least != st.most) st.note = fmt::format("{}", fmt::join(by_k, "; "));
         plan.stages.push_back(st);
     }
 

@@ -471,7 +471,8 @@ Result run_once(const Scenario& s, const RunOptions& ro) {
   // met fragments only now and then, the force exactly 0 over half the travel after the peak, with
   // nothing said. A blade that has cut through loses contact once and for all, and a load that falls
   // away is no fault either: what marks fragments is contact lost and met again (ContactAfterPeak).
-  if (const ContactAfterPeak contact = contact_after_peak(cv); meas >= 0 && contact.broke_apart())
+  // (an intact specimen that a lightly damped platen bounces on is not broken: bonds must have broken)
+  if (const ContactAfterPeak contact = contact_after_peak(cv); meas >= 0 && sm.broken_bonds > 0 && contact.broke_apart())
     sm.warnings.push_back(fmt::format("{}: wall '{}' lost contact with the specimen after the peak and met it again {} times: the force is "
                                       "0 N over {:.0f} % of the travel from the peak ({:.4g} N at {:.4g} mm) to the end ({:.4g} mm), so the "
                                       "specimen broke apart and the curve after the peak is fragments met now and then; see it in ParaView "

@@ -17,6 +17,17 @@
 
 namespace diagnose {
 
+namespace {
+enum class RangeEnd { bottom, top };
+// Whether a fitted value sits at an end of the finite range it was fitted within (within 1e-3 of
+// its span): there the bound, not the recordings, holds the fit.
+bool fitted_at_range_end(const FittedParameter& p, RangeEnd end) {
+    const double span = p.range_high - p.range_low;
+    if (!std::isfinite(span) || !(span > 0)) return false;
+    return end == RangeEnd::top ? p.value >= p.range_high - 1e-3 * span : p.value <= p.range_low + 1e-3 * span;
+}
+}  // namespace
+
 using namespace detail;
 
 /// The profile on simulated curves leaves moves of the scales up to this to the similarity (see
@@ -976,8 +987,7 @@ void Diagnoser::note_fits_held_by_ranges() {
         if (spec == library.end()) continue;
         for (const auto& p : c.parameters) {
             const auto ps = std::find_if(spec->parameters.begin(), spec->parameters.end(), [&](const ParameterSpec& x) { return x.name == p.name; });
-            const double span = p.range_high - p.range_low;
-            if (ps == spec->parameters.end() || !std::isfinite(span) || !(span > 0) || p.value < p.range_high - 1e-3 * span) continue;
+            if (ps == spec->parameters.end() || !fitted_at_range_end(p, RangeEnd::top)) continue;
             const auto given = std::find_if(o.ranges.begin(), o.ranges.end(), [&](const RangeOverride& r) { return r.candidate == c.name && r.parameter == p.name; });
             const std::string whose = given != o.ranges.end() ? fmt::format("the range given at {}", given->where)
                                       : ps->high_per_peak > 0 ? fmt::format("{:g} x the smallest recorded peak", ps->high_per_peak)
@@ -2370,11 +2380,8 @@ bool interval_at_range_end(double low, double high, double range_low, double ran
 }
 
 std::string parameter_at_range_end(const std::vector<FittedParameter>& ps) {
-    for (std::size_t k = 1; k < ps.size(); ++k) {
-        const FittedParameter& p = ps[k];
-        const double span = p.range_high - p.range_low;
-        if (std::isfinite(span) && span > 0 && (p.value <= p.range_low + 1e-3 * span || p.value >= p.range_high - 1e-3 * span)) return p.name;
-    }
+    for (std::size_t k = 1; k < ps.size(); ++k)
+        if (fitted_at_range_end(ps[k], RangeEnd::bottom) || fitted_at_range_end(ps[k], RangeEnd::top)) return ps[k].name;
     return {};
 }
 
