@@ -1052,6 +1052,14 @@ TEST_CASE("a compliance beyond rice straw's range is recovered within the user's
         return std::find_if(x.notes.begin(), x.notes.end(), [&](const std::string& n) { return n.find(what) != std::string::npos; }) != x.notes.end();
     };
     CHECK(said(capped, "fitted at the top of the range it was searched over"));
+    // the printout says which windows are the as-given simulation's and which the refit leaves
+    const std::string printed = capped.report();
+    REQUIRE(!capped.recordings.at(0).windows.empty());
+    CHECK(printed.find("  against the simulation as given (aligned at the detected onset, before any refit):\n    ") != std::string::npos);
+    CHECK(printed.find(fmt::format("  after refitting the calibrated parameters (the unaugmented model): {}",
+                                   capped.recordings[0].windows_refit.empty() ? std::string("none left")
+                                                                              : fmt::format("{} left", capped.recordings[0].windows_refit.size()))) !=
+          std::string::npos);
     CHECK(said(capped, "machine_compliance.compliance_mm_per_N = 0.05 mm/N (the registry's range, sized for rice straw)"));
     o.ranges = {{"machine_compliance", "compliance_mm_per_N", 0.0, 0.2, "--range"}};
     const Diagnosis d = diagnose::diagnose(o, in);

@@ -135,8 +135,18 @@ std::string Diagnosis::report() const {
                          r.aligned.noise.source);
         if (r.specimen_scatter_rms_N > 0)
             s += fmt::format("  specimen scatter of the model: RMS {:.3g} N, up to {:.3g} N\n", r.specimen_scatter_rms_N, r.specimen_scatter_max_N);
-        for (const auto& w : r.windows) s += "  " + w.describe() + "\n";
-        if (r.windows.empty()) s += "  no significant residual window against the as-given simulation\n";
+        // the as-given windows come before any refit: a late onset on a Hertzian toe shows as an
+        // elastic-rise window the refit takes up (helper-53's potato null: 5.1 N "more" there, the
+        // verdict none), so the refit's own windows follow them
+        if (r.windows.empty()) {
+            s += "  no significant residual window against the as-given simulation\n";
+        } else {
+            s += "  against the simulation as given (aligned at the detected onset, before any refit):\n";
+            for (const auto& w : r.windows) s += "    " + w.describe() + "\n";
+            s += fmt::format("  after refitting the calibrated parameters (the unaugmented model): {}\n",
+                             r.windows_refit.empty() ? "none left" : fmt::format("{} left", r.windows_refit.size()));
+            for (const auto& w : r.windows_refit) s += "    " + w.describe() + "\n";
+        }
     }
     s += "\ncandidate                 ΔBIC     NRMSE before  after   windows left  signature  parameters\n";
     for (const auto& c : candidates) {
