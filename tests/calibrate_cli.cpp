@@ -339,6 +339,9 @@ TEST_CASE("simulate --params: a calibrated parameter set applies before --set, a
     CHECK(with_params == with_set);
     // --set wins over the parameter set
     CHECK(peak_of("--params " + params.string() + " --set bonds.radius_mm=0.4", "ps") == base);
+    // summary.json says how the run was asked for (what a recording made from it reports)
+    CHECK(nlohmann::json::parse(std::ifstream(dir / "ps" / "summary.json")).at("command") ==
+          "calibrate simulate " + scenario.string() + " --params " + params.string() + " --set bonds.radius_mm=0.4");
     const fs::path bad = dir / "bad.toml";
     std::ofstream(bad) << "# a set from another scenario\nbonds.radius_m = 0.3\n";
     check_rejected("simulate " + scenario.string() + " --params " + bad.string() + " --out " + (dir / "bad").string() + " --quiet",

@@ -190,6 +190,11 @@ TEST_CASE("diagnose with the DEM: a candidate whose gain is its centre's simulat
     o = cli("synthesize-recording --curve " + (dir / "sim" / "curve.csv").string() + " --speed 240 --noise-percent 2 --hz 150 --seed 11 --out " +
             (dir / "rec.csv").string());
     REQUIRE_MESSAGE(o.exit_code == 0, o.err);
+    // the recording says what was concealed: the simulate run's --set, from its summary.json (helper-53
+    // had to write it into a rate recording by hand)
+    CHECK(slurp(dir / "rec.csv").find("# how it was made: from " + (dir / "sim" / "curve.csv").string() + " at 240 mm/min (calibrate simulate ") !=
+          std::string::npos);
+    CHECK(slurp(dir / "rec.csv").find(" --set bonds.strength_weibull_modulus=3), 2 % noise, 150 Hz") != std::string::npos);
     o = cli("diagnose --config " + quick + " --params " + params + " --recording " + (dir / "rec.csv").string() +
             " --pre-contact-span 0 --out " + (dir / "diag").string());
     REQUIRE_MESSAGE(o.exit_code == 0, o.err);

@@ -13,9 +13,11 @@
 
 #include <dem/simulation.hpp>
 #include <fmt/format.h>
+#include <nlohmann/json.hpp>
 
 #include <algorithm>
 #include <filesystem>
+#include <fstream>
 #include <memory>
 #include <optional>
 #include <thread>
@@ -226,6 +228,16 @@ void register_diagnose(CLI::App& app) {
             xy.force_N.push_back(t.number(i, cf));
         }
         std::string how = fmt::format("from {} at {} mm/min", y->curve, y->speed);
+        // what the curve's run was asked for, from its summary.json (calibrate simulate writes it):
+        // a bond-law effect concealed with --set is part of how the recording was made
+        if (const auto summary = std::filesystem::path(y->curve).parent_path() / "summary.json"; std::filesystem::exists(summary)) {
+            try {
+                const nlohmann::json j = nlohmann::json::parse(std::ifstream(summary));
+                if (j.contains("command") && j["command"].is_string()) how += fmt::format(" ({})", j["command"].get<std::string>());
+            } catch (const std::exception&) {
+                // a summary that cannot be read says nothing of the run; the recording is made as before
+            }
+        }
         std::vector<std::string> notes;  // printed once the recording is written
         if (!y->effect.empty()) {
             const auto eq = y->effect.find('=');

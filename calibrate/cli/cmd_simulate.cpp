@@ -95,7 +95,11 @@ void register_simulate(CLI::App& app) {
                    p.displacement_mm, p.force_N, p.peak_force_N, p.broken_bonds);
         std::fflush(stderr);
       };
-    const dem::Result r = dem::run(s, ro);  // throws (and writes nothing) on bad input or a blow-up
+    dem::Result r = dem::run(s, ro);  // throws (and writes nothing) on bad input or a blow-up
+    // the run as asked for (the scenario, the set, the overrides), for a recording made from it
+    // (calibrate synthesize-recording says what was concealed by a --set)
+    r.summary.command = "calibrate simulate " + o->scenario + (o->params.empty() ? "" : " --params " + o->params);
+    for (const auto& kv : o->sets) r.summary.command += " --set " + kv;
     if (tty) fmt::print(stderr, "\n");
     for (const auto& w : r.summary.warnings) fmt::print(stderr, "warning: {}\n", w);
     dem::write_result(r, o->out);

@@ -543,6 +543,7 @@ std::string Summary::to_json() const {
   j["particles"] = particles;
   j["fixed_particles"] = fixed_particles;
   j["warnings"] = warnings;
+  if (!command.empty()) j["command"] = command;
   j["steps"] = steps;
   j["neighbour_rebuilds"] = neighbour_rebuilds;
   j["dt_s"] = dt_s;

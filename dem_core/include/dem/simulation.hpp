@@ -158,6 +158,9 @@ struct Summary {
   QuasiStaticResult quasi_static;
   std::vector<BondBreak> breaks;
   std::vector<std::string> warnings;  // the scenario's (build_simulation), then the run's own, one line each
+  // how the run was asked for, where a command line asked (calibrate simulate: its scenario,
+  // --params and --set), so that what is made from the curve can say so; empty: not written
+  std::string command;
   std::string to_json() const;  // summary.json
 };
 
