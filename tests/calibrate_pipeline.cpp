@@ -763,8 +763,13 @@ TEST_CASE("plan: the dry run counts the evaluations each stage of the run comput
     CHECK(o.out.find("row 11 repeats row 3") != std::string::npos);
     CHECK(o.out.find("  total ") != std::string::npos);
     const auto with_out = cli("run " + four.string() + " --dry-run --out " + (dir / "dry").string());
-    CHECK(with_out.exit_code != 0);
+    CHECK(with_out.exit_code == 0);
+    CHECK(with_out.out.find((dir / "dry").string() + ": no evaluation stored yet") != std::string::npos);
     CHECK(!fs::exists(dir / "dry"));
+    // on the directory of the run above: what a rerun there would reuse
+    const auto stored = cli("run " + four.string() + " --dry-run --out " + (dir / "four").string());
+    CHECK(stored.out.find(fmt::format("{}: {} evaluations stored, which a run there reuses", (dir / "four").string(), stored_evaluations(dir / "four"))) !=
+          std::string::npos);
     const auto no_out = cli("run " + four.string());
     CHECK(no_out.exit_code != 0);
     CHECK_MESSAGE(no_out.err.find("--out is required") != std::string::npos, no_out.err);

@@ -8,6 +8,7 @@
 
 #include <fmt/format.h>
 
+#include <filesystem>
 #include <stdexcept>
 
 #include <csignal>
@@ -34,10 +35,10 @@ void register_run(CLI::App& app) {
     auto args = std::make_shared<Args>();
     auto* sub = app.add_subcommand("run", "Calibrate: screening, steepest ascent, response surface, solve, verification");
     sub->add_option("config", args->config, "Calibration config (TOML)")->required();
-    auto* out = sub->add_option("--out", args->options.out, "Run directory (created; an existing one resumes)");
+    sub->add_option("--out", args->options.out, "Run directory (created; an existing one resumes)");
     sub->add_flag("--dry-run", args->dry_run,
-                  "Print the evaluations each stage would take (the budget) and check the config and scenario; run nothing, write nothing")
-        ->excludes(out);
+                  "Print the evaluations each stage would take (the budget) and check the config and scenario; run nothing, write nothing "
+                  "(with --out: how many that directory already stores)");
     sub->add_option("--jobs", args->options.jobs, "Concurrent evaluations (0: execution.jobs of the config, else all cores)")
         ->capture_default_str();
     sub->add_flag("--quiet", args->options.quiet, "No progress output");
@@ -62,6 +63,16 @@ void register_run(CLI::App& app) {
 #endif
         if (args->dry_run) {
             fmt::print("{}", calibrate::plan_run(config).report());
+            // a run there resumes: its stored evaluations are reused where their inputs match
+            const std::filesystem::path stored = args->options.out / "evaluations";
+            if (!args->options.out.empty()) {
+                std::size_t n = 0;
+                if (std::filesystem::is_directory(stored))
+                    for (const auto& e : std::filesystem::directory_iterator(stored)) n += e.path().filename().string().front() != '.';
+                fmt::print("{}: {}\n", args->options.out.string(),
+                           n ? fmt::format("{} evaluations stored, which a run there reuses where their inputs match", n)
+                             : std::string("no evaluation stored yet"));
+            }
             return;
         }
         if (args->options.out.empty()) throw CLI::RequiredError("--out");
