@@ -275,6 +275,16 @@ TEST_CASE("store: atomic save and find, and a second store on the same directory
     CHECK(back->responses.at("peak_force_N") == 35.123456789012345);  // JSON round trip is exact
     CHECK(back->reused);
     CHECK_FALSE(fs::exists(dir / "run" / "evaluations" / (".tmp-" + e.key)));
+    // what the dry run reports of a run directory: the stored successes, and the failures a rerun retries
+    calibrate::Evaluation failing;
+    failing.key = "00000000000000cd";
+    calibrate::EvaluationResult failed;
+    failed.error = "blow-up";
+    store.save(failing, failed);
+    const calibrate::StoredEvaluations n = calibrate::stored_evaluations(dir / "run");
+    CHECK(n.succeeded == 1);
+    CHECK(n.failed == 1);
+    CHECK(calibrate::stored_evaluations(dir / "nowhere").succeeded == 0);
     try {
         calibrate::RunStore second(dir / "run");
         FAIL("a second store on a locked directory must be refused");

@@ -5,10 +5,10 @@
 #include "calibrate/config.hpp"
 #include "calibrate/evaluation.hpp"
 #include "calibrate/pipeline.hpp"
+#include "calibrate/store.hpp"
 
 #include <fmt/format.h>
 
-#include <filesystem>
 #include <stdexcept>
 
 #include <csignal>
@@ -63,15 +63,14 @@ void register_run(CLI::App& app) {
 #endif
         if (args->dry_run) {
             fmt::print("{}", calibrate::plan_run(config).report());
-            // a run there resumes: its stored evaluations are reused where their inputs match
-            const std::filesystem::path stored = args->options.out / "evaluations";
+            // a run there resumes: its stored evaluations are reused where their inputs match, its
+            // stored failures retried
             if (!args->options.out.empty()) {
-                std::size_t n = 0;
-                if (std::filesystem::is_directory(stored))
-                    for (const auto& e : std::filesystem::directory_iterator(stored)) n += e.path().filename().string().front() != '.';
-                fmt::print("{}: {}\n", args->options.out.string(),
-                           n ? fmt::format("{} evaluations stored, which a run there reuses where their inputs match", n)
-                             : std::string("no evaluation stored yet"));
+                const calibrate::StoredEvaluations n = calibrate::stored_evaluations(args->options.out);
+                fmt::print("{}: {}{}\n", args->options.out.string(),
+                           n.succeeded ? fmt::format("{} evaluations stored, which a run there reuses where their inputs match", n.succeeded)
+                                       : std::string("no evaluation stored yet"),
+                           n.failed ? fmt::format("; {} stored failure{} it retries", n.failed, n.failed == 1 ? "" : "s") : "");
             }
             return;
         }

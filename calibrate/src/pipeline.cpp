@@ -187,17 +187,13 @@ public:
 
 private:
     // ---- evaluations ---------------------------------------------------------------------------
-    std::uint64_t seed_for(const std::string& stage, int point, int replicate) const {
-        return packing_seed(config_, stage, point, replicate);
-    }
-
     Evaluation make_evaluation(const std::string& stage, int point, int replicate,
                                const std::map<std::string, double>& values) const {
         Evaluation e;
         e.stage = stage;
         e.point = point;
         e.replicate = replicate;
-        e.seed = seed_for(stage, point, replicate);
+        e.seed = packing_seed(config_, stage, point, replicate);
         e.overrides = config_.fixed;
         for (const auto& f : config_.factors) {
             const auto it = values.find(f.name);

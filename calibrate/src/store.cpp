@@ -102,6 +102,17 @@ std::optional<EvaluationResult> read_evaluation(const fs::path& dir) {
     return r;
 }
 
+StoredEvaluations stored_evaluations(const fs::path& run_dir) {
+    StoredEvaluations n;
+    std::error_code ec;
+    if (!fs::is_directory(run_dir / "evaluations", ec)) return n;
+    for (const auto& entry : fs::directory_iterator(run_dir / "evaluations", ec)) {
+        if (entry.path().filename().string().rfind('.', 0) == 0) continue;  // an evaluation being written, or set aside
+        if (const auto r = read_evaluation(entry.path())) ++(r->ok ? n.succeeded : n.failed);
+    }
+    return n;
+}
+
 RunStore::RunStore(fs::path dir) : dir_(std::move(dir)) {
     std::error_code ec;
     fs::create_directories(dir_ / "evaluations", ec);

@@ -60,4 +60,13 @@ private:
 /// Reads a finished evaluation from its directory (used by the store and the report).
 std::optional<EvaluationResult> read_evaluation(const std::filesystem::path& dir);
 
+/// The finished evaluations a run directory holds, without opening it as a store (no lock, nothing
+/// created): what a run there reuses, and the stored failures it retries.
+///
+///     const auto n = calibrate::stored_evaluations("runs/rice");  // n.succeeded, n.failed
+struct StoredEvaluations {
+    std::size_t succeeded = 0, failed = 0;
+};
+StoredEvaluations stored_evaluations(const std::filesystem::path& run_dir);
+
 }  // namespace calibrate
